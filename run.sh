@@ -9,7 +9,8 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 
-APT_PACKAGES=(python3-dolfinx python3-gmsh python3-venv)
+# libopenblas0-pthread: an optimized BLAS for numpy (3-5x faster element tangents than netlib).
+APT_PACKAGES=(python3-dolfinx python3-gmsh python3-venv libopenblas0-pthread)
 VENV=.venv
 
 as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }

@@ -107,7 +107,7 @@ SCHEMA = Table({
     "quadrature": Table({
         "axial": _i(5, low=1, high=12, doc="Gauss points along the element"),
         "cross": _i(3, low=1, high=12, doc="Gauss points across height and across width"),
-        "penalty": _i(5, low=1, high=12, doc="Gauss points of the sri / F-bar line integral"),
+        "penalty": _i(0, low=0, high=12, doc="Gauss points of the sri / F-bar line integral; 0: exact (5, or 3 d + 1 for an F-bar basis of degree d)"),
     }),
     "supports": Table({"clamp": Leaf("bool", False, doc="clamp the X = 0 end of every layer")}),
     "joints": TableList(Table({

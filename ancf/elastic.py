@@ -1,0 +1,124 @@
+"""The elastic energy of a layered beam, its generalized forces and tangent.
+
+SPEC sections 1-3.  For every element of every layer
+
+    U_e = int_V W_vol(F) dV  +  (the penalty of the treatment)
+
+where W_vol = U_s + U_p for ``full`` and W_vol = U_s otherwise (the penalty
+then lives on the centre line, :mod:`ancf.volumetric`); St. Venant-Kirchhoff
+is a W_vol of its own (``full`` only).  Q_s = dU/de and K = d2U/de2 are exact
+derivatives of the same discrete U, for all elements and points at once
+(:mod:`ancf.invariants`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .beam import LayeredBeam
+from .integrate import SparseAssembler, check_admissible
+from .invariants import Kinematics, PointSet
+from .materials import MooneyRivlin, Penalty, SaintVenantKirchhoff
+from .quadrature import box_rule
+from .volumetric import FBAR_DEGREE, ProjectedPenalty, ReducedPenalty, default_penalty_points
+
+
+@dataclass(frozen=True)
+class Quadrature:
+    """Gauss points per element (the defaults are justified in :mod:`ancf.quadrature`)."""
+
+    axial: int = 5
+    cross: int = 3
+    penalty: int = 0      # 0: the exact rule of the treatment
+
+
+class ElasticEnergy:
+    """U(e) of a layered beam for one material and one volumetric treatment."""
+
+    def __init__(self, beam: LayeredBeam, deviatoric, penalty: Penalty | None,
+                 treatment: str = "full", quadrature: Quadrature = Quadrature()):
+        if isinstance(deviatoric, SaintVenantKirchhoff) and (penalty is not None or treatment != "full"):
+            raise ValueError("St. Venant-Kirchhoff has no separate penalty: use treatment 'full'")
+        if treatment != "full" and penalty is None:
+            raise ValueError(f"treatment {treatment!r} needs a penalty")
+        self.beam, self.treatment = beam, treatment
+        l, area = beam.element_length, beam.layer_height * beam.layer_width
+        points, weights = box_rule(quadrature.axial, quadrature.cross, l, beam.layer_height,
+                                   beam.layer_width)
+        self.volume = PointSet.at(points, weights, l)
+        self.need_I2 = deviatoric.uses_I2
+        self.volume_energies = [deviatoric] + ([penalty] if treatment == "full" and penalty else [])
+        self.reduced = self.projected = None
+        n_line = quadrature.penalty or (default_penalty_points(treatment) if treatment != "full" else 0)
+        if treatment == "sri":
+            self.reduced = ReducedPenalty(penalty, l, area, n_line)
+        elif treatment in FBAR_DEGREE:
+            degree = FBAR_DEGREE[treatment]
+            if quadrature.axial < degree + 1:
+                raise ValueError(f"{treatment} needs at least {degree + 1} axial points")
+            self.projected = ProjectedPenalty(penalty, degree, l, area, self.volume, points[:, 0], n_line)
+        self.assembler = SparseAssembler(beam.element_first_coordinate, 24, beam.n_coordinates)
+
+    def element_terms(self, e, order=2):
+        """U, element forces (n_el, 24) and element tangents (n_el, 24, 24) (or None)."""
+        E = self.beam.element_coordinates(e)
+        kin = Kinematics(E, self.volume, self.need_I2)
+        check_admissible(kin.J)
+        w = self.volume.w
+        W, W_x, W_xx = 0.0, 0.0, 0.0
+        for model in self.volume_energies:
+            parts = model.invariant_energy(*kin.invariants, order)
+            W = W + parts[0]
+            if order >= 1:
+                W_x = W_x + parts[1] * w[:, None]
+            if order >= 2:
+                W_xx = W_xx + parts[2] * w[:, None, None]
+        U = float(np.sum(W * w))
+        coupling = None
+        if self.projected is not None:
+            U_p, coupling = self.projected.evaluate(kin, W_x, W_xx, order)
+            U += U_p
+        Q = kin.force(W_x) if order >= 1 else None
+        K = kin.tangent(W_x, W_xx) if order >= 2 else None
+        if coupling is not None:
+            K += coupling
+        if self.reduced is not None:
+            U_r, Q_r, K_r = self.reduced.evaluate(E, order)
+            U += U_r
+            Q = Q + Q_r if order >= 1 else None
+            K = K + K_r if order >= 2 else None
+        return U, Q, K
+
+    def energy(self, e) -> float:
+        return self.element_terms(e, 0)[0]
+
+    def force(self, e) -> np.ndarray:
+        """Q_s = dU/de (a coordinate vector)."""
+        return self.beam.scatter(self.element_terms(e, 1)[1])
+
+    def evaluate(self, e):
+        """(U, Q_s, K) with K the sparse tangent d2U/de2."""
+        U, Q, K = self.element_terms(e, 2)
+        return U, self.beam.scatter(Q), self.assembler.assemble(K)
+
+    def jacobians(self, e):
+        """J at every volume integration point, (n_el, q)."""
+        return Kinematics(self.beam.element_coordinates(e), self.volume, False).J
+
+
+def material_energies(model: str, mu10: float, mu01: float, k: float, terms=()):
+    """(deviatoric, penalty) of a scene's material (SPEC section 2).
+
+    ``terms``: extra Mooney-Rivlin terms ((i, j, mu_ij), ...).  St. Venant-
+    Kirchhoff gets the same small-strain moduli: G = 2 (mu10 + mu01), K = k.
+    """
+    if model == "saint-venant-kirchhoff":
+        return SaintVenantKirchhoff.from_moduli(2.0 * (mu10 + mu01), k), None
+    base = ((1, 0, mu10),) + (((0, 1, mu01),) if mu01 else ())
+    return MooneyRivlin(base + tuple(terms)), Penalty(k)
+
+
+def youngs_modulus(shear_modulus: float, bulk_modulus: float) -> float:
+    """E = 9 K G / (3 K + G), the small-strain Young's modulus."""
+    return 9.0 * bulk_modulus * shear_modulus / (3.0 * bulk_modulus + shear_modulus)

@@ -1,0 +1,140 @@
+"""Invariants of F at integration points, and their derivatives in the element coordinates.
+
+Every energy of this project is a function of x = (I1, I2, J) at points
+(SPEC sections 2, 3), so the element force and tangent follow from the
+derivatives of the invariants with respect to the 24 element coordinates e:
+
+    dU/de   = sum_q sum_a W_a b_a                        b_a = dx_a/de
+    d2U/de2 = sum_q [ sum_ab W_ab b_a b_b^T  +  sum_a W_a d2x_a/de2 ]
+
+With F = sum_k E_k (x) G_k (G_k the gradient of shape function k at the
+point) the invariant Hessians contract to small shape-gradient products,
+which depend on the point only and are computed once:
+
+    d2I1/de_ka de_lb = 2 (G_k . G_l) delta_ab
+    d2J /de_ka de_lb = eps_abc F_cn (G_k x G_l)_n
+    d2I2/de_ka de_lb = 4 f_ka f_lb - 2 f_la f_kb
+                       + 2 (I1 G_k . G_l - G_k^T C G_l) delta_ab - 2 B_ab G_k . G_l
+
+(f_k = F G_k, C = F^T F, B = F F^T; b_I1 = 2 f, so the first I2 term is
+W_2 b_I1 b_I1^T).  No fourth-order moduli tensor is ever formed, and every
+contraction over the points is one matrix product for all elements.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from .shape import deformation_gradient, shape_gradients
+
+I1, I2, J = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class PointSet:
+    """Integration points of one element (all elements are congruent) and their self.points."""
+
+    G: np.ndarray        # (q, 8, 3) shape gradients
+    w: np.ndarray        # (q,) weights
+
+    @classmethod
+    def at(cls, points, weights, l):
+        points = np.asarray(points, float)
+        return cls(shape_gradients(points[:, 0], points[:, 1], points[:, 2], l), np.asarray(weights, float))
+
+    @property
+    def size(self):
+        return self.w.size
+
+    @cached_property
+    def dots(self):                               # (q, 64): G_k . G_l
+        return np.einsum("qki,qli->qkl", self.G, self.G).reshape(self.size, 64)
+
+    @cached_property
+    def crosses(self):                            # (3q, 64): (G_k x G_l)_n, rows (q, n)
+        X = np.cross(self.G[:, :, None, :], self.G[:, None, :, :])          # (q, 8, 8, 3)
+        return X.transpose(0, 3, 1, 2).reshape(3 * self.size, 64)
+
+    @cached_property
+    def products(self):                           # (9q, 64): G_ki G_lj, rows (q, i, j)
+        return np.einsum("qki,qlj->qijkl", self.G, self.G).reshape(9 * self.size, 64)
+
+
+class Kinematics:
+    """F, the invariants and their e-gradients at a point set, for all elements."""
+
+    def __init__(self, E, points: PointSet, need_I2: bool):
+        self.points, self.need_I2 = points, need_I2
+        F = self.F = deformation_gradient(E, points.G)                     # (n, q, 3, 3)
+        c0, c1, c2 = F[..., 0], F[..., 1], F[..., 2]
+        self.cof = np.stack([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)], axis=-1)
+        self.J = np.einsum("...i,...i->...", c0, self.cof[..., 0])
+        self.C = np.einsum("...ai,...aj->...ij", F, F)
+        self.I1 = np.einsum("...ii->...", self.C)
+        self.I2 = 0.5 * (self.I1**2 - np.einsum("...ij,...ij->...", self.C, self.C)) if need_I2 else None
+
+    @property
+    def invariants(self):
+        return self.I1, self.I2, self.J
+
+    @property
+    def used(self):
+        """The invariants the energy depends on, in the order of the rows of :attr:`b`."""
+        return (I1, I2, J) if self.need_I2 else (I1, J)
+
+    @cached_property
+    def b(self):
+        """dx/de for the used invariants: (n, q, len(used), 24)."""
+        dx_dF = [2.0 * self.F] + ([2.0 * (self.I1[..., None, None] * self.F - self.F @ self.C)]
+                                  if self.need_I2 else []) + [self.cof]
+        n, q, m = self.F.shape[0], self.points.size, len(dx_dF)
+        # one (n m 3 x 3) @ (3 x 8) product per point: b[e, q, x, k, a] = sum_j D[e, q, x, a, j] G[q, k, j]
+        D = np.stack(dx_dF, axis=0).transpose(2, 1, 0, 3, 4).reshape(q, n * m * 3, 3)
+        b = (D @ np.swapaxes(self.points.G, 1, 2)).reshape(q, n, m, 3, 8)
+        return b.transpose(1, 0, 2, 4, 3).reshape(n, q, m, 24)
+
+    def force(self, W_x):
+        """sum_q sum_a W_a b_a -> (n, 24), for W_x (n, q, 3) with the weights included."""
+        return np.einsum("eqa,eqai->ei", W_x[..., self.used], self.b)
+
+    def tangent(self, W_x, W_xx):
+        """sum_q [sum_ab W_ab b_a b_b^T + sum_a W_a d2x_a/de2] -> (n, 24, 24)."""
+        used = list(self.used)
+        return rank_one_terms(self.b, W_xx[..., used, :][..., used]) + self.hessian_terms(W_x)
+
+    def hessian_terms(self, W_x):
+        """sum_q sum_a W_a d2x_a/de2 for per-point coefficients W_x (n, q, 3) (weights included)."""
+        n, q = W_x.shape[:2]
+        c1, c2, cJ = W_x[..., I1], W_x[..., I2], W_x[..., J]
+        eye = np.eye(3)[:, :, None]
+        scalar = 2.0 * c1                          # coefficient of (G_k . G_l) delta_ab
+        blocks = np.zeros((n, 3, 3, 64))           # [a, b, (k l)]
+        if self.need_I2:
+            scalar = scalar + 2.0 * c2 * self.I1
+            blocks -= 2.0 * ((c2[..., None, None] * self.C).reshape(n, 9 * q)
+                             @ self.points.products)[:, None, None, :] * eye          # G_k^T C G_l
+            B = self.F @ np.swapaxes(self.F, -1, -2)
+            blocks -= 2.0 * ((c2[..., None, None] * B).transpose(0, 2, 3, 1).reshape(n * 9, q)
+                             @ self.points.dots).reshape(n, 3, 3, 64)                 # B_ab G_k . G_l
+        blocks += (scalar @ self.points.dots)[:, None, None, :] * eye
+        # eps_abc F_cn (G_k x G_l)_n
+        Z = (cJ[..., None, None] * self.F).transpose(0, 2, 1, 3).reshape(n, 3, 3 * q) @ self.points.crosses
+        for a, b, c in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+            blocks[:, a, b] += Z[:, c]
+            blocks[:, b, a] -= Z[:, c]
+        K = blocks.reshape(n, 3, 3, 8, 8).transpose(0, 3, 1, 4, 2).reshape(n, 24, 24)
+        if self.need_I2:
+            # 4 W_2 f_ka f_lb - 2 W_2 f_la f_kb = W_2 (b_ka b_lb - b_la b_kb / 2) with b = b_I1
+            b1 = self.b[..., 0, :]
+            S = np.swapaxes(c2[..., None] * b1, 1, 2) @ b1
+            K += S - 0.5 * S.reshape(n, 8, 3, 8, 3).transpose(0, 3, 2, 1, 4).reshape(n, 24, 24)
+        return K
+
+
+def rank_one_terms(b, W_xx):
+    """sum_q sum_ab W_ab b_a b_b^T: (n, q, m, 24) gradients, (n, q, m, m) coefficients -> (n, 24, 24)."""
+    n, q, m, _ = b.shape
+    Wb = (W_xx @ b).reshape(n, q * m, 24)
+    return np.ascontiguousarray(np.swapaxes(b.reshape(n, q * m, 24), 1, 2)) @ Wb

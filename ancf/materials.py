@@ -1,0 +1,166 @@
+"""Strain-energy densities of SPEC section 2 and their derivatives in F.
+
+Every material here is a function of the invariants x = (I1, I2, J) of the
+deformation gradient F,
+
+    C = F^T F,  I1 = tr C,  I2 = (I1^2 - tr C^2) / 2,  J = det F,
+
+so each model only states W(x) with its gradient W_x and Hessian W_xx
+(``invariant_energy``); :mod:`ancf.invariants` carries them to the element
+coordinates.
+
+Models:
+
+* :class:`MooneyRivlin` -- U_s = sum mu_ij (I1bar - 3)^i (I2bar - 3)^j with
+  I1bar = J^(-2/3) I1, I2bar = J^(-4/3) I2 (volume preserving: U_s(c F) =
+  U_s(F) for c > 0).  Neo-Hookean is the single term mu10.
+* :class:`Penalty` -- U_p = k/2 (J - 1)^2, the volumetric penalty.
+* :class:`SaintVenantKirchhoff` -- mu E:E + lambda/2 (tr E)^2 with E = (C - I)/2,
+  i.e. mu/4 (I1^2 - 2 I2 - 2 I1 + 3) + lambda/8 (I1 - 3)^2.
+
+All of them must only ever see J > 0 (the element checks that first).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+def first_piola(energies, F):
+    """Energy density W and first Piola stress P = dW/dF of a sum of models at F (..., 3, 3).
+
+    The solver never needs P itself (:mod:`ancf.invariants` goes straight to
+    the element coordinates); this is the material law on its own, for tests
+    and for the closed-form checks.
+    """
+    C = np.swapaxes(F, -1, -2) @ F
+    I1 = np.einsum("...ii->...", C)
+    I2 = 0.5 * (I1**2 - np.einsum("...ij,...ij->...", C, C))
+    J = np.linalg.det(F)
+    dx_dF = [2.0 * F, 2.0 * (I1[..., None, None] * F - F @ C), J[..., None, None] * np.linalg.inv(F).swapaxes(-1, -2)]
+    W, P = 0.0, 0.0
+    for model in energies:
+        w, w_x, _ = model.invariant_energy(I1, I2, J, 1)
+        W = W + w
+        P = P + sum(w_x[..., a, None, None] * dx_dF[a] for a in range(3))
+    return W, P
+
+
+# ---------------------------------------------------------------------------
+# Models
+
+
+def _stack_x(d1, d2, dJ):
+    """Gradient in x = (I1, I2, J) from its three components (scalars broadcast)."""
+    return np.stack(np.broadcast_arrays(d1, d2, dJ), axis=-1)
+
+
+@dataclass(frozen=True)
+class MooneyRivlin:
+    """Isochoric Mooney-Rivlin family: terms ((i, j, mu_ij), ...), i + j >= 1."""
+
+    terms: tuple
+
+    @classmethod
+    def neo_hookean(cls, mu10):
+        return cls(((1, 0, float(mu10)),))
+
+    @classmethod
+    def two_parameter(cls, mu10, mu01):
+        return cls(((1, 0, float(mu10)), (0, 1, float(mu01))))
+
+    @property
+    def uses_I2(self) -> bool:
+        return any(j > 0 and mu != 0.0 for _, j, mu in self.terms)
+
+    @property
+    def shear_modulus(self) -> float:
+        """Small-strain shear modulus 2 (mu10 + mu01)."""
+        return 2.0 * sum(mu for i, j, mu in self.terms if i + j == 1)
+
+    def _psi(self, a, b, order):
+        """Psi(a, b) = sum mu a^i b^j with its first and second derivatives."""
+        def power(x, n):
+            return 1.0 if n == 0 else x if n == 1 else x**n
+        psi = sum(mu * power(a, i) * power(b, j) for i, j, mu in self.terms)
+        if order == 0:
+            return psi, None, None
+        pa = sum(mu * i * power(a, i - 1) * power(b, j) for i, j, mu in self.terms if i)
+        pb = sum(mu * j * power(a, i) * power(b, j - 1) for i, j, mu in self.terms if j)
+        second = None
+        if order >= 2:
+            paa = sum(mu * i * (i - 1) * power(a, i - 2) * power(b, j) for i, j, mu in self.terms if i > 1)
+            pab = sum(mu * i * j * power(a, i - 1) * power(b, j - 1) for i, j, mu in self.terms if i and j)
+            pbb = sum(mu * j * (j - 1) * power(a, i) * power(b, j - 2) for i, j, mu in self.terms if j > 1)
+            second = (paa, pab, pbb)
+        return psi, (pa, pb), second
+
+    def invariant_energy(self, I1, I2, J, order=2):
+        # y = (I1bar, I2bar) = (J^(-2/3) I1, J^(-4/3) I2); W(x) = Psi(y(x)), chain rule below.
+        Jm23 = J ** (-2.0 / 3.0)
+        I1bar = Jm23 * I1
+        I2bar = Jm23**2 * I2 if self.uses_I2 else 3.0
+        psi, first, second = self._psi(I1bar - 3.0, I2bar - 3.0, order)
+        if order == 0:
+            return psi, None, None
+        pa, pb = first
+        y1_J, y2_J = -2.0 / 3.0 * I1bar / J, -4.0 / 3.0 * I2bar / J   # dy/dJ
+        Wx = np.empty(J.shape + (3,))
+        Wx[..., 0] = pa * Jm23
+        Wx[..., 1] = pb * Jm23**2
+        Wx[..., 2] = pa * y1_J + pb * y2_J
+        if order == 1:
+            return psi, Wx, None
+        paa, pab, pbb = second
+        Wxx = np.empty(J.shape + (3, 3))
+        Wxx[..., 0, 0] = paa * Jm23**2
+        Wxx[..., 0, 1] = pab * Jm23**3
+        Wxx[..., 1, 1] = pbb * Jm23**4
+        Wxx[..., 0, 2] = Jm23 * (paa * y1_J + pab * y2_J) - 2.0 / 3.0 * pa * Jm23 / J
+        Wxx[..., 1, 2] = Jm23**2 * (pab * y1_J + pbb * y2_J) - 4.0 / 3.0 * pb * Jm23**2 / J
+        Wxx[..., 2, 2] = (paa * y1_J**2 + 2.0 * pab * y1_J * y2_J + pbb * y2_J**2
+                          + (10.0 / 9.0 * pa * I1bar + 28.0 / 9.0 * pb * I2bar) / J**2)
+        Wxx[..., 1, 0] = Wxx[..., 0, 1]
+        Wxx[..., 2, 0] = Wxx[..., 0, 2]
+        Wxx[..., 2, 1] = Wxx[..., 1, 2]
+        return psi, Wx, Wxx
+
+
+@dataclass(frozen=True)
+class Penalty:
+    """Volumetric penalty U_p = k/2 (J - 1)^2."""
+
+    k: float
+    uses_I2 = False
+
+    def of_J(self, J, order=2):
+        return 0.5 * self.k * (J - 1.0) ** 2, self.k * (J - 1.0), np.full_like(J, self.k)
+
+    def invariant_energy(self, I1, I2, J, order=2):
+        U, dU, d2U = self.of_J(J, order)
+        zero = np.zeros_like(J)
+        Wxx = np.zeros(J.shape + (3, 3))
+        Wxx[..., 2, 2] = d2U
+        return U, _stack_x(zero, zero, dU), Wxx
+
+
+@dataclass(frozen=True)
+class SaintVenantKirchhoff:
+    """mu E:E + lambda/2 (tr E)^2 (the linear-elastic baseline)."""
+
+    mu: float
+    lam: float
+    uses_I2 = True
+
+    @classmethod
+    def from_moduli(cls, shear_modulus, bulk_modulus):
+        return cls(shear_modulus, bulk_modulus - 2.0 * shear_modulus / 3.0)
+
+    def invariant_energy(self, I1, I2, J, order=2):
+        mu, lam = self.mu, self.lam
+        W = 0.25 * mu * (I1**2 - 2.0 * I2 - 2.0 * I1 + 3.0) + 0.125 * lam * (I1 - 3.0) ** 2
+        zero = np.zeros_like(J)
+        Wx = _stack_x(0.5 * mu * (I1 - 1.0) + 0.25 * lam * (I1 - 3.0), -0.5 * mu + zero, zero)
+        Wxx = np.zeros(J.shape + (3, 3))
+        Wxx[..., 0, 0] = 0.5 * mu + 0.25 * lam
+        return W, Wx, Wxx
