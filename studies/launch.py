@@ -1,0 +1,97 @@
+"""Launching one case in a fresh process: what an executor's workers call.
+
+``run_case(task)`` is the function both executors submit: a thread of the
+local pool, or a worker rank of an ``MPIPoolExecutor``, starts
+``python -m studies.worker`` for the case, waits for it (with the case's
+timeout), and returns its envelope.  A fresh process per case is what lets
+one crashing case (segfault, ``os._exit``, out of memory) fail alone while
+the sweep goes on.  The worker runs in a session of its own, so a timeout
+kills the whole group, ``mpirun`` and its ranks included.
+
+The worker's environment is scrubbed of the variables that tie a process to
+the MPI job of the sweep itself: under ``mpirun ... -m mpi4py.futures`` a
+case's own MPI (dolfinx, or a nested ``mpirun -n K``) must start a job of its
+own, not join the launcher's.
+"""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+# Set by mpirun / PMIx for the processes of one job (Open MPI, MPICH).
+_JOB_PREFIXES = ("PMIX_", "PMI_", "HYDRA_", "HYDI_", "MPIR_", "OMPI_COMM_", "OMPI_MCA_orte_",
+                 "OMPI_MCA_ess", "OMPI_MCA_pmix", "OMPI_FILE_LOCATION", "OMPI_APP_CTX",
+                 "OMPI_NUM_APP_CTX", "OMPI_FIRST_RANKS", "OMPI_UNIVERSE_SIZE", "OMPI_COMMAND",
+                 "OMPI_ARGV", "OMPI_MCA_initial_wdir", "OMPI_MCA_shmem_RUNTIME_QUERY_hint")
+
+_running: set[subprocess.Popen] = set()
+_lock = threading.Lock()
+
+
+def clean_environment(environ) -> dict:
+    return {k: v for k, v in environ.items() if not k.startswith(_JOB_PREFIXES)}
+
+
+def _signal_name(returncode: int) -> str:
+    try:
+        return f"killed by {signal.Signals(-returncode).name}"
+    except ValueError:
+        return f"killed by signal {-returncode}"
+
+
+def _kill(process: subprocess.Popen) -> None:
+    try:
+        os.killpg(process.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
+def kill_running() -> None:
+    """Kill every case this process launched (on Ctrl-C)."""
+    with _lock:
+        for process in list(_running):
+            _kill(process)
+
+
+def run_case(task: dict) -> dict:
+    """Run one case in its own process and return its envelope; never raises."""
+    env = clean_environment(os.environ)
+    env["STUDIES_LAUNCHER_PID"] = str(os.getpid())
+    clock = time.perf_counter()
+
+    def envelope(status, reason, log=""):
+        return {"status": status, "reason": reason, "result": None, "traceback": None,
+                "wall_time_s": time.perf_counter() - clock, "log_tail": log[-2000:]}
+
+    try:
+        process = subprocess.Popen([sys.executable, "-m", "studies.worker"], stdin=subprocess.PIPE,
+                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                   env=env, start_new_session=True)
+    except OSError as err:
+        return envelope("crashed", f"cannot start a worker process: {err.strerror}")
+    with _lock:
+        _running.add(process)
+    try:
+        out, log = process.communicate(json.dumps(task), timeout=task.get("timeout_s"))
+    except subprocess.TimeoutExpired:
+        _kill(process)
+        out, log = process.communicate()
+        return envelope("timeout", f"no result within {task['timeout_s']:g} s; killed", log)
+    finally:
+        with _lock:
+            _running.discard(process)
+    try:
+        result = json.loads(out)
+    except json.JSONDecodeError:
+        how = (_signal_name(process.returncode) if process.returncode < 0
+               else f"exited with status {process.returncode}")
+        last = log.strip().splitlines()[-1:] or ["no output"]
+        return envelope("crashed", f"the case's process {how} ({last[0].strip()[:200]})", log)
+    result["log_tail"] = log[-2000:] if result.get("status") != "converged" else ""
+    result["launch_wall_time_s"] = time.perf_counter() - clock
+    return result

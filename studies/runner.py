@@ -1,0 +1,218 @@
+"""Running a study: plan, skip what is stored, run the rest in parallel, store, report.
+
+The master (this process; rank 0 under MPI) expands the study, reads the
+store, and submits every case that has no valid record to an executor: a
+thread pool whose threads each launch one case process (``--executor
+local``, the default, ``--jobs`` at a time), or an ``MPIPoolExecutor`` whose
+worker ranks do the same (``--executor mpi``).  As each case finishes the
+master writes its record atomically, so a sweep killed at any moment keeps
+every finished case and redoes only the unfinished ones.
+
+A record is reused while its case id is in the study (same resolved scene,
+solver and solver code) unless its status says the machine, not the inputs,
+decided it (``crashed``, ``timeout``): those are retried.  ``--force`` redoes
+the selected cases anyway.
+"""
+from __future__ import annotations
+
+import importlib
+import os
+import sys
+import time
+import traceback
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from studies import launch, plan, provenance
+from studies.definition import Study, StudyError
+from studies.progress import Progress, summary
+from studies.results import StudyResults
+from studies.store import RECORD_FORMAT, Store
+from studies.tables import write_tables
+
+RESULTS = provenance.REPOSITORY / "results"
+RETRIED = ("crashed", "timeout")   # outcomes of the machine, not of the inputs
+
+
+@dataclass
+class Options:
+    jobs: int = field(default_factory=lambda: os.cpu_count() or 1)
+    executor: str = "local"          # "local" or "mpi"
+    force: bool = False
+    dry_run: bool = False
+    only: tuple[str, ...] = ()       # glob patterns on case names, or case id prefixes
+    timeout_s: float | None = None   # for sweeps that set no timeout_s
+    prune: bool = False
+    report: bool = True
+    results: Path = RESULTS
+
+
+@dataclass
+class Outcome:
+    study: str
+    executor: str
+    cases: list = field(default_factory=list)
+    selected: list = field(default_factory=list)
+    ran: list = field(default_factory=list)        # records written by this run
+    cached: list = field(default_factory=list)     # cases whose stored record was reused
+    failures: list = field(default_factory=list)   # (case, record, run now?) without a value
+    stale: list = field(default_factory=list)      # case ids stored but not in the study
+    pruned: bool = False
+    warnings: list = field(default_factory=list)
+    written: list = field(default_factory=list)
+    wall_time_s: float = 0.0
+    report_failed: bool = False
+
+    @property
+    def exit_status(self) -> int:
+        return 1 if self.failures or self.report_failed else 0
+
+
+def needs_run(record: dict | None, force: bool) -> bool:
+    return force or record is None or record.get("status") in RETRIED
+
+
+def report_function(spec: str):
+    """The study's ``module:function``; a missing module or function is bad input."""
+    module_name, _, function = spec.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as err:
+        if err.name and (module_name == err.name or module_name.startswith(err.name + ".")):
+            raise StudyError(f"report {spec!r}: no module {module_name!r}") from None
+        raise
+    if not callable(getattr(module, function, None)):
+        raise StudyError(f"report {spec!r}: module {module_name!r} has no function {function!r}")
+    return getattr(module, function)
+
+
+def make_record(case: plan.Case, envelope: dict, run: dict) -> dict:
+    """A case's stored record: what ran, what came out, and where it came from."""
+    return {
+        "format": RECORD_FORMAT, "study": case.study, "case_id": case.case_id, "name": case.name,
+        "sweep": case.sweep, "labels": case.labels, "solver": case.solver, "code_hash": case.code_hash,
+        "scene": case.scene, "status": envelope["status"], "reason": envelope["reason"],
+        "result": envelope.get("result"),
+        "provenance": {
+            **run, "launch": case.launch,
+            "started": envelope.get("started"), "finished": envelope.get("finished") or provenance.now(),
+            "wall_time_s": envelope.get("wall_time_s"),
+            "launch_wall_time_s": envelope.get("launch_wall_time_s"),
+            "versions": envelope.get("versions"), "machine": envelope.get("machine"),
+        },
+        "traceback": envelope.get("traceback"), "log_tail": envelope.get("log_tail", ""),
+    }
+
+
+def _executor(kind: str, jobs: int):
+    if kind == "mpi":
+        try:
+            from mpi4py.futures import MPIPoolExecutor
+        except ImportError:
+            raise StudyError("--executor mpi needs mpi4py; allowed without it: local") from None
+        return MPIPoolExecutor(max_workers=jobs)   # ignored under `python -m mpi4py.futures`
+    return ThreadPoolExecutor(max_workers=jobs, thread_name_prefix="case")
+
+
+def _tracked(progress: Progress, name: str, task: dict) -> dict:
+    progress.started(name)
+    return launch.run_case(task)
+
+
+def _execute(cases: list, options: Options, progress: Progress):
+    """Yield ``(case, envelope)`` as cases finish, in whatever order they finish."""
+    pool = _executor(options.executor, options.jobs)
+    with pool:
+        futures = {}
+        for case in cases:
+            task = case.task()
+            task["timeout_s"] = task.get("timeout_s") or options.timeout_s
+            if options.executor == "local":   # threads share the bar: show what runs
+                futures[pool.submit(_tracked, progress, case.name, task)] = case
+            else:
+                futures[pool.submit(launch.run_case, task)] = case
+        try:
+            for future in as_completed(futures):
+                try:
+                    envelope = future.result()
+                except Exception as err:   # e.g. an MPI worker rank died
+                    envelope = {"status": "crashed", "reason": f"the executor lost the case: {err}"}
+                yield futures[future], envelope
+        except BaseException:   # Ctrl-C, or the master failing: no orphan keeps running
+            launch.kill_running()
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+
+
+def dry_run_lines(outcome: Outcome, to_run: list, store: Store) -> list[str]:
+    lines = [f"study {outcome.study}: {len(outcome.cases)} cases, {len(to_run)} to run, "
+             f"{len(outcome.cached)} cached, {len(outcome.stale)} stale records (results in {store.cases_dir})"]
+    run_ids = {c.case_id for c in to_run}
+    lines += [f"  {'run' if c.case_id in run_ids else 'cached':>6}  {c.case_id}  {c.name}"
+              for c in outcome.selected]
+    return lines
+
+
+def run_study(study: Study, options: Options, out=None) -> Outcome:
+    """Run (or with ``dry_run`` only plan) one study; bad input raises StudyError before any write."""
+    out = out or sys.stdout
+    clock = time.perf_counter()
+    outcome = Outcome(study.name, options.executor if options.executor == "mpi" else f"{options.jobs} local jobs")
+    outcome.cases = plan.expand(study)
+    outcome.selected = plan.select(outcome.cases, list(options.only))
+    if options.only and not outcome.selected:
+        example = f"names look like {outcome.cases[0].name!r}" if outcome.cases else "the study has none"
+        raise StudyError(f"--only {' '.join(options.only)}: no case matches; {example}")
+    report = report_function(study.report) if study.report and options.report else None
+    store = Store(options.results, study.name)
+    store.check()
+    records, outcome.warnings = store.records()
+    # Two labellings of one resolved scene are one case: run it once.
+    unique = {c.case_id: c for c in reversed(outcome.selected)}
+    to_run = [c for c in outcome.selected if unique[c.case_id] is c
+              and needs_run(records.get(c.case_id), options.force)]
+    run_ids = {c.case_id for c in to_run}
+    outcome.cached = [c for c in outcome.selected if c.case_id not in run_ids]
+    outcome.stale = sorted(set(records) - {c.case_id for c in outcome.cases})
+    if options.dry_run:
+        print("\n".join(dry_run_lines(outcome, to_run, store)), file=out)
+        return outcome
+
+    store.prepare()
+    if options.prune:
+        for case_id in outcome.stale:
+            store.remove(case_id)
+            records.pop(case_id)
+        outcome.pruned = True
+    run = {"git": provenance.git_state(), "executor": options.executor,
+           "command": " ".join(getattr(sys, "orig_argv", sys.argv))}
+    progress = Progress(study.name, len(to_run))
+    try:
+        for case, envelope in _execute(to_run, options, progress):
+            record = make_record(case, envelope, run)
+            try:
+                store.write(record)
+            except OSError as err:
+                raise StudyError(f"cannot write {store.path(case.case_id)}: {err.strerror}") from None
+            records[case.case_id] = record
+            outcome.ran.append(record)
+            progress.finished(case.name, record["status"], record["provenance"]["wall_time_s"] or 0.0)
+    finally:
+        progress.close()
+
+    ran_now = {r["case_id"] for r in outcome.ran}
+    outcome.failures = [(c, records[c.case_id], c.case_id in ran_now) for c in outcome.cases
+                        if c.case_id in records and records[c.case_id]["status"] != "converged"]
+    results = StudyResults(study, outcome.cases, records, store.study_dir)
+    outcome.written = write_tables(results, list(study.outputs))
+    if report is not None:
+        try:
+            outcome.written += [Path(p) for p in (report(results) or [])]
+        except Exception:   # a bug in report code: the records are safe, say so
+            traceback.print_exc()
+            outcome.warnings.append(f"report {study.report} failed (traceback above); records are intact")
+            outcome.report_failed = True
+    outcome.wall_time_s = time.perf_counter() - clock
+    print("\n".join(summary(outcome)), file=out)
+    return outcome
