@@ -23,12 +23,17 @@ class Progress:
 
     def _postfix(self) -> None:
         names = list(self.running)
-        text = f" | {names[0]}" + (f" (+{len(names) - 1} more)" if len(names) > 1 else "") if names else ""
-        self.bar.set_postfix_str(text, refresh=True)
+        more = f" (+{len(names) - 1} more)" if len(names) > 1 else ""
+        self.bar.set_postfix_str(f"running {names[0]}{more}" if names else "", refresh=True)
 
     def started(self, name: str) -> None:
         with self.lock:
             self.running[name] = time.perf_counter()
+            self._postfix()
+
+    def stopped(self, name: str) -> None:
+        with self.lock:
+            self.running.pop(name, None)
             self._postfix()
 
     def finished(self, name: str, status: str, wall_time_s: float) -> None:

@@ -105,19 +105,37 @@ def make_record(case: plan.Case, envelope: dict, run: dict) -> dict:
     }
 
 
+def check_executor(kind: str) -> None:
+    """``mpi`` needs the worker ranks of ``mpirun -n N python -m mpi4py.futures``: check first.
+
+    (Without them MPIPoolExecutor would try MPI_Comm_spawn, which a plain
+    ``mpirun`` allocation usually refuses, and then wait forever.)
+    """
+    if kind != "mpi":
+        return
+    try:
+        from mpi4py import MPI
+        from mpi4py.futures import _lib
+    except ImportError:
+        raise StudyError("--executor mpi needs mpi4py; allowed without it: local") from None
+    if MPI.COMM_WORLD.Get_size() < 2 or getattr(_lib, "SharedPool", True) is None:
+        raise StudyError("--executor mpi must run as `mpirun -n N python -m mpi4py.futures -m studies "
+                         "NAME --executor mpi` with N >= 2; allowed otherwise: --executor local")
+
+
 def _executor(kind: str, jobs: int):
     if kind == "mpi":
-        try:
-            from mpi4py.futures import MPIPoolExecutor
-        except ImportError:
-            raise StudyError("--executor mpi needs mpi4py; allowed without it: local") from None
-        return MPIPoolExecutor(max_workers=jobs)   # ignored under `python -m mpi4py.futures`
+        from mpi4py.futures import MPIPoolExecutor
+        return MPIPoolExecutor()   # the worker ranks of `python -m mpi4py.futures`
     return ThreadPoolExecutor(max_workers=jobs, thread_name_prefix="case")
 
 
 def _tracked(progress: Progress, name: str, task: dict) -> dict:
     progress.started(name)
-    return launch.run_case(task)
+    try:
+        return launch.run_case(task)
+    finally:
+        progress.stopped(name)
 
 
 def _execute(cases: list, options: Options, progress: Progress):
@@ -158,6 +176,7 @@ def run_study(study: Study, options: Options, out=None) -> Outcome:
     """Run (or with ``dry_run`` only plan) one study; bad input raises StudyError before any write."""
     out = out or sys.stdout
     clock = time.perf_counter()
+    check_executor(options.executor)
     outcome = Outcome(study.name, options.executor if options.executor == "mpi" else f"{options.jobs} local jobs")
     outcome.cases = plan.expand(study)
     outcome.selected = plan.select(outcome.cases, list(options.only))

@@ -232,17 +232,23 @@ def test_scene_written_for_a_solver_command_line_reads_back_identical(scene):
 # --------------------------------------------------------------------------
 # Running
 
-@pytest.fixture
-def mixed_sweep(tmp_path, markers):
-    """A sweep in which most things go wrong, run once."""
-    defs, results = tmp_path / "defs", tmp_path / "results"
+@pytest.fixture(scope="module")
+def mixed_sweep(tmp_path_factory):
+    """A sweep in which most things go wrong, run once for the tests that read it."""
+    tmp_path = tmp_path_factory.mktemp("mixed")
+    defs, results, markers = tmp_path / "defs", tmp_path / "results", tmp_path / "markers"
+    markers.mkdir()
     write_study(defs, "mixed", fake_study(
         {"ok": "chatter", "raise": "raise", "crash": "crash", "exit": "exit=3", "stall": "nonconverged",
          "nan": "nan", "slow": "sleep=0.3"}, head='report = "test_study_runner:capture_report"')
         + '\n[[sweep]]\nname = "limited"\ntimeout_s = 1\n[sweep.axes]\n'
           'case = [{ label = "hang", "scene.description" = "tag=hang hang" }]\n')
-    outcome, text = run(defs, "mixed", results)
-    return outcome, text, results, markers
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("STUDIES_FAKE_MARKERS", str(markers))
+        CAPTURED.clear()
+        outcome, text = run(defs, "mixed", results)
+    (reported,) = CAPTURED   # the report was called once, with the finished results
+    return outcome, text, results, reported
 
 
 CAPTURED = []
@@ -256,7 +262,7 @@ def capture_report(results):
 
 
 def test_failed_cases_are_recorded_with_their_reason_and_the_sweep_goes_on(mixed_sweep):
-    outcome, text, results, markers = mixed_sweep
+    outcome, text, results, _ = mixed_sweep
     records = {r["labels"]["case"]: r for r in outcome.ran}
     assert {k: r["status"] for k, r in records.items()} == {
         "ok": "converged", "slow": "converged", "raise": "failed", "crash": "crashed",
@@ -278,8 +284,7 @@ def test_failed_cases_are_recorded_with_their_reason_and_the_sweep_goes_on(mixed
 
 
 def test_report_functions_get_values_of_converged_cases_only(mixed_sweep):
-    outcome, _, results, _ = mixed_sweep
-    got = CAPTURED[-1]
+    outcome, _, results, got = mixed_sweep
     assert [c.name for c in got.converged()] == ["s/case=ok", "s/case=slow"]
     assert all(isinstance(c, CaseResult) for c in got.converged())
     assert got.one("s", case="ok").value("tip_displacement.1") == pytest.approx(-0.01)
@@ -319,7 +324,6 @@ def test_stale_records_are_kept_apart_until_pruned(tmp_path, markers):
     write_study(defs, "p", fake_study({"a": "", "b": ""}))
     run(defs, "p", results)
     write_study(defs, "p", fake_study({"a": "", "b": "sleep=0.01"}))   # b's scene changed
-    CAPTURED.clear()
     outcome, text = run(defs, "p", results)
     assert len(outcome.stale) == 1 and "1 stale records" in text and "kept" in text
     assert len(list((results / "p" / "cases").glob("*.json"))) == 3

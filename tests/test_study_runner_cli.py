@@ -70,6 +70,8 @@ BAD_INPUT = [
     ("negative timeout", GOOD, ["x", "--timeout", "-1"], "argument --timeout: must be > 0"),
     ("unknown executor", GOOD, ["x", "--executor", "slurm"], "invalid choice: 'slurm' (choose from 'local', 'mpi')"),
     ("unknown option", GOOD, ["x", "--frobnicate"], "unrecognized arguments: --frobnicate"),
+    ("mpi executor outside mpirun", GOOD, ["x", "--executor", "mpi"],
+     "--executor mpi must run as `mpirun -n N python -m mpi4py.futures"),
     ("--only matches nothing", GOOD, ["x", "--only", "*zz*"], "no case matches; names look like 's/case=a'"),
     ("results folder is a file", GOOD, ["x", "RESULTS-IS-A-FILE"], "is not a folder"),
     ("results folder unwritable", GOOD, ["x", "--results", "/proc/ancf-study-results"],
