@@ -90,6 +90,9 @@ def expand(study: Study) -> list[Case]:
                 hashes[sweep.solver] = solvers.code_hash(solvers.get(sweep.solver))
             except StudyError as err:
                 raise StudyError(f"study {study.name!r}, sweep {sweep.name!r}: {err}") from None
+        if sweep.launch["mpi_processes"] and not solvers.get(sweep.solver).cli:
+            raise StudyError(f"study {study.name!r}, sweep {sweep.name!r}: solver {sweep.solver!r} has "
+                             "no command line to run under mpirun; remove mpi_processes")
         cases += _sweep_cases(study, sweep, hashes[sweep.solver])
     return cases
 

@@ -172,10 +172,8 @@ def dry_run_lines(outcome: Outcome, to_run: list, store: Store) -> list[str]:
     return lines
 
 
-def run_study(study: Study, options: Options, out=None) -> Outcome:
-    """Run (or with ``dry_run`` only plan) one study; bad input raises StudyError before any write."""
-    out = out or sys.stdout
-    clock = time.perf_counter()
+def plan_run(study: Study, options: Options) -> tuple[Outcome, Store, dict, list]:
+    """What a run would do: ``(outcome so far, store, stored records, cases to run)``; writes nothing."""
     check_executor(options.executor)
     outcome = Outcome(study.name, options.executor if options.executor == "mpi" else f"{options.jobs} local jobs")
     outcome.cases = plan.expand(study)
@@ -183,7 +181,6 @@ def run_study(study: Study, options: Options, out=None) -> Outcome:
     if options.only and not outcome.selected:
         example = f"names look like {outcome.cases[0].name!r}" if outcome.cases else "the study has none"
         raise StudyError(f"--only {' '.join(options.only)}: no case matches; {example}")
-    report = report_function(study.report) if study.report and options.report else None
     store = Store(options.results, study.name)
     store.check()
     records, outcome.warnings = store.records()
@@ -194,6 +191,15 @@ def run_study(study: Study, options: Options, out=None) -> Outcome:
     run_ids = {c.case_id for c in to_run}
     outcome.cached = [c for c in outcome.selected if c.case_id not in run_ids]
     outcome.stale = sorted(set(records) - {c.case_id for c in outcome.cases})
+    return outcome, store, records, to_run
+
+
+def run_study(study: Study, options: Options, out=None) -> Outcome:
+    """Run (or with ``dry_run`` only plan) one study; bad input raises StudyError before any write."""
+    out = out or sys.stdout
+    clock = time.perf_counter()
+    outcome, store, records, to_run = plan_run(study, options)
+    report = report_function(study.report) if study.report and options.report else None
     if options.dry_run:
         print("\n".join(dry_run_lines(outcome, to_run, store)), file=out)
         return outcome
