@@ -97,11 +97,14 @@ def _check_keys(table: dict, allowed: tuple, where: str) -> None:
         raise StudyError(f"{where}: unknown key {unknown[0]!r}; allowed: {', '.join(allowed)}")
 
 
+_KINDS = {str: "a string", int: "an integer", (int, float): "a number", list: "an array",
+          dict: "a table"}
+
+
 def _typed(table: dict, key: str, kind, where: str, default=None):
     value = table.get(key, default)
-    if value is not None and not isinstance(value, kind):
-        names = kind.__name__ if isinstance(kind, type) else " or ".join(k.__name__ for k in kind)
-        raise StudyError(f"{where}: {key} must be a {names} (got {value!r})")
+    if value is not None and (not isinstance(value, kind) or isinstance(value, bool)):
+        raise StudyError(f"{where}: {key} must be {_KINDS[kind]} (got {value!r})")
     return value
 
 
