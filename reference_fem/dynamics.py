@@ -1,0 +1,245 @@
+"""Dynamics: generalized-alpha (Chung and Hulbert 1993) with step control.
+
+Semi-discrete equations (SPEC section 7; the pressure of mixed elements is an
+algebraic unknown):
+
+    M a + f_int(u, p) = f_ext,       int (theta(u) - p/k) q dV = 0,
+
+from the straight beam at rest, ``u(0) = 0``, ``v(0) = 0``, and the initial
+acceleration from ``M a_0 = f_ext - f_int(0)`` with the supports.  Prescribed
+joints (base motion ``r(t) = at + A sin(2 pi f t + phase)``) are Dirichlet
+values of ``u`` at every step.
+
+One step ``t_n -> t_{n+1} = t_n + dt`` solves, for ``w_{n+1} = (u, p)_{n+1}``,
+
+    (1/(1-af)) dPi_int(w_af)/dw + int rho a_am . v dV - int rho g . v dV = 0,
+
+    w_af = (1-af) w_{n+1} + af w_n,      a_am = (1-am) a_{n+1} + am a_n,
+    a_{n+1} = (u_{n+1} - u_n - dt v_n) / (beta dt^2) - (1 - 2 beta)/(2 beta) a_n,
+    v_{n+1} = v_n + dt ((1 - gamma) a_n + gamma a_{n+1}),
+
+with ``am = (2 rho_inf - 1)/(rho_inf + 1)``, ``af = rho_inf/(rho_inf + 1)``,
+``gamma = 1/2 - am + af``, ``beta = (1 - am + af)^2 / 4``: second order,
+unconditionally stable, high-frequency dissipation set by ``rho_inf``
+(``reference.rho_inf``; 1 = none).  Dividing by ``1 - af`` makes the first
+term exactly ``f_int(u_af, p_af)`` and the pressure equation
+``theta(u_af) = p_af / k``.
+
+Step control (``analysis.adaptive``): the local error of the displacement is
+estimated as ``e = dt^2 (beta - 1/6)(a_{n+1} - a_n)`` (Zienkiewicz and Xie
+1991) and a step is accepted when ``max|e| <= atol + rtol max|u|``
+(``analysis.atol``, ``analysis.rtol``); the next step is scaled by
+``0.9 (tol/err)^(1/3)`` within [0.3, 2].  A step whose Newton solve fails is
+halved.  Steps end exactly on the output times ``k * analysis.output_step``.
+The first step is ``reference.time_step``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from dolfinx.fem import petsc as fem_petsc
+from petsc4py import PETSc
+
+from .formulation import compile_form
+from .newton import Newton
+from .output import write_csv
+
+MIN_STEP = 1e-9
+
+
+@dataclass
+class DynamicResult:
+    converged: bool
+    message: str
+    time_series: dict
+    lines: dict
+    statistics: dict = field(default_factory=dict)
+
+
+class DynamicSolver:
+    def __init__(self, disc, bcs, gravity, analysis, reference, prescribe):
+        self.disc, self.bcs, self.analysis, self.prescribe = disc, bcs, analysis, prescribe
+        rho_inf = reference["rho_inf"]
+        self.am = (2 * rho_inf - 1) / (rho_inf + 1)
+        self.af = rho_inf / (rho_inf + 1)
+        self.gamma = 0.5 - self.am + self.af
+        self.beta = 0.25 * (1 - self.am + self.af) ** 2
+        self.dt0 = reference["time_step"]
+        W, w = disc.W, disc.w
+        self.w_n, self.v_n, self.a_n = fem.Function(W), fem.Function(W), fem.Function(W)
+        self.dt = fem.Constant(disc.mesh, PETSc.ScalarType(self.dt0))
+        u, _ = disc.split(w)
+        u_n, _ = disc.split(self.w_n)
+        v_n, _ = disc.split(self.v_n)
+        a_n, _ = disc.split(self.a_n)
+        dt, beta, am, af = self.dt, self.beta, self.am, self.af
+        a_new = (u - u_n - dt * v_n) / (beta * dt ** 2) - (1 - 2 * beta) / (2 * beta) * a_n
+        a_m = (1 - am) * a_new + am * a_n
+        w_af = (1 - af) * w + af * self.w_n
+        test = ufl.TestFunction(W)
+        v = ufl.TestFunctions(W)[0] if disc.mixed else test
+        rho = disc.material.density
+        internal = ufl.derivative(disc.energy_density(w_af) * disc.dx, w, test) / (1 - af)
+        residual = internal + rho * ufl.dot(a_m, v) * disc.dx - rho * ufl.dot(ufl.as_vector(gravity), v) * disc.dx
+        self.newton = Newton(disc, residual, bcs, tolerance=analysis["tolerance"],
+                             max_iterations=analysis["max_iterations"])
+        f = compile_form(rho * ufl.dot(ufl.as_vector(gravity), v) * disc.dx)
+        vec = fem_petsc.assemble_vector(f)
+        vec.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        fem_petsc.set_bc(vec, bcs, scale=0.0)
+        u_owned = self.newton.u_owned
+        self.f_scale = float(np.sqrt(disc.mesh.comm.allreduce(float(np.sum(vec.array_r[u_owned] ** 2)))))
+        self._initial_acceleration(gravity)
+
+    def _initial_acceleration(self, gravity):
+        """``M a_0 = f_ext`` on the displacement space, zero on the supports."""
+        disc = self.disc
+        V = disc.V
+        a, v = ufl.TrialFunction(V), ufl.TestFunction(V)
+        rho = disc.material.density
+        inverse = np.full(len(disc.w.x.array), -1, dtype=np.int64)
+        inverse[disc.u_dofs] = np.arange(len(disc.u_dofs))
+        v_bcs = []
+        for bc in self.bcs:
+            dofs = inverse[bc.dof_indices()[0]]
+            v_bcs.append(fem.dirichletbc(fem.Function(V), dofs[dofs >= 0].astype(np.int32)))
+        M = fem_petsc.assemble_matrix(compile_form(rho * ufl.inner(a, v) * disc.dx), bcs=v_bcs)
+        M.assemble()
+        b = fem_petsc.assemble_vector(compile_form(rho * ufl.dot(ufl.as_vector(gravity), v) * disc.dx))
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        fem_petsc.set_bc(b, v_bcs)
+        ksp = PETSc.KSP().create(disc.mesh.comm)
+        ksp.setType("preonly")
+        ksp.getPC().setType("lu")
+        ksp.getPC().setFactorSolverType("mumps")
+        ksp.setOperators(M)
+        a0 = fem.Function(V)
+        ksp.solve(b, a0.vector)
+        a0.x.scatter_forward()
+        self.a_n.x.array[disc.u_dofs] = a0.x.array
+
+    # -- one step --------------------------------------------------------------
+    def _kinematics(self, dt):
+        """``a_{n+1}``, ``v_{n+1}`` from the solved ``u_{n+1}`` (arrays on all W dofs)."""
+        u, u_n = self.disc.w.x.array, self.w_n.x.array
+        v_n, a_n = self.v_n.x.array, self.a_n.x.array
+        beta, gamma = self.beta, self.gamma
+        a = (u - u_n - dt * v_n) / (beta * dt ** 2) - (1 - 2 * beta) / (2 * beta) * a_n
+        v = v_n + dt * ((1 - gamma) * a_n + gamma * a)
+        return a, v
+
+    def _error(self, a_new):
+        disc = self.disc
+        dofs = self.newton.u_owned
+        e = self.dt.value ** 2 * abs(self.beta - 1 / 6) * np.abs(a_new[dofs] - self.a_n.x.array[dofs])
+        u_max = np.max(np.abs(disc.w.x.array[dofs]), initial=0.0)
+        comm = disc.mesh.comm
+        from mpi4py import MPI
+        err, u_max = comm.allreduce(np.max(e, initial=0.0), op=MPI.MAX), comm.allreduce(u_max, op=MPI.MAX)
+        return err / (self.analysis["atol"] + self.analysis["rtol"] * u_max)
+
+    def solve(self, probes, fields=None) -> DynamicResult:
+        an, disc = self.analysis, self.disc
+        end, out_step = an["end_time"], an["output_step"]
+        n_out = int(round(end / out_step))
+        out_times = [min(k * out_step, end) for k in range(n_out + 1)]
+        if out_times[-1] < end - 1e-12:
+            out_times.append(end)
+        line_times = {ln["name"]: sorted(ln["times"] or [end]) for ln in probes.lines}
+        series = {"t": [], "tip_displacement": []}
+        series.update({p["name"]: [] for p in probes.probes})
+        lines = {name: {"s": None, "times": [], "values": []} for name in line_times}
+        stats = {"steps": 0, "rejected_steps": 0, "newton_iterations": 0, "min_step": np.inf, "max_step": 0.0}
+
+        def record(t):
+            values = probes.evaluate()
+            series["t"].append(t)
+            series["tip_displacement"].append(values["tip"])
+            for p in probes.probes:
+                series[p["name"]].append(values[p["name"]])
+            for name, times in line_times.items():
+                if any(abs(t - s) < 1e-9 for s in times):
+                    lines[name]["s"] = values["lines"][name]["s"]
+                    lines[name]["times"].append(t)
+                    lines[name]["values"].append(values["lines"][name]["values"])
+            if fields:
+                fields.write(t)
+
+        # the at-rest start; joints sit at r(0)
+        self.prescribe(0.0)
+        for bc in self.bcs:
+            bc.set(disc.w.x.array)
+        disc.w.x.scatter_forward()
+        self.w_n.x.array[:] = disc.w.x.array
+        record(0.0)
+        t, dt, k_out, message = 0.0, self.dt0, 1, ""
+        # the line probes may ask for times between output times: stop there too
+        stops = sorted(set(out_times[1:]) | {s for ts in line_times.values() for s in ts if 0 < s <= end})
+        stop_index = 0
+        while stop_index < len(stops):
+            target = stops[stop_index]
+            dt = min(dt, target - t, an["output_step"])
+            last = target - (t + dt) < MIN_STEP
+            if last:
+                dt = target - t
+            self.dt.value = dt
+            self.prescribe(t + dt)
+            # predictor: constant acceleration
+            disc.w.x.array[:] = self.w_n.x.array + dt * self.v_n.x.array + 0.5 * dt ** 2 * self.a_n.x.array
+            outcome = self.newton.solve(self.f_scale)
+            stats["newton_iterations"] += outcome.iterations
+            if outcome.converged:
+                a_new, v_new = self._kinematics(dt)
+                err = self._error(a_new) if an["adaptive"] else 0.0
+                if err <= 1.0:
+                    t += dt
+                    stats["steps"] += 1
+                    stats["min_step"] = min(stats["min_step"], dt)
+                    stats["max_step"] = max(stats["max_step"], dt)
+                    self.a_n.x.array[:] = a_new
+                    self.v_n.x.array[:] = v_new
+                    self.w_n.x.array[:] = disc.w.x.array
+                    if last:
+                        if any(abs(t - s) < 1e-9 for s in out_times) or any(
+                                abs(t - s) < 1e-9 for ts in line_times.values() for s in ts):
+                            record(t)
+                        stop_index += 1
+                        t = target
+                    if an["adaptive"]:
+                        dt = dt * min(2.0, max(0.3, 0.9 * max(err, 1e-10) ** (-1 / 3)))
+                    continue
+                stats["rejected_steps"] += 1
+                dt *= max(0.3, 0.9 * err ** (-1 / 3))
+            else:
+                stats["rejected_steps"] += 1
+                message = outcome.message
+                dt /= 2
+            disc.w.x.array[:] = self.w_n.x.array
+            if dt < MIN_STEP:
+                message = f"time step below {MIN_STEP:g} s at t = {t:.6g} s: {message}"
+                break
+        converged = stop_index == len(stops)
+        stats["min_step"] = stats["min_step"] if stats["steps"] else None
+        stats["end_time_reached"] = t
+        return DynamicResult(converged, "" if converged else message, series, lines, stats)
+
+
+def write_time_series(path, series) -> None:
+    """CSV: ``t, tip_dx, tip_dy, tip_dz`` and one column (or three) per probe."""
+    header, columns = ["t"], [series["t"]]
+    for name, values in series.items():
+        if name == "t":
+            continue
+        values = np.asarray(values, dtype=float)
+        label = "tip" if name == "tip_displacement" else name
+        if values.ndim == 2:
+            for c, axis in enumerate("xyz"):
+                header.append(f"{label}_{axis}")
+                columns.append(values[:, c])
+        else:
+            header.append(label)
+            columns.append(values)
+    write_csv(path, header, [list(row) for row in zip(*columns)])
