@@ -32,7 +32,7 @@ TREATMENTS = ("full", "sri", "fbar-constant", "fbar-linear", "fbar-quadratic", "
 CONTINUITY = ("position", "slope", "slope-ends")
 MATERIAL_MODELS = ("neo-hookean", "mooney-rivlin", "saint-venant-kirchhoff")
 INTEGRATORS = ("generalized-alpha", "radau")
-REFERENCE_ELEMENTS = ("q2-q1", "q2-dpc1", "s2-dpc1", "q1-dg0", "q1")
+REFERENCE_ELEMENTS = ("q2-q1", "q2-dpc1", "s2-dpc1", "q1-dg0", "q1", "q2")
 
 
 class SceneError(ValueError):
@@ -163,6 +163,7 @@ SCHEMA = Table({
         "element": Leaf("str", "q2-q1", choices=REFERENCE_ELEMENTS),
         "divisions": Leaf("ivec3", [48, 4, 4]),
         "cell": Leaf("str", "hexahedron", choices=("hexahedron", "tetrahedron")),
+        "grading": _f(1.0, above=0.0, doc="ratio of consecutive element lengths along X from the clamp"),
         "quadrature_degree": _i(4, low=1, high=12),
         "load_steps": _i(10, low=1),
         "time_step": _f(1e-3, above=0.0, doc="s"),
