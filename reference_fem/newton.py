@@ -15,7 +15,10 @@ quadrature point, or a residual that is not finite, is not a state: the step
 length ``alpha`` is halved until the trial is admissible; if that fails the
 solve reports failure and the caller (load stepping, time stepping) cuts its
 increment back.  ``J^(-2/3)`` of a negative ``J`` is never used for anything.
-A solve whose force residual is still above its starting value after
+A solve also counts as converged when the displacement correction falls below
+``STEP_TOLERANCE`` times the displacement while the force residual is within
+``sqrt(tolerance)`` (the roundoff floor of a stiff penalty under a small
+load).  A solve whose force residual is still above its starting value after
 ``DIVERGED_AFTER`` iterations is given up early: a smaller increment is
 cheaper than the remaining iterations.
 
@@ -50,6 +53,7 @@ from petsc4py import PETSc
 from .formulation import compile_form
 
 DIVERGED_AFTER = 10
+STEP_TOLERANCE = 1e-10     # |du| / |u| below which a stalled residual counts as converged
 
 
 @dataclass
@@ -170,4 +174,10 @@ class Newton:
             message = self._line_search()
             if message:
                 return NewtonResult(False, it + 1, message)
+            # roundoff floor: with k/mu ~ 1e3 and a small load the residual may stall
+            # near 1e-8 |f_ext| although the state no longer changes
+            step = _block_norm(self.dw, self.u_owned, self.comm)
+            size = _block_norm(self.disc.w.vector, self.u_owned, self.comm)
+            if step <= STEP_TOLERANCE * size and r_u <= np.sqrt(self.tolerance) * scale_u:
+                return NewtonResult(True, it + 1)
         return NewtonResult(False, self.max_iterations, "unreachable")
