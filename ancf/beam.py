@@ -125,12 +125,18 @@ class LayeredBeam:
         """The eight slots of an element."""
         return self.element_first_coordinate[element] // 3 + np.arange(8)
 
-    def point_operator(self, point, derivative: int | None = None):
-        """Slots and weights with r(point) = sum_i w_i X[slots_i] (or dr/d(x,y,z)[derivative])."""
-        element, (x, y, z) = self.locate(point)
+    def local_operator(self, element: int, local, derivative: int | None = None):
+        """Slots and weights with r = sum_i w_i X[slots_i] at a local point of an element
+        (or dr/dx_derivative with ``derivative`` 0, 1, 2 for x, y, z)."""
+        x, y, z = local
         l = self.element_length
         w = shape_values(x, y, z, l) if derivative is None else shape_gradients(x, y, z, l)[:, derivative]
         return self.element_slots(element), w
+
+    def point_operator(self, point, derivative: int | None = None):
+        """:meth:`local_operator` at a material point given in beam coordinates."""
+        element, local = self.locate(point)
+        return self.local_operator(element, local, derivative)
 
 
 def _cell(t: float, n: int) -> int:

@@ -1,16 +1,7 @@
-"""Element integrals of an energy density: energy, generalized force, tangent.
+"""Admissibility of states and the sparse assembly of element matrices.
 
-For a density W(F) integrated with points q and weights w_q, F = E^T G_q, so
-with dF_aj / dE_kb = delta_ab G_qkj (SPEC section 1):
-
-    U       = sum_q w_q W_q
-    Q_ka    = sum_q w_q P_qaj G_qkj                         (force, dU/dE)
-    K_kalb  = sum_q w_q G_qkj A_qajbm G_qlm                 (tangent, d2U/dE dE)
-
-All elements of a layered beam are congruent, so the shape gradients ``G``
-(q, 8, 3) are shared and the contractions are batched matrix products over
-every element and point at once.  Element vectors are (n_el, 8, 3) slot
-arrays; element matrices are (n_el, 24, 24) in coordinate order 3 k + a.
+Element matrices are (n_el, 24, 24) in coordinate order 3 k + a (slot k,
+component a); element e owns 24 contiguous coordinates (:mod:`ancf.beam`).
 """
 from __future__ import annotations
 
@@ -27,31 +18,6 @@ def check_admissible(J, what="J"):
     if bad.any():
         raise InadmissibleState(f"{what} <= 0 or not finite at {int(bad.sum())} integration "
                                 f"point(s) (min {np.nanmin(J):.3g})")
-
-
-def integrate_energy(W, w):
-    return float(np.einsum("eq,q->", W, w))
-
-
-def integrate_force(P, G, w):
-    """(n_el, q, 3, 3) stresses -> (n_el, 8, 3) element forces."""
-    return np.einsum("eqaj,qkj->eka", P * w[:, None, None], G, optimize=True)
-
-
-def integrate_gradient_vectors(P, G):
-    """Per point: dX/dE for a scalar X with dX/dF = P: (n_el, q, 8, 3), not summed."""
-    return np.einsum("eqaj,qkj->eqka", P, G, optimize=True)
-
-
-def integrate_tangent(A, G, w):
-    """(n_el, q, 3, 3, 3, 3) moduli -> (n_el, 24, 24) element tangents."""
-    n_el, nq = A.shape[:2]
-    # T[e, q, a, j, b, l] = sum_m A[e, q, a, j, b, m] G[q, l, m]
-    T = A.reshape(n_el, nq, 27, 3) @ np.swapaxes(G, 1, 2)[None]
-    T = T.reshape(n_el, nq, 3, 3, 24).transpose(0, 1, 3, 2, 4).reshape(n_el, nq * 3, 72)
-    wG = (G * w[:, None, None]).transpose(1, 0, 2).reshape(8, nq * 3)   # [k, (q j)]
-    K = (wG[None] @ T).reshape(n_el, 8, 3, 3, 8)                        # [k, a, b, l]
-    return K.transpose(0, 1, 2, 4, 3).reshape(n_el, 24, 24)
 
 
 class SparseAssembler:

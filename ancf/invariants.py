@@ -62,18 +62,27 @@ class PointSet:
         return np.einsum("qki,qlj->qijkl", self.G, self.G).reshape(9 * self.size, 64)
 
 
+def cofactor(F):
+    """cof F = dJ/dF = J F^-T, written out (valid for any J, also J <= 0)."""
+    a, b, c = F[..., 0, 0], F[..., 0, 1], F[..., 0, 2]
+    d, e, f = F[..., 1, 0], F[..., 1, 1], F[..., 1, 2]
+    g, h, i = F[..., 2, 0], F[..., 2, 1], F[..., 2, 2]
+    return np.stack([np.stack([e * i - f * h, f * g - d * i, d * h - e * g], -1),
+                     np.stack([c * h - b * i, a * i - c * g, b * g - a * h], -1),
+                     np.stack([b * f - c * e, c * d - a * f, a * e - b * d], -1)], -2)
+
+
 class Kinematics:
     """F, the invariants and their e-gradients at a point set, for all elements."""
 
     def __init__(self, E, points: PointSet, need_I2: bool):
         self.points, self.need_I2 = points, need_I2
         F = self.F = deformation_gradient(E, points.G)                     # (n, q, 3, 3)
-        c0, c1, c2 = F[..., 0], F[..., 1], F[..., 2]
-        self.cof = np.stack([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)], axis=-1)
-        self.J = np.einsum("...i,...i->...", c0, self.cof[..., 0])
-        self.C = np.einsum("...ai,...aj->...ij", F, F)
-        self.I1 = np.einsum("...ii->...", self.C)
-        self.I2 = 0.5 * (self.I1**2 - np.einsum("...ij,...ij->...", self.C, self.C)) if need_I2 else None
+        self.cof = cofactor(F)
+        self.J = (F[..., 0] * self.cof[..., 0]).sum(-1)
+        self.C = np.swapaxes(F, -1, -2) @ F
+        self.I1 = self.C[..., 0, 0] + self.C[..., 1, 1] + self.C[..., 2, 2]
+        self.I2 = 0.5 * (self.I1**2 - (self.C * self.C).sum((-2, -1))) if need_I2 else None
 
     @property
     def invariants(self):
@@ -97,7 +106,8 @@ class Kinematics:
 
     def force(self, W_x):
         """sum_q sum_a W_a b_a -> (n, 24), for W_x (n, q, 3) with the weights included."""
-        return np.einsum("eqa,eqai->ei", W_x[..., self.used], self.b)
+        n, q, m, _ = self.b.shape
+        return (W_x[..., self.used].reshape(n, 1, q * m) @ self.b.reshape(n, q * m, 24))[:, 0]
 
     def tangent(self, W_x, W_xx):
         """sum_q [sum_ab W_ab b_a b_b^T + sum_a W_a d2x_a/de2] -> (n, 24, 24)."""

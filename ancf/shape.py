@@ -55,6 +55,8 @@ def shape_gradients(x, y, z, l):
 
 
 def deformation_gradient(E, G):
-    """F_ij = sum_k E_ki G_kj for element coordinates ``E`` (..., 8, 3) and
-    shape gradients ``G`` (q, 8, 3): returns (..., q, 3, 3)."""
-    return np.einsum("...ki,qkj->...qij", E, G, optimize=True)
+    """F_ij = sum_k E_ki G_kj for element coordinates ``E`` (n, 8, 3) and
+    shape gradients ``G`` (q, 8, 3): returns (n, q, 3, 3), as one matrix product."""
+    n, q = E.shape[0], G.shape[0]
+    F = np.swapaxes(E, 1, 2).reshape(3 * n, 8) @ G.transpose(1, 0, 2).reshape(8, 3 * q)
+    return F.reshape(n, 3, q, 3).transpose(0, 2, 1, 3)

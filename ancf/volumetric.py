@@ -115,6 +115,6 @@ class ProjectedPenalty:
         if order == 1:
             return U, None
         W_xx[..., J, J] += g * (-2.0 * phi / (9.0 * kin.J**2))
-        beta = np.einsum("pq,eq,eqi->epi", self.R, dphi, kin.b[..., -1, :], optimize=True)
+        beta = (self.R[None] * dphi[:, None, :]) @ kin.b[..., -1, :]                     # (n, p, 24)
         d2u = self.k * (15.0 * theta3 * theta - 6.0 * theta) * self.c
         return U, np.swapaxes(beta * d2u[..., None], 1, 2) @ beta

@@ -1,0 +1,104 @@
+"""A scene's mechanical model: the terms it composes and nothing else.
+
+SPEC section 5.  The equations of motion on the constraint manifold
+e = T q + e_p(t),
+
+    T^T M T q'' + T^T Q_s(e) = T^T (Q_e - M e_p''),
+
+are assembled from the terms the scene calls for: elasticity always; the
+dead load Q_e only if gravity or point forces act; the mass matrix only for
+dynamics; e_p(t) only with prescribed base motion; layer ties only with more
+than one layer.  ``Model.effects`` lists what was composed, and the result
+files report it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .beam import LayeredBeam
+from .constraints import Constraints, NullSpace, clamp, layer_ties, spherical_joint
+from .elastic import ElasticEnergy, Quadrature, material_energies
+from .inertia import gravity_force, mass_matrix, point_force
+from .integrate import InadmissibleState
+
+
+@dataclass
+class Model:
+    beam: LayeredBeam
+    elastic: ElasticEnergy
+    null_space: NullSpace
+    external: np.ndarray | None          # dead load Q_e (coordinate vector), or None
+    mass: sp.csr_matrix | None           # M, only for dynamics
+    effects: tuple
+
+    def coordinates(self, q, t=0.0):
+        return self.null_space.expand(q, t)
+
+    def initial_free_coordinates(self):
+        """q of the straight reference configuration."""
+        return self.null_space.free_values(self.beam.reference_slots().ravel())
+
+
+def build_model(scene: dict, dynamic: bool | None = None) -> Model:
+    """The model of a resolved scene (:func:`ancf.scene.load_scene`)."""
+    if dynamic is None:
+        dynamic = scene["analysis"]["type"] == "dynamic"
+    b, m, quad = scene["beam"], scene["material"], scene["quadrature"]
+    beam = LayeredBeam(b["length"], b["height"], b["width"], b["elements"], b["layers"], b["layers_z"])
+    terms = tuple((int(ij[0]), int(ij[1]), mu) for ij, mu in sorted(m["terms"].items()))
+    deviatoric, penalty = material_energies(m["model"], m["mu10"], m["mu01"], m["k"], terms)
+    elastic = ElasticEnergy(beam, deviatoric, penalty, scene["locking"]["treatment"],
+                            Quadrature(quad["axial"], quad["cross"], quad["penalty"]))
+    effects = ["elasticity"]
+    constraints = Constraints()
+    if scene["supports"]["clamp"]:
+        clamp(constraints, beam)
+        effects.append("clamp")
+    for n, joint in enumerate(scene["joints"]):
+        spherical_joint(constraints, beam, joint["at"], joint["base_motion"], label=f"joints.{n}")
+        effects.append("spherical joint" + (" with base motion" if joint["base_motion"] else ""))
+    if beam.n_beams > 1:
+        layer_ties(constraints, beam, b["continuity"], label="beam.continuity")
+        effects.append(f"layer ties ({b['continuity']})")
+    external = None
+    if scene["gravity"]["enabled"]:
+        external = gravity_force(beam, m["density"], scene["gravity"]["acceleration"])
+        effects.append("gravity")
+    for load in scene["loads"]:
+        f = point_force(beam, load["at"], load["force"])
+        external = f if external is None else external + f
+        effects.append("point force")
+    mass = None
+    if dynamic:
+        mass = mass_matrix(beam, m["density"])
+        effects.append("inertia")
+    return Model(beam, elastic, NullSpace(constraints, beam.n_slots), external, mass, tuple(effects))
+
+
+class StaticProblem:
+    """Pi(q, lambda), its gradient and Hessian on the constraint manifold (for :mod:`ancf.statics`)."""
+
+    def __init__(self, model: Model, t: float = 0.0):
+        self.model, self.t = model, t
+        ns = model.null_space
+        self.external = model.external if model.external is not None else np.zeros(ns.T.shape[0])
+        self.load = ns.reduce(self.external)
+        e0 = model.coordinates(model.initial_free_coordinates(), t)
+        self.energy_scale = float(np.linalg.norm(self.external) * np.linalg.norm(e0))
+
+    def potential(self, q, lam) -> float:
+        """Pi, or +inf where the state is inadmissible (J <= 0)."""
+        e = self.model.coordinates(q, self.t)
+        try:
+            return self.model.elastic.energy(e) - lam * float(self.external @ e)
+        except InadmissibleState:
+            return np.inf
+
+    def residual_and_tangent(self, q, lam):
+        e = self.model.coordinates(q, self.t)
+        _, Q, K = self.model.elastic.evaluate(e)
+        ns = self.model.null_space
+        return ns.reduce(Q - lam * self.external), ns.reduce_matrix(K)

@@ -1,0 +1,172 @@
+"""Static equilibrium by Newton's method with load stepping (SPEC sections 5 and 8).
+
+The problem is the stationary point of the total potential energy on the
+constraint manifold,
+
+    Pi(q, lambda) = U(T q + e_p) - lambda Q_e . (T q + e_p),
+
+for the load factor lambda in [0, 1] (dead loads: gravity, point forces).
+Each load increment is solved by Newton's method with the exact tangent
+T^T K T.  What makes the soft, nearly incompressible cantilever of SPEC
+section 8 robust:
+
+* a secant predictor from the two previous converged load levels;
+* a backtracking (Armijo) line search on Pi itself, not on the residual norm,
+  whose parts have different units; a state with J <= 0 somewhere has
+  Pi = +inf, so the line search also keeps every iterate admissible;
+* adaptive increments: a step that fails (divergence, J <= 0, NaN, too many
+  iterations) is cut back and retried, an easy step lets the next one grow.
+
+Convergence of a step, with tol = ``tolerance``: the residual force is small,
+||r|| <= tol ||lambda T^T Q_e||, or the energy norm of the Newton correction
+is, |r . dq| <= tol^2 |r_0 . dq_0| (the step's first correction).  The second
+criterion matters because the penalty puts a round-off floor of about
+k eps A under the residual (1e-7 N here, more for larger k) that a pure force
+criterion at small load factors cannot get below, while the energy norm weighs
+those stiff volumetric directions by 1/k.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from .integrate import InadmissibleState
+from .linear import SparseSolver
+
+
+@dataclass(frozen=True)
+class StaticOptions:
+    load_steps: int = 10            # initial increment 1 / load_steps
+    max_load_steps: int = 2000      # attempted increments, accepted or not
+    min_increment: float = 1e-7
+    tolerance: float = 1e-8
+    max_iterations: int = 25
+    armijo: float = 1e-4
+    min_step_length: float = 1.0 / 64
+
+
+@dataclass
+class StaticResult:
+    q: np.ndarray
+    converged: bool
+    message: str
+    load_factor: float
+    newton_iterations: int = 0
+    load_steps: int = 0             # accepted increments
+    rejected_steps: int = 0
+    line_search_cuts: int = 0
+    history: list = field(default_factory=list)   # per accepted increment: lambda, residual norms
+    wall_time_s: float = 0.0
+
+
+class _StepFailed(Exception):
+    pass
+
+
+def solve_static(problem, q0, options: StaticOptions = StaticOptions()) -> StaticResult:
+    """Load-stepped Newton solve of ``problem`` (see :class:`ancf.model.StaticProblem`)."""
+    start = time.perf_counter()
+    result = StaticResult(q=np.array(q0, float), converged=False, message="", load_factor=0.0)
+    load_norm = np.linalg.norm(problem.load)
+    increment = 1.0 / options.load_steps
+    previous = None                                   # (lambda, q) before the current one
+    solver = SparseSolver()
+    attempts = 0
+    while result.load_factor < 1.0:
+        if attempts >= options.max_load_steps:
+            result.message = f"no convergence within {options.max_load_steps} load increments"
+            break
+        attempts += 1
+        lam = min(1.0, result.load_factor + increment)
+        guess = _secant_guess(problem, result.q, result.load_factor, previous, lam)
+        try:
+            q, norms, cuts = _newton(problem, guess, lam, lam * load_norm, options, solver)
+        except _StepFailed as failure:
+            result.rejected_steps += 1
+            increment *= 0.25 if result.load_factor == 0.0 else 0.5
+            if increment < options.min_increment:
+                result.message = (f"load increment below {options.min_increment:g} at load factor "
+                                  f"{result.load_factor:.6g}: {failure}")
+                break
+            continue
+        previous = (result.load_factor, result.q)
+        result.q, result.load_factor = q, lam
+        result.load_steps += 1
+        result.newton_iterations += len(norms) - 1
+        result.line_search_cuts += cuts
+        result.history.append({"load_factor": lam, "residuals": norms})
+        increment = min(increment * _growth(len(norms) - 1), 1.0)
+    else:
+        result.converged = True
+        result.message = "converged"
+    result.wall_time_s = time.perf_counter() - start
+    return result
+
+
+def _growth(iterations: int) -> float:
+    return 2.0 if iterations <= 4 else 1.25 if iterations <= 8 else 0.7
+
+
+def _secant_guess(problem, q, lam, previous, lam_next):
+    if previous is None or lam == previous[0]:
+        return q
+    guess = q + (lam_next - lam) / (lam - previous[0]) * (q - previous[1])
+    return guess if np.isfinite(problem.potential(guess, lam_next)) else q
+
+
+def _newton(problem, q, lam, load_scale, options, solver):
+    """Newton iterations at a fixed load factor; returns (q, residual norms, line-search cuts)."""
+    force_tolerance = options.tolerance * (load_scale if load_scale > 0.0 else 1.0)
+    r, K = _evaluate(problem, q, lam)
+    potential = problem.potential(q, lam)
+    norms, cuts, first_energy = [float(np.linalg.norm(r))], 0, None
+    for _ in range(options.max_iterations):
+        if norms[-1] <= force_tolerance:
+            return q, norms, cuts
+        try:
+            dq = solver.factor(K)(-r)
+        except RuntimeError as err:                       # exactly singular tangent
+            raise _StepFailed(f"singular tangent ({err})") from None
+        if not np.all(np.isfinite(dq)):
+            raise _StepFailed("non-finite Newton correction")
+        energy = abs(float(r @ dq))
+        first_energy = energy if first_energy is None else first_energy
+        if energy <= options.tolerance**2 * first_energy:
+            return q + dq, norms, cuts
+        alpha, n_cuts, potential = _line_search(problem, q, dq, r, lam, potential, options)
+        cuts += n_cuts
+        q = q + alpha * dq
+        r, K = _evaluate(problem, q, lam)
+        norms.append(float(np.linalg.norm(r)))
+    raise _StepFailed(f"no convergence in {options.max_iterations} iterations "
+                      f"(residual {norms[-1]:.3g}, tolerance {force_tolerance:.3g})")
+
+
+def _evaluate(problem, q, lam):
+    try:
+        r, K = problem.residual_and_tangent(q, lam)
+    except InadmissibleState as err:
+        raise _StepFailed(str(err)) from None
+    if not np.all(np.isfinite(r)):
+        raise _StepFailed("non-finite residual")
+    return r, K
+
+
+def _line_search(problem, q, dq, r, lam, pi0, options):
+    """Backtracking on Pi: largest alpha in 1, 1/2, ... with sufficient decrease and J > 0.
+
+    Returns alpha, the number of cuts and Pi at the accepted point.
+    """
+    slope = float(r @ dq)
+    roundoff = 1e-12 * (abs(pi0) + problem.energy_scale)
+    alpha, cuts = 1.0, 0
+    while alpha >= options.min_step_length:
+        pi = problem.potential(q + alpha * dq, lam)
+        if slope >= 0.0:                                  # not a descent direction: admissibility only
+            if np.isfinite(pi):
+                return alpha, cuts, pi
+        elif pi <= pi0 + options.armijo * alpha * slope + roundoff:
+            return alpha, cuts, pi
+        alpha, cuts = 0.5 * alpha, cuts + 1
+    raise _StepFailed("line search found no admissible decrease of the potential energy")
