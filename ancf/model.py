@@ -102,3 +102,57 @@ class StaticProblem:
         _, Q, K = self.model.elastic.evaluate(e)
         ns = self.model.null_space
         return ns.reduce(Q - lam * self.external), ns.reduce_matrix(K)
+
+
+class DynamicProblem:
+    """M q'' + F(q, t) = 0 on the constraint manifold (SPEC section 5), with
+
+        M       = T^T M T                                   (constant, SPD)
+        F(q, t) = T^T (Q_s(e) - Q_e + M e_p''(t)),   e = T q + e_p(t).
+
+    ``force`` and ``force_and_stiffness`` raise
+    :class:`ancf.integrate.InadmissibleState` where J <= 0: an integrator
+    must then reject the step.
+    """
+
+    def __init__(self, model: Model):
+        if model.mass is None:
+            raise ValueError("the model has no mass matrix: build it with dynamic=True")
+        self.model = model
+        ns = model.null_space
+        self.mass = ns.reduce_matrix(model.mass)
+        self.n = self.mass.shape[0]
+        self.external = model.external if model.external is not None else np.zeros(ns.T.shape[0])
+        self._static_load = ns.reduce(self.external)
+
+    def _load(self, t):
+        ns = self.model.null_space
+        if not ns.rheonomic:
+            return self._static_load
+        return self._static_load - ns.reduce(self.model.mass @ ns.particular(t, 2))
+
+    def force(self, q, t):
+        e = self.model.coordinates(q, t)
+        return self.model.null_space.reduce(self.model.elastic.force(e)) - self._load(t)
+
+    def force_and_stiffness(self, q, t):
+        e = self.model.coordinates(q, t)
+        _, Q, K = self.model.elastic.evaluate(e)
+        ns = self.model.null_space
+        return ns.reduce(Q) - self._load(t), ns.reduce_matrix(K)
+
+    def velocities(self, v, t):
+        """e' = T v + e_p'(t)."""
+        ns = self.model.null_space
+        return ns.T @ v + ns.particular(t, 1)
+
+    def energy(self, q, v, t) -> dict:
+        """Kinetic, strain and dead-load potential energy (their sum is conserved when
+        no prescribed motion acts)."""
+        e = self.model.coordinates(q, t)
+        de = self.velocities(v, t)
+        kinetic = 0.5 * float(de @ (self.model.mass @ de))
+        strain = self.model.elastic.energy(e)
+        potential = -float(self.external @ e)
+        return {"kinetic": kinetic, "strain": strain, "potential": potential,
+                "total": kinetic + strain + potential}

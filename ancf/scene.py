@@ -385,6 +385,10 @@ def _check_consistency(scene: dict) -> None:
     if scene["material"]["model"] == "saint-venant-kirchhoff" and scene["locking"]["treatment"] != "full":
         raise SceneError("locking.treatment", "saint-venant-kirchhoff has no volumetric penalty to "
                                               "treat; allowed: full")
+    treatment, axial = scene["locking"]["treatment"], scene["quadrature"]["axial"]
+    degree = TREATMENTS.index(treatment) - 2            # F-bar basis degree (constant = 0)
+    if degree >= 0 and axial < degree + 1:
+        raise SceneError("quadrature.axial", f"{treatment} needs at least {degree + 1} axial points")
     beam = scene["beam"]
     for group in ("joints", "loads", "probes"):
         for n, item in enumerate(scene[group]):

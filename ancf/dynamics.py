@@ -1,0 +1,205 @@
+"""Implicit time integration of M q'' + F(q, t) = 0 (SPEC sections 5 and 6).
+
+The penalty makes the volumetric modes very stiff, so only implicit schemes
+are used.  Two are offered, with one interface (:class:`DynamicOptions` in,
+:class:`Trajectory` out):
+
+* :func:`integrate_generalized_alpha` (here): Chung & Hulbert (1993), second
+  order, numerical dissipation controlled by the spectral radius at infinity
+  rho_inf; Newton with the exact tangent; fixed or adaptive steps with the
+  Zienkiewicz-Xie local error estimate.
+* :func:`ancf.radau.integrate_radau`: Radau IIA of order 5 with error control.
+
+A step in which any integration point reaches J <= 0 (or that produces a
+non-finite value, or whose Newton iteration fails) is rejected and retried
+with a smaller step; below ``min_step`` the integration stops with a clear
+message, and the trajectory holds only what was computed before.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .integrate import InadmissibleState
+from .linear import SparseSolver
+
+
+@dataclass(frozen=True)
+class DynamicOptions:
+    end_time: float = 1.0
+    time_step: float = 1e-3          # initial step (the step, when not adaptive)
+    adaptive: bool = True
+    rtol: float = 1e-4               # local error tolerances on q (weighted RMS norm)
+    atol: float = 1e-6
+    rho_inf: float = 0.9             # generalized-alpha spectral radius at infinity
+    output_times: tuple = ()         # where the trajectory is reported (end_time if empty)
+    min_step: float = 1e-9
+    max_step: float = np.inf
+    max_steps: int = 1_000_000
+    max_iterations: int = 8          # Newton iterations per step before the step is cut
+
+
+@dataclass
+class Trajectory:
+    t: np.ndarray                    # output times reached
+    q: np.ndarray                    # (len(t), n)
+    v: np.ndarray                    # (len(t), n)
+    converged: bool = True
+    message: str = "converged"
+    steps: int = 0                   # accepted steps
+    rejected_steps: int = 0
+    newton_iterations: int = 0
+    factorizations: int = 0
+    final_time: float = 0.0
+    wall_time_s: float = 0.0
+    step_sizes: list = field(default_factory=list)
+
+
+class StepFailed(Exception):
+    """A step that must be retried with a smaller step size."""
+
+
+def output_grid(options: DynamicOptions) -> np.ndarray:
+    times = np.asarray(options.output_times, float)
+    if times.size == 0:
+        times = np.array([options.end_time])
+    return np.unique(np.clip(times, 0.0, options.end_time))
+
+
+def error_norm(error, q, options: DynamicOptions) -> float:
+    """Weighted RMS norm of a local error estimate."""
+    scale = options.atol + options.rtol * np.abs(q)
+    return float(np.sqrt(np.mean((error / scale) ** 2)))
+
+
+def hermite(t0, q0, v0, t1, q1, v1, t):
+    """Cubic Hermite interpolation of (q, v) between two accepted states."""
+    h = t1 - t0
+    s = (t - t0) / h
+    h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+    d00, d10, d01, d11 = (6 * s**2 - 6 * s) / h, 3 * s**2 - 4 * s + 1, (-6 * s**2 + 6 * s) / h, 3 * s**2 - 2 * s
+    q = h00 * q0 + h10 * h * v0 + h01 * q1 + h11 * h * v1
+    v = d00 * q0 + d10 * v0 + d01 * q1 + d11 * v1
+    return q, v
+
+
+class _Recorder:
+    """Collects the trajectory at the output times as accepted steps pass them."""
+
+    def __init__(self, times, q0, v0):
+        self.times, self.index = times, 0
+        self.t, self.q, self.v = [], [], []
+        self.record(0.0, q0, v0, 0.0, q0, v0)
+
+    def record(self, t0, q0, v0, t1, q1, v1):
+        while self.index < self.times.size and self.times[self.index] <= t1 + 1e-12 * max(1.0, t1):
+            tk = self.times[self.index]
+            if t1 == t0:
+                qk, vk = q1, v1
+            else:
+                qk, vk = hermite(t0, q0, v0, t1, q1, v1, tk)
+            self.t.append(tk)
+            self.q.append(qk)
+            self.v.append(vk)
+            self.index += 1
+
+    def trajectory(self, **stats) -> Trajectory:
+        n = len(self.q[0]) if self.q else 0
+        return Trajectory(np.array(self.t), np.array(self.q).reshape(-1, n),
+                          np.array(self.v).reshape(-1, n), **stats)
+
+
+def initial_acceleration(problem, q0, t0=0.0):
+    solve = SparseSolver().factor(problem.mass)
+    return solve(-problem.force(q0, t0))
+
+
+def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions = DynamicOptions()) -> Trajectory:
+    """Chung-Hulbert generalized-alpha for M a + F(q, t) = 0 (see the module docstring).
+
+    Balance at the intermediate instants (alpha_m, alpha_f from rho_inf):
+
+        M ((1 - am) a1 + am a0) + F((1 - af) q1 + af q0, t0 + (1 - af) h) = 0
+        q1 = q0 + h v0 + h^2 ((1/2 - beta) a0 + beta a1)
+        v1 = v0 + h ((1 - gamma) a0 + gamma a1)
+
+    solved for q1 by Newton with the tangent (1 - am)/(beta h^2) M + (1 - af) K.
+    Local error estimate (Zienkiewicz & Xie): h^2 (beta - 1/6) (a1 - a0), and
+    for beta = 1/6 the step is fixed.
+    """
+    start = time.perf_counter()
+    rho = options.rho_inf
+    am, af = (2 * rho - 1) / (rho + 1), rho / (rho + 1)
+    gamma, beta = 0.5 - am + af, 0.25 * (1 - am + af) ** 2
+    M = problem.mass
+    solver = SparseSolver()
+    q, v = np.array(q0, float), np.array(v0, float)
+    try:
+        a = initial_acceleration(problem, q, 0.0)
+    except InadmissibleState as err:
+        raise ValueError(f"the initial state is inadmissible: {err}") from None
+    recorder = _Recorder(output_grid(options), q, v)
+    stats = dict(steps=0, rejected_steps=0, newton_iterations=0, factorizations=0)
+    t, h = 0.0, min(options.time_step, options.end_time)
+    message, converged, sizes = "converged", True, []
+    while t < options.end_time * (1 - 1e-12):
+        if stats["steps"] + stats["rejected_steps"] >= options.max_steps:
+            message, converged = f"stopped after {options.max_steps} steps at t = {t:.6g} s", False
+            break
+        h = min(h, options.end_time - t, options.max_step)
+        try:
+            q1, a1, iterations = _alpha_step(problem, solver, q, v, a, t, h, am, af, gamma, beta, M, options)
+            stats["newton_iterations"] += iterations
+            stats["factorizations"] += iterations
+            error = h**2 * (beta - 1.0 / 6.0) * (a1 - a)
+            err = error_norm(error, q1, options) if options.adaptive else 0.0
+        except StepFailed as failure:
+            err, reason = np.inf, str(failure)
+        if err <= 1.0:
+            v1 = v + h * ((1 - gamma) * a + gamma * a1)
+            recorder.record(t, q, v, t + h, q1, v1)
+            t, q, v, a = t + h, q1, v1, a1
+            stats["steps"] += 1
+            sizes.append(h)
+            h = (h * min(2.0, 0.9 * max(err, 1e-10) ** (-1.0 / 3.0)) if options.adaptive
+                 else options.time_step)
+            continue
+        stats["rejected_steps"] += 1
+        h *= 0.5 if np.isinf(err) else max(0.2, 0.9 * err ** (-1.0 / 3.0))
+        if h < options.min_step:
+            why = reason if np.isinf(err) else f"local error {err:.3g} x tolerance"
+            message, converged = f"step size below {options.min_step:g} s at t = {t:.6g} s ({why})", False
+            break
+    return recorder.trajectory(converged=converged, message=message, final_time=t,
+                               wall_time_s=time.perf_counter() - start, step_sizes=sizes, **stats)
+
+
+def _alpha_step(problem, solver, q0, v0, a0, t0, h, am, af, gamma, beta, M, options):
+    """Newton solve of one generalized-alpha step; returns q1, a1 and the iterations."""
+    t_mid = t0 + (1 - af) * h
+    predictor = q0 + h * v0 + h * h * (0.5 - beta) * a0
+    inertia = am * (M @ a0)
+    q1 = predictor + h * h * beta * a0                 # start from a1 = a0
+    scale = None
+    for iteration in range(1, options.max_iterations + 1):
+        a1 = (q1 - predictor) / (beta * h * h)
+        try:
+            F, K = problem.force_and_stiffness((1 - af) * q1 + af * q0, t_mid)
+        except InadmissibleState as err:
+            raise StepFailed(str(err)) from None
+        R = (1 - am) * (M @ a1) + inertia + F
+        if not np.all(np.isfinite(R)):
+            raise StepFailed("non-finite residual")
+        try:
+            dq = solver.factor((1 - am) / (beta * h * h) * M + (1 - af) * K)(-R)
+        except RuntimeError as err:
+            raise StepFailed(f"singular iteration matrix ({err})") from None
+        q1 = q1 + dq
+        # converged when the correction is far below the integration tolerance
+        size = error_norm(dq, q1, options)
+        scale = size if scale is None else scale
+        if size <= 1e-3 or (iteration > 1 and size <= 1e-12 * max(scale, 1.0)):
+            return q1, (q1 - predictor) / (beta * h * h), iteration
+    raise StepFailed(f"Newton did not converge in {options.max_iterations} iterations")
