@@ -167,6 +167,7 @@ SCHEMA = Table({
         "quadrature_degree": _i(4, low=1, high=12),
         "load_steps": _i(10, low=1),
         "time_step": _f(1e-3, above=0.0, doc="s"),
+        "adaptive": Leaf("bool", False, doc="error-controlled steps (analysis.atol/rtol); else fixed"),
         "rho_inf": _f(0.9, low=0.0, high=1.0),
         "pin": Leaf("str", "line", choices=("line", "point"), doc="joint model of the solid"),
     }),

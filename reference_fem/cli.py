@@ -55,11 +55,25 @@ def _summary(result) -> str:
     return "\n".join(lines)
 
 
+def _abort_all_ranks_on_error(comm):
+    """An unexpected error on one rank would leave the others waiting forever in a
+    collective call: print it and abort the whole MPI job."""
+    default = sys.excepthook
+
+    def hook(kind, value, tb):
+        default(kind, value, tb)
+        sys.stderr.flush()
+        comm.Abort(1)
+    sys.excepthook = hook
+
+
 def main(argv=None) -> int:
     import logging
     from mpi4py import MPI
     comm = MPI.COMM_WORLD
     logging.getLogger().setLevel(logging.WARNING)   # distutils' compile chatter on the root logger
+    if comm.size > 1:
+        _abort_all_ranks_on_error(comm)
     try:
         args = _parser().parse_args(argv)
         overrides = [parse_override(item) for item in args.overrides]

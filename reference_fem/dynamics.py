@@ -25,13 +25,21 @@ unconditionally stable, high-frequency dissipation set by ``rho_inf``
 term exactly ``f_int(u_af, p_af)`` and the pressure equation
 ``theta(u_af) = p_af / k``.
 
-Step control (``analysis.adaptive``): the local error of the displacement is
+Step control (``reference.adaptive``, off by default): the local error of the displacement is
 estimated as ``e = dt^2 (beta - 1/6)(a_{n+1} - a_n)`` (Zienkiewicz and Xie
-1991) and a step is accepted when ``max|e| <= atol + rtol max|u|``
-(``analysis.atol``, ``analysis.rtol``); the next step is scaled by
+1991) and a step is accepted when the weighted RMS norm
+``sqrt(mean(e_i^2)) <= atol + rtol max|u|`` (``analysis.atol``,
+``analysis.rtol``; a max-norm reacts to the stiff, physically irrelevant
+volumetric vibrations of single nodes and forces micro-steps); the next step is scaled by
 ``0.9 (tol/err)^(1/3)`` within [0.3, 2].  A step whose Newton solve fails is
 halved.  Steps end exactly on the output times ``k * analysis.output_step``.
-The first step is ``reference.time_step``.
+The first step is ``reference.time_step``; without step control every step
+is, except where Newton fails (then it is halved and grows back by 2 per
+step).  The fixed step is the default because the error estimate is dominated
+by the stiff volumetric vibrations the at-rest start and the base motion's
+initial velocity excite, and forces steps of ~1e-5 s that buy nothing at the
+tip; the time-step convergence of the reference runs is checked instead by
+repeating them with half the step (results/reference/).
 """
 from __future__ import annotations
 
@@ -62,6 +70,7 @@ class DynamicResult:
 class DynamicSolver:
     def __init__(self, disc, bcs, gravity, analysis, reference, prescribe):
         self.disc, self.bcs, self.analysis, self.prescribe = disc, bcs, analysis, prescribe
+        self.adaptive = reference["adaptive"]
         rho_inf = reference["rho_inf"]
         self.am = (2 * rho_inf - 1) / (rho_inf + 1)
         self.af = rho_inf / (rho_inf + 1)
@@ -71,18 +80,19 @@ class DynamicSolver:
         W, w = disc.W, disc.w
         self.w_n, self.v_n, self.a_n = fem.Function(W), fem.Function(W), fem.Function(W)
         self.dt = fem.Constant(disc.mesh, PETSc.ScalarType(self.dt0))
-        u, _ = disc.split(w)
-        u_n, _ = disc.split(self.w_n)
+        u, p = disc.split(w)
+        u_n, p_n = disc.split(self.w_n)
         v_n, _ = disc.split(self.v_n)
         a_n, _ = disc.split(self.a_n)
         dt, beta, am, af = self.dt, self.beta, self.am, self.af
         a_new = (u - u_n - dt * v_n) / (beta * dt ** 2) - (1 - 2 * beta) / (2 * beta) * a_n
         a_m = (1 - am) * a_new + am * a_n
-        w_af = (1 - af) * w + af * self.w_n
+        u_af = (1 - af) * u + af * u_n
+        p_af = (1 - af) * p + af * p_n if disc.mixed else None
         test = ufl.TestFunction(W)
         v = ufl.TestFunctions(W)[0] if disc.mixed else test
         rho = disc.material.density
-        internal = ufl.derivative(disc.energy_density(w_af) * disc.dx, w, test) / (1 - af)
+        internal = (1 / (1 - af)) * ufl.derivative(disc.energy_density_of(u_af, p_af) * disc.dx, w, test)
         residual = internal + rho * ufl.dot(a_m, v) * disc.dx - rho * ufl.dot(ufl.as_vector(gravity), v) * disc.dx
         self.newton = Newton(disc, residual, bcs, tolerance=analysis["tolerance"],
                              max_iterations=analysis["max_iterations"])
@@ -132,14 +142,16 @@ class DynamicSolver:
         return a, v
 
     def _error(self, a_new):
-        disc = self.disc
+        """Weighted RMS of the local error estimate over the displacement dofs."""
+        disc, comm = self.disc, self.disc.mesh.comm
         dofs = self.newton.u_owned
-        e = self.dt.value ** 2 * abs(self.beta - 1 / 6) * np.abs(a_new[dofs] - self.a_n.x.array[dofs])
-        u_max = np.max(np.abs(disc.w.x.array[dofs]), initial=0.0)
-        comm = disc.mesh.comm
+        e = self.dt.value ** 2 * abs(self.beta - 1 / 6) * (a_new[dofs] - self.a_n.x.array[dofs])
         from mpi4py import MPI
-        err, u_max = comm.allreduce(np.max(e, initial=0.0), op=MPI.MAX), comm.allreduce(u_max, op=MPI.MAX)
-        return err / (self.analysis["atol"] + self.analysis["rtol"] * u_max)
+        u_max = comm.allreduce(float(np.max(np.abs(disc.w.x.array[dofs]), initial=0.0)), op=MPI.MAX)
+        weight = self.analysis["atol"] + self.analysis["rtol"] * u_max
+        total = comm.allreduce(float(np.sum((e / weight) ** 2)))
+        count = comm.allreduce(len(dofs))
+        return float(np.sqrt(total / max(count, 1)))
 
     def solve(self, probes, fields=None) -> DynamicResult:
         an, disc = self.analysis, self.disc
@@ -170,8 +182,7 @@ class DynamicSolver:
 
         # the at-rest start; joints sit at r(0)
         self.prescribe(0.0)
-        for bc in self.bcs:
-            bc.set(disc.w.x.array)
+        fem.set_bc(disc.w.x.array, self.bcs)
         disc.w.x.scatter_forward()
         self.w_n.x.array[:] = disc.w.x.array
         record(0.0)
@@ -193,7 +204,7 @@ class DynamicSolver:
             stats["newton_iterations"] += outcome.iterations
             if outcome.converged:
                 a_new, v_new = self._kinematics(dt)
-                err = self._error(a_new) if an["adaptive"] else 0.0
+                err = self._error(a_new) if self.adaptive else 0.0
                 if err <= 1.0:
                     t += dt
                     stats["steps"] += 1
@@ -208,8 +219,10 @@ class DynamicSolver:
                             record(t)
                         stop_index += 1
                         t = target
-                    if an["adaptive"]:
+                    if self.adaptive:
                         dt = dt * min(2.0, max(0.3, 0.9 * max(err, 1e-10) ** (-1 / 3)))
+                    else:
+                        dt = min(2 * dt, self.dt0)
                     continue
                 stats["rejected_steps"] += 1
                 dt *= max(0.3, 0.9 * err ** (-1 / 3))

@@ -127,8 +127,11 @@ class Discretization:
         return ufl.Identity(3) + ufl.grad(u)
 
     def energy_density(self, w):
-        F = self.deformation_gradient(w)
-        _, p = self.split(w)
+        return self.energy_density_of(*self.split(w))
+
+    def energy_density_of(self, u, p=None):
+        """``W`` of a displacement (and pressure) expression."""
+        F = ufl.Identity(3) + ufl.grad(u)
         return mixed_energy(self.material, F, p) if self.mixed else strain_energy(self.material, F)
 
     def volumetric_measure(self, w):

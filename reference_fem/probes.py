@@ -56,7 +56,8 @@ class PointSet:
         self.mine = np.flatnonzero(owner == comm.rank)
         self.cells = cells[self.mine]
         reference = np.zeros((n, 3))
-        reference[self.mine] = [self._pull_back(c, x) for c, x in zip(self.cells, self.points[self.mine])]
+        for i, c in zip(self.mine, self.cells):
+            reference[i] = self._pull_back(c, self.points[i])
         comm.Allreduce(MPI.IN_PLACE, reference, op=MPI.SUM)
         u, _ = disc.split(disc.w)
         J = ufl.det(ufl.Identity(3) + ufl.grad(u))
