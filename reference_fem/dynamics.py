@@ -241,16 +241,15 @@ class DynamicSolver:
 
 
 def write_time_series(path, series) -> None:
-    """CSV: ``t, tip_dx, tip_dy, tip_dz`` and one column (or three) per probe."""
+    """CSV: ``t, tip_dx, tip_dy, tip_dz`` (m) and one column (or ``NAME_x, _y, _z``) per probe."""
     header, columns = ["t"], [series["t"]]
     for name, values in series.items():
         if name == "t":
             continue
         values = np.asarray(values, dtype=float)
-        label = "tip" if name == "tip_displacement" else name
         if values.ndim == 2:
             for c, axis in enumerate("xyz"):
-                header.append(f"{label}_{axis}")
+                header.append(f"tip_d{axis}" if name == "tip_displacement" else f"{name}_{axis}")
                 columns.append(values[:, c])
         else:
             header.append(label)

@@ -92,9 +92,9 @@ class FieldWriter:
         from .jit import FORM_PARAMS, JIT_PARAMS
         mesh = disc.mesh
         self.disc, self.mesh = disc, mesh
-        degree = mesh.geometry.cmap.degree if hasattr(mesh.geometry.cmap, "degree") else 1
-        self.V1 = fem.VectorFunctionSpace(mesh, ("Lagrange", degree), jit_params=JIT_PARAMS)
-        self.D0 = fem.FunctionSpace(mesh, ("DG", 0), jit_params=JIT_PARAMS)
+        cell = mesh.ufl_cell()        # the gmsh meshes are first order: Q1/P1 dofs = geometry nodes
+        self.V1 = fem.FunctionSpace(mesh, ufl.VectorElement("Lagrange", cell, 1), jit_params=JIT_PARAMS)
+        self.D0 = fem.FunctionSpace(mesh, ufl.FiniteElement("DG", cell, 0), jit_params=JIT_PARAMS)
         self.u1 = fem.Function(self.V1, name="u")
         self.J0 = fem.Function(self.D0, name="J")
         u, _ = disc.split(disc.w)

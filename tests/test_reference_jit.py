@@ -1,0 +1,70 @@
+"""An interrupted JIT compile is harmless: the next run neither hangs nor breaks."""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from reference_helpers import ROOT, needs_dolfinx
+
+pytestmark = [pytest.mark.solid, needs_dolfinx]
+
+CHILD = """
+import sys
+import ufl
+from mpi4py import MPI
+from dolfinx import fem, mesh
+from reference_fem.formulation import compile_form
+from reference_fem.jit import compile_lock
+domain = mesh.create_unit_cube(MPI.COMM_WORLD, 1, 1, 1, mesh.CellType.hexahedron)
+V = fem.VectorFunctionSpace(domain, ("Q", 2))
+u = fem.Function(V)
+F = ufl.Identity(3) + ufl.grad(u)
+J = ufl.det(F)
+energy = (J ** (-2 / 3) * ufl.tr(F.T * F) - 3 + {c} * (J - 1) ** 2) * ufl.dx(metadata={{"quadrature_degree": 4}})
+with compile_lock(MPI.COMM_WORLD):
+    compile_form(ufl.derivative(ufl.derivative(energy, u), u))
+print("compiled")
+"""
+
+
+def test_orphans_are_removed_under_the_lock(tmp_path):
+    from mpi4py import MPI
+    from reference_fem.jit import compile_lock
+    (tmp_path / "libffcx_forms_dead.c").write_text("half")
+    (tmp_path / "libffcx_forms_dead.o").write_text("half")
+    (tmp_path / "libffcx_forms_good.c").write_text("done")
+    (tmp_path / "libffcx_forms_good.c.cached").write_text("")
+    with compile_lock(MPI.COMM_SELF, tmp_path):
+        pass
+    assert not (tmp_path / "libffcx_forms_dead.c").exists() and not (tmp_path / "libffcx_forms_dead.o").exists()
+    assert (tmp_path / "libffcx_forms_good.c").exists()
+
+
+def test_killed_compile_does_not_break_the_next_run(tmp_path):
+    env = {**os.environ, "REFERENCE_FEM_CACHE": str(tmp_path)}
+    code = CHILD.format(c=repr(1.0 + time.time() % 1))        # a form nobody compiled before
+    child = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, env=env,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    caught = False
+    while time.time() < deadline and child.poll() is None:
+        orphans = [c for c in tmp_path.glob("libffcx_forms_*.c") if not c.with_suffix(".c.cached").exists()]
+        if orphans:
+            child.send_signal(signal.SIGKILL)
+            caught = True
+            break
+        time.sleep(0.02)
+    child.wait()
+    if not caught:
+        pytest.skip("the compile finished before it could be killed")
+    assert any(not c.with_suffix(".c.cached").exists() for c in tmp_path.glob("libffcx_forms_*.c"))
+    start = time.time()
+    again = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True,
+                           text=True, timeout=300)
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert "compiled" in again.stdout
+    assert time.time() - start < 120            # no wait for the dead compile's timeout
+    assert all(c.with_suffix(".c.cached").exists() for c in tmp_path.glob("libffcx_forms_*.c"))
