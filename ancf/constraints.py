@@ -151,9 +151,14 @@ def layer_ties(constraints: Constraints, beam: LayeredBeam, continuity="position
 # Elimination
 
 class NullSpace:
-    """e = T q + e_p(t): the coordinates that satisfy D e = d(t) for any q."""
+    """u = T q + u_p(t): the displacements u = e - e_ref that satisfy D e = d(t) for any q.
 
-    def __init__(self, constraints: Constraints, n_slots: int):
+    With the reference slots ``reference`` (e_ref), the constant part of the
+    right-hand side becomes d_0 - D e_ref, which is zero (to round-off) when
+    the reference satisfies the constraints at t = 0; q = 0 is the reference.
+    """
+
+    def __init__(self, constraints: Constraints, n_slots: int, reference=None):
         self.n_slots = n_slots
         self.motions = [(f, ph) for _, _, f, ph in constraints.motions]
         dependent, T_rows, T_cols, T_vals, G_rows, G_cols, G_vals = _eliminate(constraints, n_slots)
@@ -166,7 +171,10 @@ class NullSpace:
         vals = np.concatenate([np.ones(free.size), T_vals])
         self.T_slots = sp.csr_matrix((vals, (rows, cols)), shape=(n_slots, free.size))
         G = sp.csr_matrix((G_vals, (G_rows, G_cols)), shape=(n_slots, len(constraints)))
-        self._particular = np.stack([G @ d for d in constraints.right_hand_sides()])
+        rhs = constraints.right_hand_sides()
+        if reference is not None and len(constraints):
+            rhs[0] -= constraints.matrix(n_slots) @ np.asarray(reference).reshape(n_slots, 3)
+        self._particular = np.stack([G @ d for d in rhs])
         self.T = sp.kron(self.T_slots, sp.identity(3), format="csr")
         self.Tt = self.T.T.tocsr()
 
@@ -180,7 +188,7 @@ class NullSpace:
         return bool(self.motions)
 
     def particular(self, t=0.0, derivative=0):
-        """e_p (or its time derivative) at time t, a coordinate vector."""
+        """u_p (or its time derivative) at time t, a coordinate vector."""
         X = self._particular[0] if derivative == 0 else np.zeros((self.n_slots, 3))
         for (f, phase), P in zip(self.motions, self._particular[1:]):
             omega = 2.0 * np.pi * f
@@ -198,8 +206,8 @@ class NullSpace:
     def reduce_matrix(self, K):
         return (self.Tt @ K @ self.T).tocsr()
 
-    def free_values(self, e):
-        """q of a coordinate vector (the free slots are coordinates themselves)."""
+    def free_values(self, u):
+        """q of a displacement vector (the free slots are coordinates themselves)."""
         return np.asarray(e).reshape(self.n_slots, 3)[self.free_slots].ravel()
 
 

@@ -1,5 +1,8 @@
 """The elastic energy of a layered beam, its generalized forces and tangent.
 
+Its methods take the displacement u = e - e_ref from the straight reference
+(see :class:`ancf.invariants.Kinematics` for why).
+
 SPEC sections 1-3.  For every element of every layer
 
     U_e = int_V W_vol(F) dV  +  (the penalty of the treatment)
@@ -60,15 +63,16 @@ class ElasticEnergy:
             self.projected = ProjectedPenalty(penalty, degree, l, area, self.volume, points[:, 0], n_line)
         self.assembler = SparseAssembler(beam.element_first_coordinate, 24, beam.n_coordinates)
 
-    def element_terms(self, e, order=2):
-        """U, element forces (n_el, 24) and element tangents (n_el, 24, 24) (or None)."""
-        E = self.beam.element_coordinates(e)
+    def element_terms(self, u, order=2):
+        """U, element forces (n_el, 24) and element tangents (n_el, 24, 24) (or None)
+        for the displacement u = e - e_ref from the straight reference."""
+        E = self.beam.element_coordinates(u)
         kin = Kinematics(E, self.volume, self.need_I2)
         check_admissible(kin.J)
         w = self.volume.w
         W, W_x, W_xx = 0.0, 0.0, 0.0
         for model in self.volume_energies:
-            parts = model.invariant_energy(*kin.invariants, order)
+            parts = model.invariant_energy(kin.x, order)
             W = W + parts[0]
             if order >= 1:
                 W_x = W_x + parts[1] * w[:, None]
@@ -90,21 +94,21 @@ class ElasticEnergy:
             K = K + K_r if order >= 2 else None
         return U, Q, K
 
-    def energy(self, e) -> float:
-        return self.element_terms(e, 0)[0]
+    def energy(self, u) -> float:
+        return self.element_terms(u, 0)[0]
 
-    def force(self, e) -> np.ndarray:
-        """Q_s = dU/de (a coordinate vector)."""
-        return self.beam.scatter(self.element_terms(e, 1)[1])
+    def force(self, u) -> np.ndarray:
+        """Q_s = dU/de (a coordinate vector), at the displacement u = e - e_ref."""
+        return self.beam.scatter(self.element_terms(u, 1)[1])
 
-    def evaluate(self, e):
-        """(U, Q_s, K) with K the sparse tangent d2U/de2."""
-        U, Q, K = self.element_terms(e, 2)
+    def evaluate(self, u):
+        """(U, Q_s, K) with K the sparse tangent d2U/de2, at the displacement u = e - e_ref."""
+        U, Q, K = self.element_terms(u, 2)
         return U, self.beam.scatter(Q), self.assembler.assemble(K)
 
-    def jacobians(self, e):
+    def jacobians(self, u):
         """J at every volume integration point, (n_el, q)."""
-        return Kinematics(self.beam.element_coordinates(e), self.volume, False).J
+        return Kinematics(self.beam.element_coordinates(u), self.volume, False).J
 
 
 def material_energies(model: str, mu10: float, mu01: float, k: float, terms=()):

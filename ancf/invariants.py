@@ -27,6 +27,7 @@ from functools import cached_property
 
 import numpy as np
 
+from .materials import Invariants
 from .shape import deformation_gradient, shape_gradients
 
 I1, I2, J = 0, 1, 2
@@ -73,20 +74,21 @@ def cofactor(F):
 
 
 class Kinematics:
-    """F, the invariants and their e-gradients at a point set, for all elements."""
+    """F, the invariants and their e-gradients at a point set, for all elements.
 
-    def __init__(self, E, points: PointSet, need_I2: bool):
+    Built from the element *displacements* U = E - E_ref: for the straight
+    reference E_ref^T G = I exactly, so H = U^T G = F - I is formed without
+    the cancellation that k (J - 1) would amplify (1e9 x 1e-15 is a force).
+    """
+
+    def __init__(self, U, points: PointSet, need_I2: bool):
         self.points, self.need_I2 = points, need_I2
-        F = self.F = deformation_gradient(E, points.G)                     # (n, q, 3, 3)
+        H = deformation_gradient(U, points.G)                               # (n, q, 3, 3)
+        F = self.F = H + np.eye(3)
         self.cof = cofactor(F)
-        self.J = (F[..., 0] * self.cof[..., 0]).sum(-1)
         self.C = np.swapaxes(F, -1, -2) @ F
-        self.I1 = self.C[..., 0, 0] + self.C[..., 1, 1] + self.C[..., 2, 2]
-        self.I2 = 0.5 * (self.I1**2 - (self.C * self.C).sum((-2, -1))) if need_I2 else None
-
-    @property
-    def invariants(self):
-        return self.I1, self.I2, self.J
+        self.x = Invariants.of(H, need_I2)
+        self.I1, self.I2, self.J = self.x.I1, self.x.I2, self.x.J
 
     @property
     def used(self):

@@ -9,6 +9,13 @@ so each model only states W(x) with its gradient W_x and Hessian W_xx
 (``invariant_energy``); :mod:`ancf.invariants` carries them to the element
 coordinates.
 
+The energy values are computed from the *excesses* I1 - 3, I2 - 3 and J - 1,
+formed from the displacement gradient H = F - I without cancellation
+(:class:`Invariants`).  Near the reference, mu (I1bar - 3) would otherwise
+lose all digits of a 1e-5 strain, and the energy would be useless for the
+line search of small load steps.  (The reference configuration of every
+point is the straight beam, F_ref = I: SPEC section 1.)
+
 Models:
 
 * :class:`MooneyRivlin` -- U_s = sum mu_ij (I1bar - 3)^i (I2bar - 3)^j with
@@ -16,7 +23,7 @@ Models:
   U_s(F) for c > 0).  Neo-Hookean is the single term mu10.
 * :class:`Penalty` -- U_p = k/2 (J - 1)^2, the volumetric penalty.
 * :class:`SaintVenantKirchhoff` -- mu E:E + lambda/2 (tr E)^2 with E = (C - I)/2,
-  i.e. mu/4 (I1^2 - 2 I2 - 2 I1 + 3) + lambda/8 (I1 - 3)^2.
+  i.e. mu/4 (4 d1 + d1^2 - 2 d2) + lambda/8 d1^2 in the excesses d1 = I1 - 3, d2 = I2 - 3.
 
 All of them must only ever see J > 0 (the element checks that first).
 """
@@ -26,6 +33,37 @@ from dataclasses import dataclass
 
 import numpy as np
 
+@dataclass(frozen=True)
+class Invariants:
+    """I1, I2, J and their excesses d1 = I1 - 3, d2 = I2 - 3, dJ = J - 1.
+
+    With H = F - I and S = C - I = H + H^T + H^T H:
+    d1 = tr S, d2 = 2 tr S + ((tr S)^2 - tr S^2) / 2,
+    dJ = tr H + ((tr H)^2 - tr H^2) / 2 + det H.
+    """
+
+    I1: np.ndarray
+    I2: np.ndarray | None
+    J: np.ndarray
+    d1: np.ndarray
+    d2: np.ndarray | None
+    dJ: np.ndarray
+
+    @classmethod
+    def of(cls, H, with_I2=True):
+        """From the displacement gradient H = F - I (..., 3, 3)."""
+        S = H + np.swapaxes(H, -1, -2) + np.swapaxes(H, -1, -2) @ H
+        trH = H[..., 0, 0] + H[..., 1, 1] + H[..., 2, 2]
+        trS = S[..., 0, 0] + S[..., 1, 1] + S[..., 2, 2]
+        dJ = trH + 0.5 * (trH**2 - np.einsum("...ij,...ji->...", H, H)) + np.linalg.det(H)
+        d1 = trS
+        I2 = d2 = None
+        if with_I2:
+            d2 = 2.0 * trS + 0.5 * (trS**2 - (S * S).sum((-2, -1)))
+            I2 = 3.0 + d2
+        return cls(3.0 + d1, I2, 1.0 + dJ, d1, d2, dJ)
+
+
 def first_piola(energies, F):
     """Energy density W and first Piola stress P = dW/dF of a sum of models at F (..., 3, 3).
 
@@ -34,13 +72,12 @@ def first_piola(energies, F):
     and for the closed-form checks.
     """
     C = np.swapaxes(F, -1, -2) @ F
-    I1 = np.einsum("...ii->...", C)
-    I2 = 0.5 * (I1**2 - np.einsum("...ij,...ij->...", C, C))
-    J = np.linalg.det(F)
-    dx_dF = [2.0 * F, 2.0 * (I1[..., None, None] * F - F @ C), J[..., None, None] * np.linalg.inv(F).swapaxes(-1, -2)]
+    x = Invariants.of(F - np.eye(3))
+    dx_dF = [2.0 * F, 2.0 * (x.I1[..., None, None] * F - F @ C),
+             x.J[..., None, None] * np.linalg.inv(F).swapaxes(-1, -2)]
     W, P = 0.0, 0.0
     for model in energies:
-        w, w_x, _ = model.invariant_energy(I1, I2, J, 1)
+        w, w_x, _ = model.invariant_energy(x, 1)
         W = W + w
         P = P + sum(w_x[..., a, None, None] * dx_dF[a] for a in range(3))
     return W, P
@@ -95,12 +132,15 @@ class MooneyRivlin:
             second = (paa, pab, pbb)
         return psi, (pa, pb), second
 
-    def invariant_energy(self, I1, I2, J, order=2):
+    def invariant_energy(self, x: Invariants, order=2):
         # y = (I1bar, I2bar) = (J^(-2/3) I1, J^(-4/3) I2); W(x) = Psi(y(x)), chain rule below.
-        Jm23 = J ** (-2.0 / 3.0)
-        I1bar = Jm23 * I1
-        I2bar = Jm23**2 * I2 if self.uses_I2 else 3.0
-        psi, first, second = self._psi(I1bar - 3.0, I2bar - 3.0, order)
+        J = x.J
+        log_J = np.log1p(x.dJ)
+        Jm23 = np.exp(-2.0 / 3.0 * log_J)
+        a = 3.0 * np.expm1(-2.0 / 3.0 * log_J) + Jm23 * x.d1                  # I1bar - 3
+        b = 3.0 * np.expm1(-4.0 / 3.0 * log_J) + Jm23**2 * x.d2 if self.uses_I2 else 0.0
+        I1bar, I2bar = a + 3.0, b + 3.0
+        psi, first, second = self._psi(a, b, order)
         if order == 0:
             return psi, None, None
         pa, pb = first
@@ -133,13 +173,14 @@ class Penalty:
     k: float
     uses_I2 = False
 
-    def of_J(self, J, order=2):
-        return 0.5 * self.k * (J - 1.0) ** 2, self.k * (J - 1.0), np.full_like(J, self.k)
+    def of_excess(self, dJ, order=2):
+        """U_p, U_p', U_p'' as functions of dJ = J - 1."""
+        return 0.5 * self.k * dJ**2, self.k * dJ, np.full_like(dJ, self.k)
 
-    def invariant_energy(self, I1, I2, J, order=2):
-        U, dU, d2U = self.of_J(J, order)
-        zero = np.zeros_like(J)
-        Wxx = np.zeros(J.shape + (3, 3))
+    def invariant_energy(self, x: Invariants, order=2):
+        U, dU, d2U = self.of_excess(x.dJ, order)
+        zero = np.zeros_like(x.J)
+        Wxx = np.zeros(x.J.shape + (3, 3))
         Wxx[..., 2, 2] = d2U
         return U, _stack_x(zero, zero, dU), Wxx
 
@@ -156,11 +197,11 @@ class SaintVenantKirchhoff:
     def from_moduli(cls, shear_modulus, bulk_modulus):
         return cls(shear_modulus, bulk_modulus - 2.0 * shear_modulus / 3.0)
 
-    def invariant_energy(self, I1, I2, J, order=2):
-        mu, lam = self.mu, self.lam
-        W = 0.25 * mu * (I1**2 - 2.0 * I2 - 2.0 * I1 + 3.0) + 0.125 * lam * (I1 - 3.0) ** 2
-        zero = np.zeros_like(J)
-        Wx = _stack_x(0.5 * mu * (I1 - 1.0) + 0.25 * lam * (I1 - 3.0), -0.5 * mu + zero, zero)
-        Wxx = np.zeros(J.shape + (3, 3))
+    def invariant_energy(self, x: Invariants, order=2):
+        mu, lam, d1 = self.mu, self.lam, x.d1
+        W = 0.25 * mu * (4.0 * d1 + d1**2 - 2.0 * x.d2) + 0.125 * lam * d1**2
+        zero = np.zeros_like(x.J)
+        Wx = _stack_x(0.5 * mu * (d1 + 2.0) + 0.25 * lam * d1, -0.5 * mu + zero, zero)
+        Wxx = np.zeros(x.J.shape + (3, 3))
         Wxx[..., 0, 0] = 0.5 * mu + 0.25 * lam
         return W, Wx, Wxx

@@ -27,6 +27,8 @@ from .integrate import InadmissibleState
 
 @dataclass
 class Model:
+    """The composed terms; the unknowns q are free *displacements*: q = 0 is the reference."""
+
     beam: LayeredBeam
     elastic: ElasticEnergy
     null_space: NullSpace
@@ -34,12 +36,16 @@ class Model:
     mass: sp.csr_matrix | None           # M, only for dynamics
     effects: tuple
 
-    def coordinates(self, q, t=0.0):
+    def displacements(self, q, t=0.0):
+        """u = e - e_ref = T q + u_p(t)."""
         return self.null_space.expand(q, t)
 
+    def coordinates(self, q, t=0.0):
+        return self.beam.reference_slots().ravel() + self.displacements(q, t)
+
     def initial_free_coordinates(self):
-        """q of the straight reference configuration."""
-        return self.null_space.free_values(self.beam.reference_slots().ravel())
+        """q of the straight reference configuration: zero."""
+        return np.zeros(self.null_space.n_free)
 
 
 def build_model(scene: dict, dynamic: bool | None = None) -> Model:
@@ -75,7 +81,8 @@ def build_model(scene: dict, dynamic: bool | None = None) -> Model:
     if dynamic:
         mass = mass_matrix(beam, m["density"])
         effects.append("inertia")
-    return Model(beam, elastic, NullSpace(constraints, beam.n_slots), external, mass, tuple(effects))
+    null_space = NullSpace(constraints, beam.n_slots, reference=beam.reference_slots())
+    return Model(beam, elastic, null_space, external, mass, tuple(effects))
 
 
 class StaticProblem:
@@ -86,20 +93,19 @@ class StaticProblem:
         ns = model.null_space
         self.external = model.external if model.external is not None else np.zeros(ns.T.shape[0])
         self.load = ns.reduce(self.external)
-        e0 = model.coordinates(model.initial_free_coordinates(), t)
-        self.energy_scale = float(np.linalg.norm(self.external) * np.linalg.norm(e0))
+        self.energy_scale = 0.0         # Pi is measured from the reference, where it is zero
 
     def potential(self, q, lam) -> float:
-        """Pi, or +inf where the state is inadmissible (J <= 0)."""
-        e = self.model.coordinates(q, self.t)
+        """Pi = U - lambda Q_e . u, or +inf where the state is inadmissible (J <= 0)."""
+        u = self.model.displacements(q, self.t)
         try:
-            return self.model.elastic.energy(e) - lam * float(self.external @ e)
+            return self.model.elastic.energy(u) - lam * float(self.external @ u)
         except InadmissibleState:
             return np.inf
 
     def residual_and_tangent(self, q, lam):
-        e = self.model.coordinates(q, self.t)
-        _, Q, K = self.model.elastic.evaluate(e)
+        u = self.model.displacements(q, self.t)
+        _, Q, K = self.model.elastic.evaluate(u)
         ns = self.model.null_space
         return ns.reduce(Q - lam * self.external), ns.reduce_matrix(K)
 
@@ -132,27 +138,27 @@ class DynamicProblem:
         return self._static_load - ns.reduce(self.model.mass @ ns.particular(t, 2))
 
     def force(self, q, t):
-        e = self.model.coordinates(q, t)
-        return self.model.null_space.reduce(self.model.elastic.force(e)) - self._load(t)
+        u = self.model.displacements(q, t)
+        return self.model.null_space.reduce(self.model.elastic.force(u)) - self._load(t)
 
     def force_and_stiffness(self, q, t):
-        e = self.model.coordinates(q, t)
-        _, Q, K = self.model.elastic.evaluate(e)
+        u = self.model.displacements(q, t)
+        _, Q, K = self.model.elastic.evaluate(u)
         ns = self.model.null_space
         return ns.reduce(Q) - self._load(t), ns.reduce_matrix(K)
 
     def velocities(self, v, t):
-        """e' = T v + e_p'(t)."""
+        """e' = u' = T v + u_p'(t)."""
         ns = self.model.null_space
         return ns.T @ v + ns.particular(t, 1)
 
     def energy(self, q, v, t) -> dict:
-        """Kinetic, strain and dead-load potential energy (their sum is conserved when
-        no prescribed motion acts)."""
-        e = self.model.coordinates(q, t)
+        """Kinetic, strain and dead-load potential energy, measured from the reference
+        (their sum is conserved when no prescribed motion acts)."""
+        u = self.model.displacements(q, t)
         de = self.velocities(v, t)
         kinetic = 0.5 * float(de @ (self.model.mass @ de))
-        strain = self.model.elastic.energy(e)
-        potential = -float(self.external @ e)
+        strain = self.model.elastic.energy(u)
+        potential = -float(self.external @ u)
         return {"kinetic": kinetic, "strain": strain, "potential": potential,
                 "total": kinetic + strain + potential}

@@ -22,20 +22,20 @@ def static_options(analysis: dict) -> StaticOptions:
                          max_iterations=analysis["max_iterations"])
 
 
-def jacobian_statistics(model, e) -> dict:
+def jacobian_statistics(model, u) -> dict:
     """Volume-weighted mean, min and max of J over all volume integration points."""
-    J = model.elastic.jacobians(e)
+    J = model.elastic.jacobians(u)
     w = model.elastic.volume.w
     return {"mean": float(np.sum(J * w) / (w.sum() * J.shape[0])), "min": float(J.min()),
             "max": float(J.max())}
 
 
-def report_configuration(model, scene, e) -> dict:
-    beam = model.beam
+def report_configuration(model, scene, q, t=0.0) -> dict:
+    beam, e = model.beam, model.coordinates(q, t)
     tip = probe(beam, e, tip_point(scene), "displacement")
     out = {"tip_displacement": tip,
            "probes": {p["name"]: probe(beam, e, p["at"], p["quantity"]) for p in scene["probes"]},
-           "lines": {}, "J": jacobian_statistics(model, e)}
+           "lines": {}, "J": jacobian_statistics(model, model.displacements(q, t))}
     for line in scene["lines"]:
         s, points = line_points(line["start"], line["end"], line["points"])
         out["lines"][line["name"]] = {"s": s.tolist(),
@@ -59,7 +59,7 @@ def run_static(scene: dict) -> dict:
         "line_search_cuts": solution.line_search_cuts,
         "residual_history": solution.history,
     }
-    outputs = report_configuration(model, scene, model.coordinates(solution.q))
+    outputs = report_configuration(model, scene, solution.q)
     if not solution.converged:
         outputs = {key: None for key in outputs}
     result.update(outputs)

@@ -69,7 +69,7 @@ class ReducedPenalty:
         """U, element forces (n, 24) and tangents (n, 24, 24) of the line integral."""
         kin = Kinematics(E, self.points, need_I2=False)
         check_admissible(kin.J, "J on the centre line")
-        U_p, dU, d2U = self.penalty.of_J(kin.J, order)
+        U_p, dU, d2U = self.penalty.of_excess(kin.x.dJ, order)
         U = float(np.sum(U_p * self.points.w))
         if order == 0:
             return U, None, None
@@ -95,26 +95,25 @@ class ProjectedPenalty:
         self.c = area * line_w
         self.k = penalty.k
 
-    def projected(self, J_volume):
-        """Jbar^(1/3) at the line points, (n, p)."""
-        return np.cbrt(J_volume) @ self.R.T
-
     def evaluate(self, kin: Kinematics, W_x, W_xx, order):
         """Add the penalty's per-point J derivatives to W_x, W_xx (weights included);
         return U and the coupling tangent sum_p c_p u'' beta_p beta_p^T (or None)."""
-        phi = np.cbrt(kin.J)
-        theta = phi @ self.R.T
+        # theta - 1 = R (phi - 1) (the bases reproduce constants), without cancellation
+        phi_excess = np.expm1(np.log1p(kin.x.dJ) / 3.0)
+        theta_excess = phi_excess @ self.R.T
+        phi, theta = 1.0 + phi_excess, 1.0 + theta_excess
         check_admissible(theta, "Jbar")
         theta3 = theta**3
-        U = 0.5 * self.k * float(np.sum((theta3 - 1.0) ** 2 * self.c))
+        theta3_excess = theta_excess * (3.0 + theta_excess * (3.0 + theta_excess))   # theta^3 - 1
+        U = 0.5 * self.k * float(np.sum(theta3_excess**2 * self.c))
         if order == 0:
             return U, None
-        g = (3.0 * self.k * theta**2 * (theta3 - 1.0) * self.c) @ self.R                  # dU/dphi_q
+        g = (3.0 * self.k * theta**2 * theta3_excess * self.c) @ self.R                   # dU/dphi_q
         dphi = phi / (3.0 * kin.J)
         W_x[..., J] += g * dphi
         if order == 1:
             return U, None
         W_xx[..., J, J] += g * (-2.0 * phi / (9.0 * kin.J**2))
         beta = (self.R[None] * dphi[:, None, :]) @ kin.b[..., -1, :]                     # (n, p, 24)
-        d2u = self.k * (15.0 * theta3 * theta - 6.0 * theta) * self.c
+        d2u = self.k * theta * (15.0 * theta3 - 6.0) * self.c
         return U, np.swapaxes(beta * d2u[..., None], 1, 2) @ beta

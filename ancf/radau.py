@@ -1,0 +1,399 @@
+"""Radau IIA of order 5 for M q'' + F(q, t) = 0, after Hairer & Wanner's RADAU5.
+
+Reference: E. Hairer, G. Wanner, *Solving Ordinary Differential Equations II*,
+2nd ed., Springer 1996, Sec. IV.8 ("Implementation of implicit Runge-Kutta
+methods"), and the Fortran code RADAU5 described there.  The names below
+(FNEWT, THET, FACCON, ...) are RADAU5's.
+
+The method
+----------
+The 3-stage Radau IIA collocation method, c = ((4 - sqrt 6)/10, (4 + sqrt 6)/10, 1),
+
+    A = [ (88 - 7 s6)/360      (296 - 169 s6)/1800   (-2 + 3 s6)/225 ]
+        [ (296 + 169 s6)/1800  (88 + 7 s6)/360       (-2 - 3 s6)/225 ]     b = last row of A,
+        [ (16 - s6)/36         (16 + s6)/36          1/9             ]
+
+order 5, L-stable and stiffly accurate (y1 = y0 + Z3), is applied to the
+first-order system in mass-matrix form
+
+    B y' = f(t, y),   y = (q, v),   B = diag(I, M),   f = (v, -F(q, t)),
+
+whose Jacobian is J = [[0, I], [-K, 0]], K = dF/dq.  M^-1 never appears.
+
+Newton iteration.  The stage increments Z_i = Y_i - y0 solve
+Z = h (A x I) F(Z) (with B); simplified Newton with the Jacobian frozen
+at the start of the step.  A^-1 has one real eigenvalue gamma and a complex
+pair alpha +- i beta; with T^-1 A^-1 T = Lambda = [[gamma, 0, 0], [0, alpha,
+-beta], [0, beta, alpha]] the iteration on W = (T^-1 x I) Z decouples into one
+real and one complex system (eq. (8.18) ff.):
+
+    (g B - J) dW_1 = R_1,  g = gamma/h;     (g B - J)(dW_2 + i dW_3) = R_2 + i R_3,  g = (alpha + i beta)/h.
+
+The second-order structure reduces each of them to n unknowns (as RADAU5 does
+for its M1 > 0 case).  Writing dW = (x, u) and R = (a, b) with b the
+M-weighted momentum part, the rows read g x - u = a and g M u + K x = b, so
+
+    (g^2 M + K) x = b + g M a,      u = g x - a,
+
+a sparse banded n x n system: real for the real eigenvalue, complex symmetric
+for the pair (SuperLU handles both).  Convergence test and the rate estimate
+THETA as in RADAU5 (tolerance FNEWT, divergence prediction, at most
+``options.max_iterations`` iterations).  Starting values: zero for the first
+step, otherwise the previous step's collocation polynomial extrapolated.
+
+Error estimate (eq. (8.19)-(8.20)).  With the embedded order-3 formula
+err~ = gamma0 h f(y0) + sum e_i Z_i, gamma0 = 1/gamma, the estimate filtered
+for stiff components is err = (B - h gamma0 J)^-1 B err~ (one more real
+solve); on the first step and after a rejection with err >= 1 it is refined
+once by evaluating f at y0 + err (Shampine's filter, "the extra solve").
+
+Step size.  h_new = h / max(1/8, min(5, err^(1/4) / fac)) with
+fac = 0.9 (1 + 2 NIT)/(NEWT + 2 NIT), limited by the predictive controller of
+Gustafsson (1994) after the second accepted step.  A Jacobian is recomputed
+only when the Newton rate THETA exceeded THET = 0.001; the iteration matrices
+are kept (and h left unchanged) when additionally 1 <= h_new/h <= 1.2.  After
+an acceptance that needs a new Jacobian, F and K at the new point come from
+one call of ``force_and_stiffness``.
+
+Tolerances.  Like RADAU5 (ITOL = 0), the user tolerances are converted to
+rtol' = 0.1 rtol^(2/3), atol' = atol rtol'/rtol, because the estimate is of
+order 3 while the method is of order 5; then err is the RMS norm over the 2n
+components of y with weights sc_q = atol' + rtol' |q| and
+sc_v = atol' / t_v + rtol' |v|: a velocity error counts like the position
+error it produces over the time scale ``velocity_scale`` t_v (default 1 s,
+i.e. the plain RADAU5 norm in SI units, atol in m and in m/s).
+
+Failures.  A step in which ``force`` raises
+:class:`ancf.integrate.InadmissibleState` (J <= 0), the Newton iteration
+diverges or does not converge, a factorization is singular, or a value is not
+finite, is rejected and retried with h/2 (RADAU5's "unexpected step
+rejection"); the state after a step must itself be admissible before the step
+is accepted.  Below ``options.min_step`` the integration stops with
+``converged = False`` and a message saying where and why.
+
+Dense output.  The trajectory at ``output_grid(options)`` comes from the
+collocation polynomial of each accepted step (degree 3 through y0 and the
+three stages: O(h^4) inside a step, exact at the step ends).  With
+``options.adaptive = False`` the step is ``options.time_step`` throughout
+(no error control), for convergence studies.
+
+``Trajectory.factorizations`` counts factorizations of the pair of iteration
+matrices (one real, one complex); ``Trajectory.jacobian_evaluations`` (an
+extra attribute) the calls of ``force_and_stiffness``.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .dynamics import DynamicOptions, StepFailed, Trajectory, _Recorder, output_grid
+from .integrate import InadmissibleState
+from .linear import SparseSolver
+
+# --------------------------------------------------------------------------
+# Coefficients.  Everything is derived from A and c here rather than copied,
+# so the tests can check the properties the algorithm relies on.
+
+_S6 = np.sqrt(6.0)
+C = np.array([(4.0 - _S6) / 10.0, (4.0 + _S6) / 10.0, 1.0])
+A = np.array([[(88 - 7 * _S6) / 360, (296 - 169 * _S6) / 1800, (-2 + 3 * _S6) / 225],
+              [(296 + 169 * _S6) / 1800, (88 + 7 * _S6) / 360, (-2 - 3 * _S6) / 225],
+              [(16 - _S6) / 36, (16 + _S6) / 36, 1.0 / 9.0]])
+
+
+def _transformation(a):
+    """gamma, alpha, beta and T with T^-1 a^-1 T = [[gamma,0,0],[0,alpha,-beta],[0,beta,alpha]]."""
+    lam, vec = np.linalg.eig(np.linalg.inv(a))
+    real, pair = int(np.argmin(np.abs(lam.imag))), int(np.argmax(lam.imag))
+    w = vec[:, pair]                 # eigenvector of alpha + i beta: w = T_2 - i T_3
+    T = np.column_stack([vec[:, real].real, w.real, -w.imag])
+    return lam[real].real, lam[pair].real, lam[pair].imag, T
+
+
+GAMMA, ALPHA, BETA, T = _transformation(A)
+TI = np.linalg.inv(T)
+LAMBDA = np.array([[GAMMA, 0.0, 0.0], [0.0, ALPHA, -BETA], [0.0, BETA, ALPHA]])
+
+
+def _embedded_weights():
+    """e with y^ - y1 = gamma0 h f(y0) + sum e_i Z_i for the order-3 embedded formula.
+
+    b^ (with b^_0 = gamma0 on f(y0)) satisfies sum b^_i c_i^(k-1) = 1/k - gamma0 [k = 1],
+    k = 1, 2, 3; since h f(Y_i) = (A^-1 Z)_i, e = (b^ - b)^T A^-1.
+    """
+    gamma0 = 1.0 / GAMMA
+    b_hat = np.linalg.solve(np.vander(C, 3, increasing=True).T, [1.0 - gamma0, 0.5, 1.0 / 3.0])
+    return (b_hat - A[2]) @ np.linalg.inv(A)
+
+
+E = _embedded_weights()
+_NODES = np.concatenate([[0.0], C])
+
+
+def collocation_weights(s):
+    """w (len(s), 3) with u(t0 + s h) = y0 + w @ Z: the collocation polynomial
+    through (0, y0), (c_i, y0 + Z_i), evaluated at the step fractions s."""
+    s = np.atleast_1d(np.asarray(s, float))
+    w = np.ones((s.size, 3))
+    for j in range(3):
+        for k, node in enumerate(_NODES):
+            if k != j + 1:
+                w[:, j] *= (s - node) / (C[j] - node)
+    return w
+
+
+THET = 0.001               # recompute the Jacobian when the Newton rate exceeded this
+QUOT1, QUOT2 = 1.0, 1.2    # keep h and the factorizations when h_new/h is in this range
+SAFE = 0.9
+FACMIN, FACMAX = 0.2, 8.0  # bounds on h_new/h
+UROUND = np.finfo(float).eps
+
+
+class NewtonFailed(StepFailed):
+    """A rejected step, with the factor to apply to h (1/2 unless RADAU5 predicts better)."""
+
+    def __init__(self, message, factor=0.5):
+        super().__init__(message)
+        self.factor = factor
+
+
+class _Radau:
+    """The linear algebra and the pieces of one step; the driver is :func:`integrate_radau`."""
+
+    def __init__(self, problem, options: DynamicOptions, velocity_scale: float):
+        self.problem, self.M = problem, problem.mass.tocsr()
+        self.solver = SparseSolver()
+        self.rtol = 0.1 * options.rtol ** (2.0 / 3.0)
+        self.atol = options.atol * self.rtol / options.rtol
+        self.velocity_scale = velocity_scale
+        self.fnewt = max(10 * UROUND / self.rtol, min(0.03, self.rtol ** 0.5))
+        self.nit = options.max_iterations
+        self.K = None
+        self.matrices = None        # (h, real (g, solve), complex (g, solve))
+        self.counts = dict(newton_iterations=0, factorizations=0, jacobian_evaluations=0)
+
+    # -- helpers on y = (q, v) stored as (2, n) arrays --------------------
+    def weights(self, y):
+        """Error weights sc of y (2, n); see the module docstring."""
+        return np.stack([self.atol + self.rtol * np.abs(y[0]),
+                         self.atol / self.velocity_scale + self.rtol * np.abs(y[1])])
+
+    @staticmethod
+    def norm(x, sc):
+        return float(np.sqrt(np.mean((x / sc) ** 2)))
+
+    def mass_times(self, x):
+        """M x for x (..., n), batched over the leading axes."""
+        flat = x.reshape(-1, x.shape[-1])
+        return np.asarray(self.M @ flat.T).T.reshape(x.shape)
+
+    def rhs(self, q, v, t):
+        """f(t, y) = (v, -F(q, t)); raises NewtonFailed where the state is inadmissible."""
+        try:
+            F = self.problem.force(q, t)
+        except InadmissibleState as err:
+            raise NewtonFailed(str(err)) from None
+        if not np.all(np.isfinite(F)):
+            raise NewtonFailed("non-finite force")
+        return np.stack([v, -F])
+
+    def jacobian(self, q, t):
+        """F and K at (q, t), which replace the Jacobian only if both are finite
+        (raises InadmissibleState or NewtonFailed, leaving it unchanged)."""
+        F, K = self.problem.force_and_stiffness(q, t)
+        self.counts["jacobian_evaluations"] += 1
+        if not (np.all(np.isfinite(F)) and np.all(np.isfinite(K.data))):
+            raise NewtonFailed("non-finite force or stiffness")
+        self.K, self.matrices = K, None
+        return F
+
+    def factor(self, h):
+        if self.matrices is not None and self.matrices[0] == h:
+            return
+        pairs = []
+        for g in (GAMMA / h, complex(ALPHA, BETA) / h):
+            try:
+                pairs.append((g, self.solver.factor(g * g * self.M + self.K)))
+            except RuntimeError as err:
+                raise NewtonFailed(f"singular iteration matrix ({err})") from None
+        self.matrices = (h, *pairs)
+        self.counts["factorizations"] += 1
+
+    def solve(self, pair, a, b):
+        """(g B - J)(x, u) = (a, b) by (g^2 M + K) x = b + g M a, u = g x - a."""
+        g, lu = pair
+        x = lu(b + g * (self.M @ a))
+        return x, g * x - a
+
+    # -- one step ----------------------------------------------------------
+    def newton(self, t, h, y, Z, sc, faccon):
+        """Simplified Newton for the stage increments Z (3, 2, n) from the given start.
+
+        Returns Z, the iterations and THETA; raises NewtonFailed."""
+        W = np.tensordot(TI, Z, 1)
+        theta, dyno_old, thq_old = THET, None, None
+        for newt in range(1, self.nit + 1):
+            Fz = np.stack([self.rhs(y[0] + Z[i, 0], y[1] + Z[i, 1], t + C[i] * h) for i in range(3)])
+            BW = np.stack([W[:, 0], self.mass_times(W[:, 1])], axis=1)
+            R = np.tensordot(TI, Fz, 1) - np.tensordot(LAMBDA, BW, 1) / h
+            _, real, cplx = self.matrices
+            dW = np.empty_like(W)
+            dW[0, 0], dW[0, 1] = self.solve(real, R[0, 0], R[0, 1])
+            x, u = self.solve(cplx, R[1, 0] + 1j * R[2, 0], R[1, 1] + 1j * R[2, 1])
+            dW[1:, 0], dW[1:, 1] = (x.real, x.imag), (u.real, u.imag)
+            self.counts["newton_iterations"] += 1
+            dyno = self.norm(dW, sc)
+            if not np.isfinite(dyno):
+                raise NewtonFailed("non-finite Newton correction")
+            if 1 < newt < self.nit:
+                thq = dyno / dyno_old
+                theta = thq if newt == 2 else np.sqrt(thq * thq_old)
+                thq_old = thq
+                if theta >= 0.99:
+                    raise NewtonFailed(f"Newton iteration diverges (rate {theta:.3g})")
+                faccon = theta / (1.0 - theta)
+                # predicted error after the remaining iterations, relative to FNEWT
+                dyth = faccon * dyno * theta ** (self.nit - 1 - newt) / self.fnewt
+                if dyth >= 1.0:
+                    qnewt = max(1e-4, min(20.0, dyth))
+                    raise NewtonFailed(f"Newton iteration too slow (rate {theta:.3g})",
+                                       0.8 * qnewt ** (-1.0 / (4.0 + self.nit - 1 - newt)))
+            dyno_old = max(dyno, UROUND)
+            W += dW
+            Z = np.tensordot(T, W, 1)
+            if faccon * dyno <= self.fnewt:
+                return Z, newt, theta, faccon
+        raise NewtonFailed(f"Newton did not converge in {self.nit} iterations")
+
+    def error(self, t, h, y, f0, Z, sc, refine):
+        """The filtered error estimate (eq. (8.20)), refined once through f(y0 + err) if asked."""
+        _, real, _ = self.matrices
+        g = real[0]
+        BeZ = g * np.stack([E @ Z[:, 0], self.mass_times(E @ Z[:, 1])])   # B sum e_i Z_i / (gamma0 h)
+        err = np.stack(self.solve(real, *(f0 + BeZ)))
+        size = max(self.norm(err, sc), 1e-10)
+        if size >= 1.0 and refine:
+            try:
+                f1 = self.rhs(y[0] + err[0], y[1] + err[1], t)
+            except NewtonFailed:
+                return size             # the first estimate already rejects the step
+            err = np.stack(self.solve(real, *(f1 + BeZ)))
+            size = max(self.norm(err, sc), 1e-10)
+        return size if np.isfinite(size) else np.inf
+
+
+class _DenseRecorder(_Recorder):
+    """The output times passed by a step, from its collocation polynomial."""
+
+    def record_step(self, t0, h, y0, Z):
+        t1 = t0 + h
+        due = []
+        while self.index + len(due) < self.times.size and \
+                self.times[self.index + len(due)] <= t1 + 1e-12 * max(1.0, t1):
+            due.append(self.times[self.index + len(due)])
+        if due:
+            s = np.minimum((np.array(due) - t0) / h, 1.0)
+            Y = y0 + np.tensordot(collocation_weights(s), Z, 1)
+            self.t.extend(due)
+            self.q.extend(Y[:, 0])
+            self.v.extend(Y[:, 1])
+            self.index += len(due)
+
+
+def integrate_radau(problem, q0, v0, options: DynamicOptions = DynamicOptions(),
+                    velocity_scale: float = 1.0) -> Trajectory:
+    """Radau IIA (order 5) for ``problem`` (see the module docstring for the method).
+
+    ``velocity_scale`` (s): velocity errors are weighted like the position
+    error they cause over this time.  Output at ``output_grid(options)`` from
+    the collocation polynomial (dense output).
+    """
+    start = time.perf_counter()
+    radau = _Radau(problem, options, velocity_scale)
+    y = np.stack([np.array(q0, float), np.array(v0, float)])
+    try:
+        f0 = np.stack([y[1], -radau.jacobian(y[0], 0.0)])
+    except (InadmissibleState, NewtonFailed) as err:
+        raise ValueError(f"the initial state is inadmissible: {err}") from None
+    recorder = _DenseRecorder(output_grid(options), y[0], y[1])
+    end, adaptive = options.end_time, options.adaptive
+    t, h = 0.0, min(options.time_step, end, options.max_step)
+    fresh = True                 # the Jacobian belongs to the current (t, y)
+    previous = None              # (Z, h) of the last accepted step: starting values
+    first, reject, faccon, theta = True, False, 1.0, THET
+    h_acc = err_acc = None
+    message, converged, sizes, rejected = "converged", True, [], 0
+    while t < end * (1 - 1e-12):
+        if len(sizes) + rejected >= options.max_steps:
+            message, converged = f"stopped after {options.max_steps} steps at t = {t:.6g} s", False
+            break
+        sc = radau.weights(y)
+        faccon = max(faccon, UROUND) ** 0.8
+        if previous is None:
+            Z = np.zeros((3,) + y.shape)
+        else:   # extrapolate the last collocation polynomial (u(t1 + c_i h) - y1)
+            Zp, hp = previous
+            Z = np.tensordot(collocation_weights(1.0 + C * h / hp), Zp, 1) - Zp[2]
+        try:
+            radau.factor(h)
+            Z, newt, theta, faccon = radau.newton(t, h, y, Z, sc, faccon)
+            err = radau.error(t, h, y, f0, Z, sc, first or reject) if adaptive else 0.0
+            failure = None
+        except NewtonFailed as fail:
+            err, failure = np.inf, fail
+        if failure is None and err < 1.0:
+            y1 = y + Z[2]
+            new_jacobian = theta > THET
+            try:     # the new state must be admissible before it is accepted
+                if new_jacobian:
+                    f1 = np.stack([y1[1], -radau.jacobian(y1[0], t + h)])
+                else:
+                    f1 = radau.rhs(y1[0], y1[1], t + h)
+            except (InadmissibleState, NewtonFailed) as fail:
+                err, failure = np.inf, NewtonFailed(f"state after the step: {fail}")
+        if failure is None and err < 1.0:
+            # step size for the next step (RADAU5), with Gustafsson's predictive controller
+            fac = min(SAFE, SAFE * (2 * radau.nit + 1) / (newt + 2 * radau.nit))
+            quot = max(1.0 / FACMAX, min(1.0 / FACMIN, err ** 0.25 / fac))
+            if h_acc is not None:
+                gus = (h_acc / h) * (err ** 2 / err_acc) ** 0.25 / SAFE
+                quot = max(quot, max(1.0 / FACMAX, min(1.0 / FACMIN, gus)))
+            h_acc, err_acc = h, max(1e-2, err)
+            h_new = min(h / quot, options.max_step)
+            if reject:
+                h_new = min(h_new, h)
+            recorder.record_step(t, h, y, Z)
+            sizes.append(h)
+            previous, first, reject, fresh = (Z, h), False, False, new_jacobian
+            t, y, f0 = t + h, y1, f1
+            if not adaptive:
+                h_new = options.time_step
+            if t + h_new / QUOT1 >= end:
+                h = end - t
+            elif not (adaptive and theta <= THET and QUOT1 <= h_new / h <= QUOT2):
+                h = h_new    # otherwise keep h, and with it the factorizations
+            continue
+        # rejected: RADAU5 cuts by 10 on a first step, by h_new otherwise; h/2 on failures
+        rejected += 1
+        reject = True
+        if failure is not None:
+            h *= failure.factor
+            reason = str(failure)
+        else:
+            fac = min(SAFE, SAFE * (2 * radau.nit + 1) / (newt + 2 * radau.nit))
+            h = 0.1 * h if first else h / max(1.0 / FACMAX, min(1.0 / FACMIN, err ** 0.25 / fac))
+            reason = f"local error {err:.3g} x tolerance"
+        if h < options.min_step:
+            message, converged = (f"step size {h:.3g} s below min_step {options.min_step:g} s "
+                                  f"at t = {t:.6g} s: {reason}"), False
+            break
+        if not fresh:    # the Jacobian may be what failed: recompute it at (t, y)
+            radau.jacobian(y[0], t)
+            fresh = True
+    trajectory = recorder.trajectory(
+        converged=converged, message=message, final_time=t, steps=len(sizes), rejected_steps=rejected,
+        newton_iterations=radau.counts["newton_iterations"], factorizations=radau.counts["factorizations"],
+        wall_time_s=time.perf_counter() - start, step_sizes=sizes)
+    trajectory.jacobian_evaluations = radau.counts["jacobian_evaluations"]
+    return trajectory
