@@ -1,19 +1,19 @@
-"""Linear constraints D e = d(t) and their elimination e = T q + e_p(t) (SPEC sections 4, 5).
+"""Linear constraints D e = d(t) and their elimination u = T q + u_p(t) (SPEC sections 4, 5).
 
-Every constraint of the scenes -- the clamp, a spherical joint (optionally
-with prescribed base motion) and the layer ties -- says that some linear
-combination of slots (3-vectors r, r_x, r_y, r_z of nodes, see
-:mod:`ancf.beam`) equals a given 3-vector, the same weights for all three
-components.  So the constraint matrix is D = D_s (x) I_3 on the slot array,
-and so is the null-space basis: T = T_s (x) I_3.  Working with D_s keeps the
-elimination three times smaller and keeps the three components alike.
+Every constraint row says that a linear combination of slots (3-vectors r,
+r_x, r_y, r_z of nodes, see :mod:`ancf.beam`) equals a given 3-vector, for
+all three components alike (clamp, spherical joint with optional prescribed
+base motion, layer ties) or for some of them (e.g. a symmetry plane).  So
+the elimination runs on slot-level matrices D_a, one per component a, which
+for the scenes' constraints are all the same matrix: it is three times
+smaller than working on coordinates, and keeps the components alike.
 
 The elimination is rank revealing, because tie rules repeat equations (the
-same position equation from the two elements of a station): D_s splits into
+same position equation from the two elements of a station): D_a splits into
 independent blocks (connected components of the slots it couples), and each
 block B is factored by QR with column pivoting, B P = Q R.  Its numerical
 rank r (|R_ii| > 1e-10 |R_00|) picks r well-conditioned *dependent* slots;
-the others are free coordinates, and the dependent ones follow as
+the others are free, and the dependent ones follow as
 
     x_dep = R11^-1 (Q1^T d - R12 x_free).
 
@@ -41,30 +41,36 @@ class ConstraintError(ValueError):
 
 @dataclass
 class Constraints:
-    """Rows of D_s X = d(t): each row has slots, weights, a 3-vector and a label."""
+    """Rows of D X = d(t) on the slot array X: slots, weights, a 3-vector, the
+    components the row applies to, and a label (for messages)."""
 
     slots: list = field(default_factory=list)
     weights: list = field(default_factory=list)
     values: list = field(default_factory=list)
+    components: list = field(default_factory=list)
     labels: list = field(default_factory=list)
     motions: list = field(default_factory=list)   # (row indices, amplitude, frequency, phase)
 
-    def add(self, slots, weights, value=(0.0, 0.0, 0.0), label=""):
+    def add(self, slots, weights, value=(0.0, 0.0, 0.0), label="", components=(0, 1, 2)):
         slots, weights = np.asarray(slots), np.asarray(weights, float)
         keep = np.abs(weights) > 1e-14 * np.abs(weights).max()
         self.slots.append(slots[keep])
         self.weights.append(weights[keep])
         self.values.append(np.asarray(value, float))
+        self.components.append(np.isin(np.arange(3), components))
         self.labels.append(label)
         return len(self.labels) - 1
 
     def __len__(self):
         return len(self.labels)
 
-    def matrix(self, n_slots) -> sp.csr_matrix:
-        rows = np.repeat(np.arange(len(self)), [s.size for s in self.slots])
-        return sp.csr_matrix((np.concatenate(self.weights), (rows, np.concatenate(self.slots))),
-                             shape=(len(self), n_slots))
+    def matrix(self, n_slots, rows=None) -> sp.csr_matrix:
+        rows = np.arange(len(self)) if rows is None else np.asarray(rows)
+        lengths = [self.slots[r].size for r in rows]
+        index = np.repeat(np.arange(rows.size), lengths)
+        data = np.concatenate([self.weights[r] for r in rows]) if rows.size else np.zeros(0)
+        cols = np.concatenate([self.slots[r] for r in rows]) if rows.size else np.zeros(0, int)
+        return sp.csr_matrix((data, (index, cols)), shape=(rows.size, n_slots))
 
     def right_hand_sides(self):
         """The constant part of d and one pattern per prescribed motion: (1 + n_motions, m, 3)."""
@@ -153,35 +159,48 @@ def layer_ties(constraints: Constraints, beam: LayeredBeam, continuity="position
 class NullSpace:
     """u = T q + u_p(t): the displacements u = e - e_ref that satisfy D e = d(t) for any q.
 
-    With the reference slots ``reference`` (e_ref), the constant part of the
-    right-hand side becomes d_0 - D e_ref, which is zero (to round-off) when
-    the reference satisfies the constraints at t = 0; q = 0 is the reference.
+    The free coordinates q are coordinates of u themselves (T has identity
+    rows there), ordered as in u.  With the reference slots ``reference``
+    (e_ref), the constant part of the right-hand side becomes d_0 - D e_ref,
+    zero to round-off when the reference satisfies the constraints at t = 0:
+    q = 0 is then the reference.
     """
 
     def __init__(self, constraints: Constraints, n_slots: int, reference=None):
         self.n_slots = n_slots
         self.motions = [(f, ph) for _, _, f, ph in constraints.motions]
-        dependent, T_rows, T_cols, T_vals, G_rows, G_cols, G_vals = _eliminate(constraints, n_slots)
-        free = np.setdiff1d(np.arange(n_slots), dependent)
-        self.free_slots = free
-        index = np.full(n_slots, -1)
-        index[free] = np.arange(free.size)
-        rows = np.concatenate([free, T_rows])
-        cols = np.concatenate([np.arange(free.size), index[T_cols]])
-        vals = np.concatenate([np.ones(free.size), T_vals])
-        self.T_slots = sp.csr_matrix((vals, (rows, cols)), shape=(n_slots, free.size))
-        G = sp.csr_matrix((G_vals, (G_rows, G_cols)), shape=(n_slots, len(constraints)))
-        rhs = constraints.right_hand_sides()
+        rhs = constraints.right_hand_sides()                       # (parts, m, 3)
         if reference is not None and len(constraints):
-            rhs[0] -= constraints.matrix(n_slots) @ np.asarray(reference).reshape(n_slots, 3)
-        self._particular = np.stack([G @ d for d in rhs])
-        self.T = sp.kron(self.T_slots, sp.identity(3), format="csr")
+            D, X = constraints.matrix(n_slots), np.asarray(reference).reshape(n_slots, 3)
+            roundoff = 1e-12 * (np.abs(rhs[0]) + abs(D) @ np.abs(X))
+            rhs[0] -= D @ X
+            rhs[0][np.abs(rhs[0]) <= roundoff] = 0.0               # the reference satisfies it
+        comps = np.array(constraints.components).reshape(len(constraints), 3)
+        dependent, T_parts, particular = [], [], np.zeros((rhs.shape[0], n_slots, 3))
+        for a in range(3):
+            rows = np.flatnonzero(comps[:, a])
+            dep, T_a, G_a = _eliminate(constraints.matrix(n_slots, rows), rhs[:, rows, a],
+                                       [constraints.labels[r] for r in rows])
+            dependent.append(3 * dep + a)
+            T_parts.append((3 * T_a[0] + a, 3 * T_a[1] + a, T_a[2]))
+            G = sp.csr_matrix((G_a[2], (G_a[0], G_a[1])), shape=(n_slots, rows.size))
+            particular[:, :, a] = (G @ rhs[:, rows, a].T).T
+        n = 3 * n_slots
+        self.free = np.setdiff1d(np.arange(n), np.concatenate(dependent))
+        index = np.full(n, -1)
+        index[self.free] = np.arange(self.free.size)
+        T_rows, T_cols, T_vals = (np.concatenate(p) for p in zip(*T_parts))
+        self.T = sp.csr_matrix((np.concatenate([np.ones(self.free.size), T_vals]),
+                                (np.concatenate([self.free, T_rows]),
+                                 np.concatenate([np.arange(self.free.size), index[T_cols]]))),
+                               shape=(n, self.free.size))
         self.Tt = self.T.T.tocsr()
+        self._particular = particular.reshape(rhs.shape[0], n)
 
     @property
     def n_free(self) -> int:
         """Free coordinates after elimination."""
-        return 3 * self.free_slots.size
+        return self.free.size
 
     @property
     def rheonomic(self) -> bool:
@@ -189,40 +208,40 @@ class NullSpace:
 
     def particular(self, t=0.0, derivative=0):
         """u_p (or its time derivative) at time t, a coordinate vector."""
-        X = self._particular[0] if derivative == 0 else np.zeros((self.n_slots, 3))
+        u = self._particular[0] if derivative == 0 else np.zeros(self._particular.shape[1])
         for (f, phase), P in zip(self.motions, self._particular[1:]):
             omega = 2.0 * np.pi * f
             arg = omega * t + phase
-            X = X + P * ((np.sin(arg), omega * np.cos(arg), -omega**2 * np.sin(arg))[derivative])
-        return X.ravel()
+            u = u + P * ((np.sin(arg), omega * np.cos(arg), -omega**2 * np.sin(arg))[derivative])
+        return u
 
     def expand(self, q, t=0.0):
         return self.T @ q + self.particular(t)
 
     def reduce(self, Q):
-        """T^T Q, by slots."""
-        return (self.T_slots.T @ np.asarray(Q).reshape(self.n_slots, 3)).ravel()
+        """T^T Q."""
+        return self.Tt @ Q
 
     def reduce_matrix(self, K):
+        """T^T K T."""
         return (self.Tt @ K @ self.T).tocsr()
 
     def free_values(self, u):
-        """q of a displacement vector (the free slots are coordinates themselves)."""
-        return np.asarray(e).reshape(self.n_slots, 3)[self.free_slots].ravel()
+        """q of a displacement vector."""
+        return np.asarray(u)[self.free]
 
 
-def _eliminate(constraints: Constraints, n_slots: int):
-    """Dependent slots and the sparse rows of T_s and of the particular-solution map G."""
-    empty = np.zeros(0, int)
-    if len(constraints) == 0:
-        return empty, empty, empty, np.zeros(0), empty, empty, np.zeros(0)
-    D = constraints.matrix(n_slots)
-    rhs = constraints.right_hand_sides()
+def _eliminate(D, rhs, labels):
+    """Dependent slots, the triplets of T_s (dependent, free, value) and of the
+    particular-solution map G (dependent, row, value) for D x = d (rhs: (parts, m))."""
+    empty = (np.zeros(0, int), np.zeros(0, int), np.zeros(0))
+    if D.shape[0] == 0:
+        return np.zeros(0, int), empty, empty
     used = np.unique(D.indices)
     coupling = (D[:, used].T @ D[:, used]).tocsr()
     _, component = connected_components(coupling, directed=False)
     row_component = component[np.searchsorted(used, D.indices[D.indptr[:-1]])]
-    dependent, T_parts, G_parts = [], [], []
+    dependent, T_parts, G_parts = [], [empty], [empty]
     for c in range(component.max() + 1):
         cols = used[component == c]
         rows = np.flatnonzero(row_component == c)
@@ -233,23 +252,22 @@ def _eliminate(constraints: Constraints, n_slots: int):
         dep, indep = cols[piv[:rank]], cols[piv[rank:]]
         C = la.solve_triangular(R[:rank, :rank], R[:rank, rank:])            # x_dep = -C x_free
         G = la.solve_triangular(R[:rank, :rank], Q[:, :rank].T)              # x_dep = G d
-        _check_consistent(B, G, rows, rhs, piv[:rank], constraints.labels)
+        _check_consistent(B, G, rhs[:, rows], piv[:rank], [labels[r] for r in rows])
         C[np.abs(C) < 1e-13 * max(1.0, np.abs(C).max(initial=0.0))] = 0.0
         i, j = np.nonzero(C)
         T_parts.append((dep[i], indep[j], -C[i, j]))
         i, j = np.nonzero(G)
         G_parts.append((dep[i], rows[j], G[i, j]))
         dependent.append(dep)
-    T_rows, T_cols, T_vals = (np.concatenate(p) for p in zip(*T_parts))
-    G_rows, G_cols, G_vals = (np.concatenate(p) for p in zip(*G_parts))
-    return np.concatenate(dependent), T_rows, T_cols, T_vals, G_rows, G_cols, G_vals
+    T = tuple(np.concatenate(p) for p in zip(*T_parts))
+    G = tuple(np.concatenate(p) for p in zip(*G_parts))
+    return np.concatenate(dependent), T, G
 
 
-def _check_consistent(B, G, rows, rhs, dep_local, labels):
-    for d in rhs[:, rows]:                     # (m_c, 3) per part of d(t)
-        x = np.zeros((B.shape[1], 3))
+def _check_consistent(B, G, rhs, dep_local, labels):
+    for d in rhs:                              # (m_c,) per part of d(t)
+        x = np.zeros(B.shape[1])
         x[dep_local] = G @ d
         scale = np.abs(d).max() + np.abs(B).max() * np.abs(x).max() + 1e-300
         if np.abs(B @ x - d).max() > 1e-9 * scale:
-            names = sorted({labels[r] for r in rows})
-            raise ConstraintError(f"{' and '.join(names)}: the constraints contradict each other")
+            raise ConstraintError(f"{' and '.join(sorted(set(labels)))}: the constraints contradict each other")

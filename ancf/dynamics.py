@@ -68,9 +68,10 @@ def output_grid(options: DynamicOptions) -> np.ndarray:
     return np.unique(np.clip(times, 0.0, options.end_time))
 
 
-def error_norm(error, q, options: DynamicOptions) -> float:
-    """Weighted RMS norm of a local error estimate."""
-    scale = options.atol + options.rtol * np.abs(q)
+def error_norm(error, magnitude, options: DynamicOptions) -> float:
+    """Weighted RMS norm of a local error estimate; ``magnitude`` is
+    ``problem.magnitude(q)``, the size of the absolute coordinates."""
+    scale = options.atol + options.rtol * magnitude
     return float(np.sqrt(np.mean((error / scale) ** 2)))
 
 
@@ -154,7 +155,7 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions = Dynam
             stats["newton_iterations"] += iterations
             stats["factorizations"] += iterations
             error = h**2 * (beta - 1.0 / 6.0) * (a1 - a)
-            err = error_norm(error, q1, options) if options.adaptive else 0.0
+            err = error_norm(error, problem.magnitude(q1), options) if options.adaptive else 0.0
         except StepFailed as failure:
             err, reason = np.inf, str(failure)
         if err <= 1.0:
@@ -198,7 +199,7 @@ def _alpha_step(problem, solver, q0, v0, a0, t0, h, am, af, gamma, beta, M, opti
             raise StepFailed(f"singular iteration matrix ({err})") from None
         q1 = q1 + dq
         # converged when the correction is far below the integration tolerance
-        size = error_norm(dq, q1, options)
+        size = error_norm(dq, problem.magnitude(q1), options)
         scale = size if scale is None else scale
         if size <= 1e-3 or (iteration > 1 and size <= 1e-12 * max(scale, 1.0)):
             return q1, (q1 - predictor) / (beta * h * h), iteration

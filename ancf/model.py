@@ -130,6 +130,12 @@ class DynamicProblem:
         self.n = self.mass.shape[0]
         self.external = model.external if model.external is not None else np.zeros(ns.T.shape[0])
         self._static_load = ns.reduce(self.external)
+        self._reference = ns.free_values(model.beam.reference_slots().ravel())
+
+    def magnitude(self, q):
+        """|e| at the free coordinates (positions and slopes, not displacements): what
+        relative error tolerances refer to, as in ANCF practice."""
+        return np.abs(q + self._reference)
 
     def _load(self, t):
         ns = self.model.null_space
