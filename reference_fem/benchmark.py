@@ -1,0 +1,155 @@
+"""The converged cantilever reference and the cost tables (results/reference/).
+
+    python -m reference_fem.benchmark cantilever MATERIAL   # neo-hookean | mooney-rivlin
+    python -m reference_fem.benchmark combine               # -> cantilever_converged.json
+    python -m reference_fem.benchmark dynamics SCENE [--set ...]
+
+*Cantilever (SPEC 6 scene 2).*  The reference comes from uniformly refined
+meshes ``[12, 1, 1] -> [24, 2, 2] -> [48, 4, 4]`` (ratio 2 in every
+direction, so the element shape and the resolution of the clamp's edge
+singularity refine together), extrapolated by Richardson
+(:mod:`.convergence`), with q2-q1 as the reference and q2-dpc1 on the same
+meshes as an independent cross-check; refining along the beam alone at a
+2 x 2 cross-section is recorded too and shows why the directions cannot be
+treated separately.  The quadrature degree is varied (3, 4, 6) at
+``[24, 2, 2]``; s2-dpc1 and q1-dg0 add to the cost table (DOFs, Newton
+iterations, JIT and solve times).
+
+Each run is stored under ``results/reference/cases/`` as soon as it finishes
+and reused, so the benchmark can be stopped and resumed.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ancf.scene import load_scene
+
+from .convergence import richardson
+from .output import provenance, write_json
+from .run import run_scene
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "results" / "reference"
+SCENE = ROOT / "studies" / "scenes" / "cantilever.toml"
+MATERIALS = {"neo-hookean": [], "mooney-rivlin": ["material.model=mooney-rivlin", "material.mu10=0.8e6",
+                                                  "material.mu01=0.2e6"]}
+
+
+def _row(result):
+    keys = ("element", "divisions", "quadrature_degree", "dofs", "converged", "tip_displacement",
+            "newton_iterations", "load_steps", "wall_time_s", "timings", "message", "statistics")
+    return {k: result.get(k) for k in keys}
+
+
+def case(material, element="q2-q1", divisions=(40, 2, 2), quadrature=4) -> dict:
+    """One cantilever run, stored as soon as it finishes and reused when present,
+    so an interrupted benchmark resumes where it stopped."""
+    nx, ny, nz = divisions
+    path = RESULTS / "cases" / material / f"{element}_{nx}x{ny}x{nz}_q{quadrature}.json"
+    if path.exists():
+        return json.loads(path.read_text())
+    scene = load_scene(SCENE, [*MATERIALS[material], f"reference.element={element}",
+                               f"reference.divisions=[{nx},{ny},{nz}]", f"reference.quadrature_degree={quadrature}"])
+    row = _row(run_scene(scene))
+    row["provenance"] = provenance()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_json(path, row)
+    print(f"{material} {element} {divisions} q{quadrature}: {row['tip_displacement']} "
+          f"({row['wall_time_s']:.0f} s)", flush=True)
+    return row
+
+
+UNIFORM = [(12, 1, 1), (24, 2, 2), (48, 4, 4)]          # ratio 2 in every direction
+X_AT_2X2 = [(20, 2, 2), (40, 2, 2), (80, 2, 2)]           # along the beam only (not separable, see docs)
+OTHERS = [("s2-dpc1", (24, 2, 2)), ("s2-dpc1", (48, 4, 4)),
+          ("q1-dg0", (48, 4, 4)), ("q1-dg0", (96, 8, 8))]
+
+
+def _table(rows, ratio=2):
+    """A convergence table (as :func:`converge` returns) from stored cases."""
+    table = {"ratio": ratio, "levels": []}
+    previous = None
+    for level, row in enumerate(rows):
+        tip = row["tip_displacement"]
+        table["levels"].append({**row, "level": level,
+                                "change": [a - b for a, b in zip(tip, previous)] if tip and previous else None})
+        previous = tip
+    return table
+
+
+def cantilever(material: str) -> dict:
+    out = {"material": material, "scene": str(SCENE.relative_to(ROOT)), "overrides": MATERIALS[material]}
+    out["q2-q1"] = _table([case(material, "q2-q1", d) for d in UNIFORM])
+    out["q2-dpc1"] = _table([case(material, "q2-dpc1", d) for d in UNIFORM])
+    out["quadrature"] = [case(material, divisions=(24, 2, 2), quadrature=q) for q in (3, 4, 6)]
+    out["technologies"] = [case(material, element, d) for element, d in OTHERS]
+    out["x_at_2x2"] = _table([case(material, divisions=d) for d in X_AT_2X2])
+    out["provenance"] = provenance()
+    write_json(RESULTS / f"cantilever_{material}.json", out)
+    return out
+
+
+def _levels(table, i):
+    return [row["tip_displacement"][i] for row in table["levels"] if row["converged"]]
+
+
+def combine() -> dict:
+    """Merge the per-material files into ``cantilever_converged.json``.
+
+    The reference is the Richardson value of the uniform q2-q1 sequence; its
+    uncertainty is the larger of its GCI and the distance to the independent
+    q2-dpc1 extrapolation (a second technology on the same meshes)."""
+    out = {"quantity": "tip displacement r(L,0,0) - (L,0,0) of the cantilever under self-weight (SPEC 6 "
+                       "scene 2), m",
+           "method": "q2-q1 on uniformly refined meshes [12,1,1], [24,2,2], [48,4,4] (ratio 2), Richardson "
+                     "extrapolation; uncertainty = max(GCI (safety 1.25), |q2-q1 - q2-dpc1 extrapolations|)",
+           "materials": {}}
+    for material in MATERIALS:
+        data = json.loads((RESULTS / f"cantilever_{material}.json").read_text())
+        entry = {}
+        for i, c in enumerate(("dx", "dy")):
+            main = richardson(_levels(data["q2-q1"], i), 2)
+            check = richardson(_levels(data["q2-dpc1"], i), 2)
+            spread = abs(main["value"] - check["value"])
+            entry[c] = {"value": main["value"], "uncertainty": max(main["uncertainty"] or 0.0, spread),
+                        "q2-q1": main, "q2-dpc1": check,
+                        "finest_q2-q1": _levels(data["q2-q1"], i)[-1]}
+        entry["levels"] = {"q2-q1": data["q2-q1"]["levels"], "q2-dpc1": data["q2-dpc1"]["levels"]}
+        out["materials"][material] = entry
+    out["provenance"] = provenance()
+    write_json(RESULTS / "cantilever_converged.json", out)
+    return out
+
+
+def dynamics(scene_path: str, overrides: list[str]) -> dict:
+    scene = load_scene(scene_path, overrides)
+    name = scene["scene"]["name"]
+    tag = "_".join([name] + [o.split("=")[-1].strip("[]").replace(",", "x") for o in overrides])
+    scene["output"]["directory"] = str(RESULTS / "dynamics")
+    scene["scene"]["name"] = tag
+    result = run_scene(scene)
+    return {k: result[k] for k in ("converged", "message", "dofs", "wall_time_s", "statistics")}
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python -m reference_fem.benchmark")
+    parser.add_argument("what", choices=("cantilever", "combine", "dynamics"))
+    parser.add_argument("arg", nargs="?")
+    parser.add_argument("--set", dest="overrides", action="append", default=[])
+    args = parser.parse_args(argv)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    if args.what == "cantilever":
+        out = cantilever(args.arg)
+    elif args.what == "combine":
+        out = combine()
+    else:
+        out = dynamics(args.arg, args.overrides)
+    json.dump(out if args.what != "cantilever" else {"written": True}, sys.stdout, indent=1, default=str)
+    print()
+
+
+if __name__ == "__main__":
+    main()
