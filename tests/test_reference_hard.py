@@ -1,0 +1,59 @@
+"""Hard cases of the solid reference (issue 6): whole load in one step, refused states."""
+import os
+
+import numpy as np
+import pytest
+
+from reference_helpers import SCENES, needs_dolfinx
+
+pytestmark = [pytest.mark.solid, pytest.mark.hard, needs_dolfinx]
+CANTILEVER = os.path.join(SCENES, "cantilever.toml")
+
+
+def run(*overrides):
+    from ancf.scene import load_scene
+    from reference_fem.run import run_scene
+    return run_scene(load_scene(CANTILEVER, list(overrides)))
+
+
+def test_whole_gravity_in_one_step_is_reached_by_cut_back():
+    fine = run("reference.divisions=[6,1,1]", "reference.load_steps=10")
+    one = run("reference.divisions=[6,1,1]", "reference.load_steps=1")
+    assert fine["converged"] and one["converged"]
+    assert one["statistics"]["rejected_steps"] >= 1          # the full step alone fails ...
+    assert np.allclose(one["tip_displacement"], fine["tip_displacement"], rtol=1e-7, atol=1e-9)
+
+
+def test_a_failed_solve_returns_no_numbers():
+    """A load far beyond what the mesh can follow within a few increments: the run
+    says it did not converge, why, and gives no tip value."""
+    result = run("reference.divisions=[4,1,1]", "gravity.acceleration=[0.0, -1.0e5, 0.0]",
+                 "analysis.max_load_steps=4")
+    assert result["converged"] is False
+    assert result["tip_displacement"] is None and result["probes"] == {}
+    assert "load stepping stopped" in result["message"] or "increment below" in result["message"]
+
+
+def test_inverting_the_material_is_refused():
+    """Compressing a block to a negative length: no admissible state exists, and
+    Newton refuses rather than evaluating J^(-2/3) of a negative J."""
+    import ufl
+    from dolfinx import fem
+    from dolfinx.mesh import locate_entities_boundary
+    from petsc4py import PETSc
+    from reference_fem.formulation import Discretization
+    from reference_fem.materials import Material
+    from reference_fem.mesh import box_mesh
+    from reference_fem.newton import Newton
+
+    disc = Discretization(box_mesh(1.0, 1.0, 1.0, (1, 1, 1)), "q2-q1",
+                          Material("neo-hookean", 1e8, 1000.0, {(1, 0): 1e6}), 4)
+    U = disc.U
+    left = locate_entities_boundary(disc.mesh, 2, lambda x: np.isclose(x[0], 0.0))
+    right = locate_entities_boundary(disc.mesh, 2, lambda x: np.isclose(x[0], 1.0))
+    bcs = [fem.dirichletbc(PETSc.ScalarType(0.0), fem.locate_dofs_topological(U.sub(0), 2, left), U.sub(0)),
+           fem.dirichletbc(PETSc.ScalarType(-1.2), fem.locate_dofs_topological(U.sub(0), 2, right), U.sub(0))]
+    residual = ufl.derivative(disc.energy_density(disc.w) * disc.dx, disc.w, ufl.TestFunction(disc.W))
+    outcome = Newton(disc, residual, bcs).solve(0.0)
+    assert not outcome.converged
+    assert "J <= 0" in outcome.message or "diverges" in outcome.message or "no convergence" in outcome.message
