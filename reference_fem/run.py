@@ -12,6 +12,7 @@ locking, quadrature) do not concern it.
 """
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 
@@ -46,7 +47,7 @@ def supports(disc, scene):
 
 
 def base_displacement(motion, t):
-    import math
+    """``A sin(2 pi f t + phase)``: the joint's prescribed displacement (SPEC section 5)."""
     s = math.sin(2 * math.pi * motion["frequency"] * t + motion["phase"])
     return [a * s for a in motion["amplitude"]]
 

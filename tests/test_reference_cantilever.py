@@ -3,7 +3,6 @@
 All cases are small (at most a few thousand DOFs) so the suite stays fast;
 the converged runs are in results/reference/.
 """
-import math
 import os
 
 import numpy as np
