@@ -23,7 +23,10 @@ is, |r . dq| <= tol^2 |r_0 . dq_0| (the step's first correction).  The second
 criterion matters because the penalty puts a round-off floor of about
 k eps A under the residual (1e-7 N here, more for larger k) that a pure force
 criterion at small load factors cannot get below, while the energy norm weighs
-those stiff volumetric directions by 1/k.
+those stiff volumetric directions by 1/k.  A residual that stagnates (falls by
+less than half in an iteration), or a correction whose decrease of Pi the
+line search cannot resolve, once the correction energy is below
+tol |r_0 . dq_0|, is at the round-off floor and also counts as converged.
 """
 from __future__ import annotations
 
@@ -134,7 +137,15 @@ def _newton(problem, q, lam, load_scale, options, solver):
         first_energy = energy if first_energy is None else first_energy
         if energy <= options.tolerance**2 * first_energy:
             return q + dq, norms, cuts
-        alpha, n_cuts, potential = _line_search(problem, q, dq, r, lam, potential, options)
+        if (len(norms) > 2 and norms[-1] > 0.5 * norms[-2]
+                and energy <= options.tolerance * first_energy):
+            return q + dq, norms, cuts                    # stagnating at the round-off floor
+        try:
+            alpha, n_cuts, potential = _line_search(problem, q, dq, r, lam, potential, options)
+        except _StepFailed:
+            if energy <= options.tolerance * first_energy:
+                return q + dq, norms, cuts                # a decrease below round-off of Pi
+            raise
         cuts += n_cuts
         q = q + alpha * dq
         r, K = _evaluate(problem, q, lam)

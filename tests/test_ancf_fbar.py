@@ -1,0 +1,46 @@
+"""The F-bar projections (SPEC section 3) and the treatments on homogeneous states."""
+import numpy as np
+import pytest
+
+from ancf.beam import LayeredBeam
+from ancf.invariants import Kinematics
+
+from ancf_helpers import TREATMENTS, elastic, homogeneous_displacement
+
+BEAM = LayeredBeam(0.5, 0.04, 0.03, elements=3, layers_y=2)
+
+
+def projected(energy, u):
+    """Jbar^(1/3) at the line points of every element."""
+    kin = Kinematics(BEAM.element_coordinates(u), energy.volume, False)
+    return (1.0 + np.expm1(np.log1p(kin.x.dJ) / 3.0)) @ energy.projected.R.T, kin.J
+
+
+def test_fbar_constant_is_the_volume_mean_of_the_cube_root_of_J():
+    energy = elastic(BEAM, "NH", "fbar-constant")
+    rng = np.random.default_rng(2)
+    u = 0.02 * rng.standard_normal(BEAM.n_coordinates)
+    theta, J = projected(energy, u)
+    w = energy.volume.w
+    mean = (np.cbrt(J) * w).sum(axis=1) / w.sum()
+    assert theta.shape == (BEAM.n_elements, 1)
+    assert np.allclose(theta[:, 0], mean, rtol=1e-14)
+    assert np.ptp(mean) > 1e-3          # the elements really differ: a discontinuous Jbar
+
+
+@pytest.mark.parametrize("treatment", [t for t in TREATMENTS if t.startswith("fbar")])
+def test_every_basis_reproduces_a_homogeneous_deformation(treatment):
+    F = np.array([[1.3, 0.1, -0.05], [0.02, 0.8, 0.1], [0.0, -0.07, 0.95]])
+    energy = elastic(BEAM, "NH", treatment)
+    theta, _ = projected(energy, homogeneous_displacement(BEAM, F))
+    assert np.allclose(theta, np.cbrt(np.linalg.det(F)), rtol=1e-13)
+
+
+@pytest.mark.parametrize("material", ["NH", "MR", "MR-general"])
+def test_all_treatments_agree_on_a_homogeneous_deformation(material):
+    """With J uniform, every treatment's penalty equals the volume integral of U_p."""
+    F = np.array([[1.25, 0.05, 0.0], [0.0, 0.9, 0.03], [0.02, 0.0, 0.92]])
+    u = homogeneous_displacement(BEAM, F)
+    energies = [elastic(BEAM, material, t, k=1e8).energy(u) for t in TREATMENTS]
+    assert energies[0] > 0
+    assert np.allclose(energies, energies[0], rtol=1e-12)

@@ -1,0 +1,47 @@
+"""The static solver on the cantilever under self-weight (SPEC sections 6 and 8)."""
+import numpy as np
+import pytest
+
+from ancf.run import run_scene
+
+from ancf_helpers import scene
+
+
+def tip(*overrides):
+    result = run_scene(scene("cantilever", *overrides))
+    assert result["converged"], result["message"]
+    return np.array(result["tip_displacement"]), result
+
+
+@pytest.mark.slow
+def test_cantilever_tip_converges_under_refinement():
+    tips = [tip(f"beam.elements={n}", "locking.treatment=sri")[0] for n in (3, 6, 12, 24)]
+    changes = [np.abs(b - a).max() for a, b in zip(tips, tips[1:])]
+    assert changes[1] < 0.6 * changes[0] and changes[2] < 0.6 * changes[1]
+    assert changes[2] < 0.05                                   # 24 elements: within a few cm
+    assert tips[-1][0] < -0.8 and tips[-1][1] < -0.9           # almost a metre in X and in Y
+
+
+def test_whole_load_in_one_step_cuts_back_to_the_same_answer():
+    fine, fine_result = tip("beam.elements=6", "analysis.load_steps=40")
+    one, one_result = tip("beam.elements=6", "analysis.load_steps=1")
+    assert one_result["rejected_steps"] >= 1                   # the full step was refused
+    assert np.allclose(one, fine, atol=1e-9)
+
+
+def test_report_of_a_static_solve():
+    _, result = tip("beam.elements=4", "beam.layers=2")
+    assert result["dofs"] == 2 * 5 * 12 - 2 * 12 - 3 * 4        # two clamped layers, 4 free ties
+    assert result["newton_iterations"] >= result["load_steps"] > 1
+    assert len(result["residual_history"]) == result["load_steps"]
+    final = result["residual_history"][-1]
+    assert final["load_factor"] == 1.0 and final["residuals"][-1] < final["residuals"][0]
+    assert result["effects"] == ["elasticity", "clamp", "layer ties (position)", "gravity"]
+    assert abs(result["J"]["mean"] - 1.0) < 1e-2     # nearly incompressible (fbar: on element means)
+
+
+def test_a_scene_computes_only_the_effects_it_calls_for():
+    s = scene("cantilever", "beam.elements=2", "gravity.enabled=false")
+    result = run_scene(s)
+    assert result["effects"] == ["elasticity", "clamp"]
+    assert result["converged"] and np.allclose(result["tip_displacement"], 0.0, atol=1e-15)
