@@ -1,33 +1,72 @@
-"""Sparse direct solves for matrices of a fixed sparsity pattern.
+"""Direct solves for the reduced matrices of a beam (fixed sparsity pattern).
 
-The reduced tangents T^T K T of a beam are banded once their unknowns are
-ordered along the beam; reverse Cuthill-McKee finds that order from the
-pattern (computed once), and SuperLU then factors in the natural order with
-symmetric-mode pivoting -- about half the time of its default COLAMD here.
+The reduced tangents T^T K T (and M, and Newmark/Radau iteration matrices
+g M + K) of a beam are banded once their unknowns are ordered along the
+beam.  Reverse Cuthill-McKee finds that order from the pattern, once per
+pattern; the matrix is then factored by LAPACK's banded LU with partial
+pivoting (gbtrf/gbtrs, real or complex), which costs n b^2 for bandwidth b:
+about a millisecond for the 3-layer cantilever, where SuperLU needs several.
+Matrices whose ordered bandwidth is not small (b > n/8, which no beam here
+has) go to SuperLU instead.
 """
 from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.linalg import get_lapack_funcs
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 
 class SparseSolver:
-    def __init__(self):
-        self._perm = None
-        self._inverse = None
+    """``factor(K)`` returns ``solve(b)``; raises RuntimeError for an exactly singular K.
+
+    ``ordering``: a bandwidth-reducing permutation of the unknowns known from
+    the model (e.g. station by station along the beam); reverse Cuthill-McKee
+    of the pattern otherwise.
+    """
+
+    def __init__(self, ordering=None):
+        self._pattern = None
+        self._given = None if ordering is None else np.asarray(ordering)
+
+    def _ordering(self, K: sp.csr_matrix):
+        key = (K.shape[0], K.nnz)
+        if self._pattern is None or self._pattern[0] != key:
+            perm = (self._given if self._given is not None and self._given.size == K.shape[0]
+                    else reverse_cuthill_mckee(K, symmetric_mode=True))
+            inverse = np.argsort(perm)
+            coo = K.tocoo()
+            bandwidth = int(np.abs(inverse[coo.row] - inverse[coo.col]).max(initial=0))
+            self._pattern = (key, perm, inverse, bandwidth)
+        return self._pattern[1:]
 
     def factor(self, K: sp.spmatrix):
-        """Factor K; returns solve(b).  Raises RuntimeError for an exactly singular K."""
-        K = K.tocsr()
-        if self._perm is None or self._perm.size != K.shape[0]:
-            self._perm = reverse_cuthill_mckee(K, symmetric_mode=True)
-            self._inverse = np.argsort(self._perm)
-        p = self._perm
-        lu = spla.splu(K[p][:, p].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.1,
-                       options={"SymmetricMode": True})
+        K = sp.csr_matrix(K)
+        n = K.shape[0]
+        perm, inverse, bandwidth = self._ordering(K)
+        if bandwidth > max(n // 8, 8):
+            lu = spla.splu(K.tocsc())
+            return lu.solve
+        coo = K.tocoo()
+        rows, cols = inverse[coo.row], inverse[coo.col]
+        b = bandwidth
+        ab = np.zeros((3 * b + 1, n), dtype=K.dtype)            # gbtrf storage, kl = ku = b
+        np.add.at(ab, (2 * b + rows - cols, cols), coo.data)
+        gbtrf, gbtrs = get_lapack_funcs(("gbtrf", "gbtrs"), (ab,))
+        lu, piv, info = gbtrf(ab, b, b, overwrite_ab=True)
+        if info != 0:
+            raise RuntimeError(f"singular matrix (gbtrf info {info})")
 
-        def solve(b):
-            return lu.solve(np.asarray(b)[p])[self._inverse]
+        def solve_real(rhs):
+            x, info = gbtrs(lu, b, b, rhs[perm], piv)
+            if info != 0:
+                raise RuntimeError(f"banded solve failed (gbtrs info {info})")
+            return x[inverse]
+
+        def solve(rhs):
+            rhs = np.asarray(rhs)
+            if np.iscomplexobj(rhs) and not np.iscomplexobj(lu):
+                return solve_real(rhs.real) + 1j * solve_real(rhs.imag)
+            return solve_real(rhs.astype(lu.dtype, copy=False))
         return solve

@@ -47,6 +47,15 @@ class Model:
         """q of the straight reference configuration: zero."""
         return np.zeros(self.null_space.n_free)
 
+    def station_ordering(self):
+        """The free coordinates sorted station by station along the beam (then layer,
+        slot, component): a banded order for the reduced matrices."""
+        coordinate = self.null_space.free
+        slot, component = np.divmod(coordinate, 3)
+        node, k = np.divmod(slot, 4)
+        beam, station = np.divmod(node, self.beam.n_nodes)
+        return np.lexsort((component, k, beam, station))
+
 
 def build_model(scene: dict, dynamic: bool | None = None) -> Model:
     """The model of a resolved scene (:func:`ancf.scene.load_scene`)."""
@@ -94,6 +103,7 @@ class StaticProblem:
         self.external = model.external if model.external is not None else np.zeros(ns.T.shape[0])
         self.load = ns.reduce(self.external)
         self.energy_scale = 0.0         # Pi is measured from the reference, where it is zero
+        self.ordering = model.station_ordering()
 
     def potential(self, q, lam) -> float:
         """Pi = U - lambda Q_e . u, or +inf where the state is inadmissible (J <= 0)."""
@@ -131,6 +141,7 @@ class DynamicProblem:
         self.external = model.external if model.external is not None else np.zeros(ns.T.shape[0])
         self._static_load = ns.reduce(self.external)
         self._reference = ns.free_values(model.beam.reference_slots().ravel())
+        self.ordering = model.station_ordering()
 
     def magnitude(self, q):
         """|e| at the free coordinates (positions and slopes, not displacements): what

@@ -74,7 +74,7 @@ def solve_static(problem, q0, options: StaticOptions = StaticOptions()) -> Stati
     load_norm = np.linalg.norm(problem.load)
     increment = 1.0 / options.load_steps
     previous = None                                   # (lambda, q) before the current one
-    solver = SparseSolver()
+    solver = SparseSolver(getattr(problem, "ordering", None))
     attempts = 0
     while result.load_factor < 1.0:
         if attempts >= options.max_load_steps:
