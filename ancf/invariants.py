@@ -81,8 +81,8 @@ class Kinematics:
     the cancellation that k (J - 1) would amplify (1e9 x 1e-15 is a force).
     """
 
-    def __init__(self, U, points: PointSet, need_I2: bool):
-        self.points, self.need_I2 = points, need_I2
+    def __init__(self, U, points: PointSet, need_I2: bool, only_J: bool = False):
+        self.points, self.need_I2, self.only_J = points, need_I2 and not only_J, only_J
         H = deformation_gradient(U, points.G)                               # (n, q, 3, 3)
         F = self.F = H + np.eye(3)
         self.cof = cofactor(F)
@@ -93,13 +93,13 @@ class Kinematics:
     @property
     def used(self):
         """The invariants the energy depends on, in the order of the rows of :attr:`b`."""
-        return (I1, I2, J) if self.need_I2 else (I1, J)
+        return (J,) if self.only_J else (I1, I2, J) if self.need_I2 else (I1, J)
 
     @cached_property
     def b(self):
         """dx/de for the used invariants: (n, q, len(used), 24)."""
-        dx_dF = [2.0 * self.F] + ([2.0 * (self.I1[..., None, None] * self.F - self.F @ self.C)]
-                                  if self.need_I2 else []) + [self.cof]
+        dx_dF = ([] if self.only_J else [2.0 * self.F]) + (
+            [2.0 * (self.I1[..., None, None] * self.F - self.F @ self.C)] if self.need_I2 else []) + [self.cof]
         n, q, m = self.F.shape[0], self.points.size, len(dx_dF)
         # one (n m 3 x 3) @ (3 x 8) product per point: b[e, q, x, k, a] = sum_j D[e, q, x, a, j] G[q, k, j]
         D = np.stack(dx_dF, axis=0).transpose(2, 1, 0, 3, 4).reshape(q, n * m * 3, 3)
@@ -121,8 +121,8 @@ class Kinematics:
         n, q = W_x.shape[:2]
         c1, c2, cJ = W_x[..., I1], W_x[..., I2], W_x[..., J]
         eye = np.eye(3)[:, :, None]
-        scalar = 2.0 * c1                          # coefficient of (G_k . G_l) delta_ab
         blocks = np.zeros((n, 3, 3, 64))           # [a, b, (k l)]
+        scalar = 0.0 if self.only_J else 2.0 * c1  # coefficient of (G_k . G_l) delta_ab
         if self.need_I2:
             scalar = scalar + 2.0 * c2 * self.I1
             blocks -= 2.0 * ((c2[..., None, None] * self.C).reshape(n, 9 * q)
@@ -130,7 +130,8 @@ class Kinematics:
             B = self.F @ np.swapaxes(self.F, -1, -2)
             blocks -= 2.0 * ((c2[..., None, None] * B).transpose(0, 2, 3, 1).reshape(n * 9, q)
                              @ self.points.dots).reshape(n, 3, 3, 64)                 # B_ab G_k . G_l
-        blocks += (scalar @ self.points.dots)[:, None, None, :] * eye
+        if not self.only_J:
+            blocks += (scalar @ self.points.dots)[:, None, None, :] * eye
         # eps_abc F_cn (G_k x G_l)_n
         Z = (cJ[..., None, None] * self.F).transpose(0, 2, 1, 3).reshape(n, 3, 3 * q) @ self.points.crosses
         for a, b, c in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):

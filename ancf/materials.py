@@ -33,6 +33,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+def _det3(A):
+    """det of (..., 3, 3) arrays, written out (LAPACK per 3 x 3 matrix is slower)."""
+    return (A[..., 0, 0] * (A[..., 1, 1] * A[..., 2, 2] - A[..., 1, 2] * A[..., 2, 1])
+            - A[..., 0, 1] * (A[..., 1, 0] * A[..., 2, 2] - A[..., 1, 2] * A[..., 2, 0])
+            + A[..., 0, 2] * (A[..., 1, 0] * A[..., 2, 1] - A[..., 1, 1] * A[..., 2, 0]))
+
+
 @dataclass(frozen=True)
 class Invariants:
     """I1, I2, J and their excesses d1 = I1 - 3, d2 = I2 - 3, dJ = J - 1.
@@ -52,10 +59,11 @@ class Invariants:
     @classmethod
     def of(cls, H, with_I2=True):
         """From the displacement gradient H = F - I (..., 3, 3)."""
-        S = H + np.swapaxes(H, -1, -2) + np.swapaxes(H, -1, -2) @ H
+        Ht = np.swapaxes(H, -1, -2)
+        S = H + Ht + Ht @ H
         trH = H[..., 0, 0] + H[..., 1, 1] + H[..., 2, 2]
         trS = S[..., 0, 0] + S[..., 1, 1] + S[..., 2, 2]
-        dJ = trH + 0.5 * (trH**2 - np.einsum("...ij,...ji->...", H, H)) + np.linalg.det(H)
+        dJ = trH + 0.5 * (trH**2 - (H * Ht).sum((-2, -1))) + _det3(H)
         d1 = trS
         I2 = d2 = None
         if with_I2:

@@ -67,7 +67,7 @@ class ReducedPenalty:
 
     def evaluate(self, E, order):
         """U, element forces (n, 24) and tangents (n, 24, 24) of the line integral."""
-        kin = Kinematics(E, self.points, need_I2=False)
+        kin = Kinematics(E, self.points, need_I2=False, only_J=True)
         check_admissible(kin.J, "J on the centre line")
         U_p, dU, d2U = self.penalty.of_excess(kin.x.dJ, order)
         U = float(np.sum(U_p * self.points.w))
