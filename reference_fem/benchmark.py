@@ -80,6 +80,12 @@ def _table(rows, ratio=2):
     return table
 
 
+def _stored(material, element, divisions, quadrature=4):
+    nx, ny, nz = divisions
+    path = RESULTS / "cases" / material / f"{element}_{nx}x{ny}x{nz}_q{quadrature}.json"
+    return json.loads(path.read_text())
+
+
 def cantilever(material: str) -> dict:
     out = {"material": material, "scene": str(SCENE.relative_to(ROOT)), "overrides": MATERIALS[material]}
     out["q2-q1"] = _table([case(material, "q2-q1", d) for d in UNIFORM])
@@ -108,7 +114,7 @@ def combine() -> dict:
                      "extrapolation; uncertainty = max(GCI (safety 1.25), |q2-q1 - q2-dpc1 extrapolations|)",
            "materials": {}}
     for material in MATERIALS:
-        data = json.loads((RESULTS / f"cantilever_{material}.json").read_text())
+        data = {element: _table([_stored(material, element, d) for d in UNIFORM]) for element in ("q2-q1", "q2-dpc1")}
         entry = {}
         for i, c in enumerate(("dx", "dy")):
             main = richardson(_levels(data["q2-q1"], i), 2)
