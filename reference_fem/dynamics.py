@@ -252,6 +252,6 @@ def write_time_series(path, series) -> None:
                 header.append(f"tip_d{axis}" if name == "tip_displacement" else f"{name}_{axis}")
                 columns.append(values[:, c])
         else:
-            header.append(label)
+            header.append(name)
             columns.append(values)
     write_csv(path, header, [list(row) for row in zip(*columns)])

@@ -40,12 +40,13 @@ def test_static_run_writes_json_and_deformed_vtk(tmp_path):
 def test_dynamic_run_writes_time_series_csv(tmp_path):
     from ancf.scene import load_scene
     from reference_fem.run import run_scene
-    scene = load_scene(os.path.join(SCENES, "rubber_cantilever.toml"),
-                       ["reference.divisions=[10,1,1]", "analysis.end_time=0.004", "analysis.output_step=0.002",
-                        f'output.directory="{tmp_path}"'])
+    scene = load_scene(os.path.join(SCENES, "pendulum.toml"),
+                       ["reference.divisions=[4,2,2]", "analysis.end_time=0.004", "analysis.output_step=0.002",
+                        "reference.time_step=0.002", "lines.0.times=[0.002]", f'output.directory="{tmp_path}"'])
     result = run_scene(scene)
     assert result["converged"]
-    rows = list(csv.reader(open(tmp_path / "rubber_cantilever.reference.csv")))
-    assert rows[0] == ["t", "tip_dx", "tip_dy", "tip_dz", "tip_x", "tip_y", "tip_z"]
+    rows = list(csv.reader(open(tmp_path / "pendulum.reference.csv")))
+    assert rows[0] == ["t", "tip_dx", "tip_dy", "tip_dz", "tip_x", "tip_y", "tip_z", "J_A"]
     assert len(rows) == 1 + 3 and float(rows[-1][0]) == pytest.approx(0.004)
     assert float(rows[-1][2]) == pytest.approx(result["tip_displacement"][1])
+    assert float(rows[-1][7]) == pytest.approx(result["time_series"]["J_A"][-1])
