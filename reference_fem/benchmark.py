@@ -44,25 +44,36 @@ def _row(result):
     return {k: result.get(k) for k in keys}
 
 
-def case(material, element="q2-q1", divisions=(40, 2, 2), quadrature=4) -> dict:
+def _path(material, element, divisions, quadrature=4, grading=1.0):
+    nx, ny, nz = divisions
+    graded = f"_g{grading:.4f}" if grading != 1.0 else ""
+    return RESULTS / "cases" / material / f"{element}_{nx}x{ny}x{nz}_q{quadrature}{graded}.json"
+
+
+def case(material, element="q2-q1", divisions=(40, 2, 2), quadrature=4, grading=1.0) -> dict:
     """One cantilever run, stored as soon as it finishes and reused when present,
     so an interrupted benchmark resumes where it stopped."""
     nx, ny, nz = divisions
-    path = RESULTS / "cases" / material / f"{element}_{nx}x{ny}x{nz}_q{quadrature}.json"
+    path = _path(material, element, divisions, quadrature, grading)
     if path.exists():
         return json.loads(path.read_text())
     scene = load_scene(SCENE, [*MATERIALS[material], f"reference.element={element}",
-                               f"reference.divisions=[{nx},{ny},{nz}]", f"reference.quadrature_degree={quadrature}"])
+                               f"reference.divisions=[{nx},{ny},{nz}]", f"reference.quadrature_degree={quadrature}",
+                               f"reference.grading={grading}"])
     row = _row(run_scene(scene))
     row["provenance"] = provenance()
     path.parent.mkdir(parents=True, exist_ok=True)
     write_json(path, row)
-    print(f"{material} {element} {divisions} q{quadrature}: {row['tip_displacement']} "
+    row["grading"] = grading
+    print(f"{material} {element} {divisions} q{quadrature} g{grading}: {row['tip_displacement']} "
           f"({row['wall_time_s']:.0f} s)", flush=True)
     return row
 
 
 UNIFORM = [(12, 1, 1), (24, 2, 2), (48, 4, 4)]          # ratio 2 in every direction
+# graded towards the clamp; halving every element of a geometric progression
+# takes its ratio to the square root, so the levels stay nested
+GRADED = [((12, 1, 1), 1.21), ((24, 2, 2), 1.1), ((48, 4, 4), 1.1 ** 0.5)]
 X_AT_2X2 = [(20, 2, 2), (40, 2, 2), (80, 2, 2)]           # along the beam only (not separable, see docs)
 OTHERS = [("s2-dpc1", (24, 2, 2)), ("s2-dpc1", (48, 4, 4)),
           ("q1-dg0", (48, 4, 4)), ("q1-dg0", (96, 8, 8))]
@@ -80,14 +91,14 @@ def _table(rows, ratio=2):
     return table
 
 
-def _stored(material, element, divisions, quadrature=4):
-    nx, ny, nz = divisions
-    path = RESULTS / "cases" / material / f"{element}_{nx}x{ny}x{nz}_q{quadrature}.json"
-    return json.loads(path.read_text())
+def _stored(material, element, divisions, quadrature=4, grading=1.0):
+    return json.loads(_path(material, element, divisions, quadrature, grading).read_text())
 
 
 def cantilever(material: str) -> dict:
     out = {"material": material, "scene": str(SCENE.relative_to(ROOT)), "overrides": MATERIALS[material]}
+    out["graded q2-q1"] = _table([case(material, "q2-q1", d, grading=g) for d, g in GRADED])
+    out["graded q2-dpc1"] = _table([case(material, "q2-dpc1", d, grading=g) for d, g in GRADED])
     out["q2-q1"] = _table([case(material, "q2-q1", d) for d in UNIFORM])
     out["q2-dpc1"] = _table([case(material, "q2-dpc1", d) for d in UNIFORM])
     out["quadrature"] = [case(material, divisions=(24, 2, 2), quadrature=q) for q in (3, 4, 6)]
@@ -103,27 +114,31 @@ def _levels(table, i):
 
 
 def combine() -> dict:
-    """Merge the per-material files into ``cantilever_converged.json``.
+    """Merge the stored cases into ``cantilever_converged.json`` and ``cantilever.md``.
 
-    The reference is the Richardson value of the uniform q2-q1 sequence; its
+    The reference is the Richardson value of the graded q2-q1 sequence; its
     uncertainty is the larger of its GCI and the distance to the independent
-    q2-dpc1 extrapolation (a second technology on the same meshes)."""
+    graded q2-dpc1 extrapolation (a second technology on the same meshes)."""
     out = {"quantity": "tip displacement r(L,0,0) - (L,0,0) of the cantilever under self-weight (SPEC 6 "
                        "scene 2), m",
-           "method": "q2-q1 on uniformly refined meshes [12,1,1], [24,2,2], [48,4,4] (ratio 2), Richardson "
-                     "extrapolation; uncertainty = max(GCI (safety 1.25), |q2-q1 - q2-dpc1 extrapolations|)",
+           "method": "q2-q1 on meshes refined by 2 in every direction and graded towards the clamp "
+                     "([12,1,1] grading 1.21, [24,2,2] 1.1, [48,4,4] 1.1^0.5), Richardson extrapolation; "
+                     "uncertainty = max(GCI with safety factor 1.25, |q2-q1 - q2-dpc1 extrapolations|)",
            "materials": {}}
     for material in MATERIALS:
-        data = {element: _table([_stored(material, element, d) for d in UNIFORM]) for element in ("q2-q1", "q2-dpc1")}
+        data = {element: _table([_stored(material, element, d, grading=g) for d, g in GRADED])
+                for element in ("q2-q1", "q2-dpc1")}
+        uniform = {element: _table([_stored(material, element, d) for d in UNIFORM])
+                   for element in ("q2-q1", "q2-dpc1")}
         entry = {}
         for i, c in enumerate(("dx", "dy")):
             main = richardson(_levels(data["q2-q1"], i), 2)
             check = richardson(_levels(data["q2-dpc1"], i), 2)
             spread = abs(main["value"] - check["value"])
             entry[c] = {"value": main["value"], "uncertainty": max(main["uncertainty"] or 0.0, spread),
-                        "q2-q1": main, "q2-dpc1": check,
-                        "finest_q2-q1": _levels(data["q2-q1"], i)[-1]}
-        entry["levels"] = {"q2-q1": data["q2-q1"]["levels"], "q2-dpc1": data["q2-dpc1"]["levels"]}
+                        "q2-q1": main, "q2-dpc1": check, "finest_q2-q1": _levels(data["q2-q1"], i)[-1],
+                        "uniform_meshes": {e: richardson(_levels(uniform[e], i), 2) for e in uniform}}
+        entry["levels"] = {"graded": data, "uniform": uniform}
         out["materials"][material] = entry
     out["provenance"] = provenance()
     write_json(RESULTS / "cantilever_converged.json", out)
@@ -136,7 +151,7 @@ def _markdown(converged) -> str:
     lines = ["# Solid reference: cantilever under self-weight (SPEC 6 scene 2)", "",
              "Generated by `python -m reference_fem.benchmark combine` from `cases/`; "
              "tip = r(L,0,0) - (L,0,0).", "",
-             "| material | tip dx (m) | tip dy (m) | observed order dx, dy | finest q2-q1 [48,4,4] dx, dy |",
+             "| material | tip dx (m) | tip dy (m) | observed order dx, dy | finest graded q2-q1 [48,4,4] dx, dy |",
              "|---|---|---|---|---|"]
     for material, e in converged["materials"].items():
         order = ", ".join(f"{e[c]['q2-q1']['order']:.2f}" if e[c]["q2-q1"]["order"] else "-" for c in ("dx", "dy"))
@@ -144,13 +159,14 @@ def _markdown(converged) -> str:
                      f"{e['dy']['value']:.5f} +- {e['dy']['uncertainty']:.1e} | {order} | "
                      f"{e['dx']['finest_q2-q1']:.5f}, {e['dy']['finest_q2-q1']:.5f} |")
     lines += ["", "## Every run (cost: JIT = spaces, forms, expressions incl. compilation or cache load)", "",
-              "| material | element | divisions | q | DOFs | load steps (rejected) | Newton | JIT (s) | solve (s) "
-              "| wall (s) | tip dx (m) | tip dy (m) |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+              "| material | element | divisions | grading | q | DOFs | load steps (rejected) | Newton | JIT (s) "
+              "| solve (s) | wall (s) | tip dx (m) | tip dy (m) |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for path in sorted((RESULTS / "cases").glob("*/*.json")):
         r = json.loads(path.read_text())
-        tip = r["tip_displacement"] or [float("nan")] * 2
+        tip = r["tip_displacement"] or [float("nan")] * 2      # nan: not converged
         stats = r.get("statistics") or {}
-        lines.append(f"| {path.parent.name} | {r['element']} | {r['divisions']} | {r['quadrature_degree']} | "
+        lines.append(f"| {path.parent.name} | {r['element']} | {r['divisions']} | {r.get('grading', 1.0):.4g} | "
+                     f"{r['quadrature_degree']} | "
                      f"{r['dofs']} | {r['load_steps']} ({stats.get('rejected_steps', '-')}) | "
                      f"{r['newton_iterations']} | {r['timings']['jit_s']:.1f} | {r['timings']['solve_s']:.1f} | "
                      f"{r['wall_time_s']:.1f} | {tip[0]:.5f} | {tip[1]:.5f} |")
