@@ -4,16 +4,17 @@
     python -m reference_fem.benchmark combine               # -> cantilever_converged.json
     python -m reference_fem.benchmark dynamics SCENE [--set ...]
 
-*Cantilever (SPEC 6 scene 2).*  The reference comes from uniformly refined
-meshes ``[12, 1, 1] -> [24, 2, 2] -> [48, 4, 4]`` (ratio 2 in every
-direction, so the element shape and the resolution of the clamp's edge
-singularity refine together), extrapolated by Richardson
-(:mod:`.convergence`), with q2-q1 as the reference and q2-dpc1 on the same
-meshes as an independent cross-check; refining along the beam alone at a
-2 x 2 cross-section is recorded too and shows why the directions cannot be
-treated separately.  The quadrature degree is varied (3, 4, 6) at
-``[24, 2, 2]``; s2-dpc1 and q1-dg0 add to the cost table (DOFs, Newton
-iterations, JIT and solve times).
+*Cantilever (SPEC 6 scene 2).*  The reference comes from meshes refined by
+2 in every direction and graded towards the clamp, ``[12, 1, 1]`` (grading
+1.21) ``-> [24, 2, 2]`` (1.1) ``-> [48, 4, 4]`` (1.1^0.5, so the levels stay
+nested), extrapolated by Richardson (:mod:`.convergence`), with q2-q1 as the
+reference and q2-dpc1 on the same meshes as an independent cross-check.  The
+grading matters: on uniform meshes q2-q1 and q2-dpc1 converge towards values
+0.6 % apart, because the continuous Q1 pressure cannot follow the pressure
+singularity at the clamp's edges on elements as long as the clamp region;
+the uniform sequences and a refinement along the beam alone are stored too.
+The quadrature degree is varied (3, 4, 6) at ``[24, 2, 2]``; s2-dpc1 and
+q1-dg0 add to the cost table (DOFs, Newton iterations, JIT and solve times).
 
 Each run is stored under ``results/reference/cases/`` as soon as it finishes
 and reused, so the benchmark can be stopped and resumed.
