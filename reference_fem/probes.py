@@ -3,12 +3,11 @@
 A probe point is a *material* point ``X`` of the reference configuration (the
 tip ``(L, 0, 0)``, point ``A = (L/2, h/2, 0)``, ...).  Its displacement is
 ``u(X)`` and its volume ratio ``J(X) = det(I + grad u)(X)``, evaluated in the
-finite-element field itself (no projection or smoothing): ``u`` with
-dolfinx's point evaluation, ``J`` with a compiled UFL expression at the
-point's reference coordinates in its cell.  A point on a face between cells
-takes the cell found first; ``u`` is continuous there, ``J`` is not, and the
-difference is part of the discretisation error the convergence study
-measures.
+finite-element fields themselves (no smoothing): ``u`` with dolfinx's point
+evaluation; ``J`` of a mixed element as ``1 + p/k`` from its pressure field
+(see :meth:`PointSet.volume_ratio`), of a displacement-only element as
+``det F`` by a compiled UFL expression at the point's reference coordinates in
+its cell.  A point on a face between cells takes the cell found first.
 
 In parallel each point is evaluated by the lowest rank that holds a cell
 containing it, and the values are summed over the ranks, so every rank gets
@@ -87,6 +86,20 @@ class PointSet:
             local[self.mine] = u.eval(self.points[self.mine], self.cells)
         return self._sum(local)
 
+    def volume_ratio(self) -> np.ndarray:
+        """The element's own ``J``: ``1 + p/k`` for mixed Mooney-Rivlin-family
+        elements (the pressure equation makes ``p/k`` the L2 projection of
+        ``J - 1``; it converges like ``p``, while the kinematic ``det F`` of a
+        point on a cell face or the surface carries the derivative's
+        interpolation error), else ``det F``."""
+        disc = self.disc
+        if not disc.mixed or disc.material.model == "saint-venant-kirchhoff":
+            return self.J()
+        local = np.zeros(len(self.points))
+        if len(self.mine):
+            local[self.mine] = disc.pressure().eval(self.points[self.mine], self.cells)[:, 0]
+        return 1.0 + self._sum(local) / disc.material.k
+
     def J(self) -> np.ndarray:
         """``det F`` at every point, shape ``(n,)``."""
         local = np.zeros(len(self.points))
@@ -114,7 +127,7 @@ class Probes:
     def evaluate(self) -> dict:
         """``{"tip": [dx, dy, dz], probe name: value, ..., "lines": {name: {s, values}}}``."""
         u = self.set.displacement()
-        J = self.set.J() if self._needs_J() else None
+        J = self.set.volume_ratio() if self._needs_J() else None
         out = {"tip": u[0].tolist()}
         for n, probe in enumerate(self.probes, start=1):
             q = probe["quantity"]
