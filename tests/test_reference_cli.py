@@ -80,3 +80,29 @@ def test_unwritable_output_directory(tmp_path, capsys):
     argv = ["run", CANTILEVER, "--set", f'output.directory="{blocker}/sub"']
     assert main(argv) == 2
     assert "output.directory: cannot create" in capsys.readouterr().err
+
+
+@pytest.mark.solid
+@needs_dolfinx
+def test_converge_command_prints_a_table_and_writes_json(tmp_path, capsys):
+    import json
+    from reference_fem.cli import main
+    out = tmp_path / "table.json"
+    argv = ["converge", CANTILEVER, "--set", "reference.divisions=[2,1,1]", "--levels", "3", "--refine", "x",
+            "--output", str(out)]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "| level | divisions |" in text and "[8, 1, 1]" in text and "reference tip dy" in text
+    table = json.loads(out.read_text())
+    assert [row["divisions"] for row in table["levels"]] == [[2, 1, 1], [4, 1, 1], [8, 1, 1]]
+    assert table["levels"][1]["change"] is not None and "versions" in table["provenance"]
+
+
+@pytest.mark.solid
+@needs_dolfinx
+def test_run_command_json(capsys):
+    import json
+    from reference_fem.cli import main
+    assert main(["run", CANTILEVER, "--set", "reference.divisions=[2,1,1]", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["solver"] == "reference_fem" and result["converged"] and len(result["tip_displacement"]) == 3
