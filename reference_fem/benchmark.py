@@ -93,7 +93,8 @@ def _table(rows, ratio=2):
 
 
 def _stored(material, element, divisions, quadrature=4, grading=1.0):
-    return json.loads(_path(material, element, divisions, quadrature, grading).read_text())
+    path = _path(material, element, divisions, quadrature, grading)
+    return json.loads(path.read_text()) if path.exists() else None
 
 
 def cantilever(material: str) -> dict:
@@ -127,9 +128,10 @@ def combine() -> dict:
                      "uncertainty = max(GCI with safety factor 1.25, |q2-q1 - q2-dpc1 extrapolations|)",
            "materials": {}}
     for material in MATERIALS:
-        data = {element: _table([_stored(material, element, d, grading=g) for d, g in GRADED])
+        # a level not (yet) computed is left out; richardson() says what the rest allows
+        data = {element: _table([r for d, g in GRADED if (r := _stored(material, element, d, grading=g))])
                 for element in ("q2-q1", "q2-dpc1")}
-        uniform = {element: _table([_stored(material, element, d) for d in UNIFORM])
+        uniform = {element: _table([r for d in UNIFORM if (r := _stored(material, element, d))])
                    for element in ("q2-q1", "q2-dpc1")}
         entry = {}
         for i, c in enumerate(("dx", "dy")):
