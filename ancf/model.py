@@ -114,10 +114,15 @@ class StaticProblem:
             return np.inf
 
     def residual_and_tangent(self, q, lam):
+        """r = T^T (Q_s - lambda Q_e) and T^T K T."""
         u = self.model.displacements(q, self.t)
         _, Q, K = self.model.elastic.evaluate(u)
         ns = self.model.null_space
         return ns.reduce(Q - lam * self.external), ns.reduce_matrix(K)
+
+    def displacement_scale(self, q) -> float:
+        """max |q| + h: what a Newton correction is measured against."""
+        return float(np.abs(q).max(initial=0.0)) + self.model.beam.height
 
 
 class DynamicProblem:

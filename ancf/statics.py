@@ -17,16 +17,16 @@ section 8 robust:
 * adaptive increments: a step that fails (divergence, J <= 0, NaN, too many
   iterations) is cut back and retried, an easy step lets the next one grow.
 
-Convergence of a step, with tol = ``tolerance``: the residual force is small,
-||r|| <= tol ||lambda T^T Q_e||, or the energy norm of the Newton correction
-is, |r . dq| <= tol^2 |r_0 . dq_0| (the step's first correction).  The second
-criterion matters because the penalty puts a round-off floor of about
-k eps A under the residual (1e-7 N here, more for larger k) that a pure force
-criterion at small load factors cannot get below, while the energy norm weighs
-those stiff volumetric directions by 1/k.  A residual that stagnates (falls by
-less than half in an iteration), or a correction whose decrease of Pi the
-line search cannot resolve, once the correction energy is below
-tol |r_0 . dq_0|, is at the round-off floor and also counts as converged.
+Convergence of a step, with tol = ``tolerance`` and the displacement scale
+s = max|u| + h (h the beam height): the residual force is small,
+||r|| <= tol ||lambda T^T Q_e||, or the Newton correction is, max|dq| <= tol s.
+The second criterion matters for large k: rotations of order one put a
+round-off noise of about k eps |H| A under the penalty forces (1e-9 N at
+k = 2e11 Pa), which no relative force criterion at small load factors gets
+below, while it moves the coordinates by far less than tol s.  A residual
+that stops falling (by half) while the correction is below sqrt(tol) s is at
+that noise floor and also counts as converged, and so does such a correction
+whose decrease of Pi the line search cannot resolve.
 """
 from __future__ import annotations
 
@@ -123,7 +123,7 @@ def _newton(problem, q, lam, load_scale, options, solver):
     force_tolerance = options.tolerance * (load_scale if load_scale > 0.0 else 1.0)
     r, K = _evaluate(problem, q, lam)
     potential = problem.potential(q, lam)
-    norms, cuts, first_energy = [float(np.linalg.norm(r))], 0, None
+    norms, cuts = [float(np.linalg.norm(r))], 0
     for _ in range(options.max_iterations):
         if norms[-1] <= force_tolerance:
             return q, norms, cuts
@@ -133,18 +133,17 @@ def _newton(problem, q, lam, load_scale, options, solver):
             raise _StepFailed(f"singular tangent ({err})") from None
         if not np.all(np.isfinite(dq)):
             raise _StepFailed("non-finite Newton correction")
-        energy = abs(float(r @ dq))
-        first_energy = energy if first_energy is None else first_energy
-        if energy <= options.tolerance**2 * first_energy:
+        correction = np.abs(dq).max() / problem.displacement_scale(q)
+        if correction <= options.tolerance:
             return q + dq, norms, cuts
-        if (len(norms) > 2 and norms[-1] > 0.5 * norms[-2]
-                and energy <= options.tolerance * first_energy):
-            return q + dq, norms, cuts                    # stagnating at the round-off floor
+        at_noise_floor = correction <= np.sqrt(options.tolerance)
+        if at_noise_floor and len(norms) > 1 and norms[-1] > 0.5 * norms[-2]:
+            return q + dq, norms, cuts
         try:
             alpha, n_cuts, potential = _line_search(problem, q, dq, r, lam, potential, options)
         except _StepFailed:
-            if energy <= options.tolerance * first_energy:
-                return q + dq, norms, cuts                # a decrease below round-off of Pi
+            if at_noise_floor:
+                return q + dq, norms, cuts
             raise
         cuts += n_cuts
         q = q + alpha * dq
