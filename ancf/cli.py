@@ -44,18 +44,22 @@ def write_json_atomic(path: Path, data) -> None:
 
 
 def output_directory(scene) -> Path | None:
-    """The scene's output folder, checked to be writable before anything runs."""
+    """The scene's output folder, checked to be writable before anything runs (by
+    creating and removing a temporary file in it or in its nearest existing parent)."""
     folder = scene["output"]["directory"]
     if not folder:
         return None
     path = Path(folder)
     if path.exists() and not path.is_dir():
         raise SceneError("output.directory", f"{folder} exists and is not a folder")
-    parent = path if path.exists() else path.parent if str(path.parent) else Path(".")
+    parent = path
     while not parent.exists():
         parent = parent.parent
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise SceneError("output.directory", f"{folder} is not writable")
+    try:
+        with tempfile.TemporaryFile(dir=parent):
+            pass
+    except OSError:
+        raise SceneError("output.directory", f"{folder} is not writable") from None
     return path
 
 

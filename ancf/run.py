@@ -5,9 +5,16 @@ a state that did not converge is reported as ``None``, never as a number.
 """
 from __future__ import annotations
 
+import datetime
+import os
+import platform
+import socket
+import subprocess
 import time
+from pathlib import Path
 
 import numpy as np
+import scipy
 
 from . import __version__
 from .model import StaticProblem, build_model
@@ -67,6 +74,22 @@ def run_static(scene: dict) -> dict:
     return _finish(result, model, scene, start)
 
 
+def provenance() -> dict:
+    """Where a result came from: code version, libraries, machine, date."""
+    root = Path(__file__).resolve().parents[1]
+    try:
+        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
+                                text=True, timeout=10, check=True).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit = None
+    return {"ancf": __version__, "git_commit": commit,
+            "date": datetime.datetime.now(datetime.timezone.utc).astimezone().isoformat(timespec="seconds"),
+            "versions": {"python": platform.python_version(), "numpy": np.__version__,
+                         "scipy": scipy.__version__},
+            "machine": {"hostname": socket.gethostname(), "cores": os.cpu_count(),
+                        "system": f"{platform.system()} {platform.release()}"}}
+
+
 def _finish(result, model, scene, start) -> dict:
     header = {"solver": "ancf", "version": __version__, "scene": scene["scene"]["name"],
               "analysis": scene["analysis"]["type"], "dofs": model.null_space.n_free,
@@ -75,6 +98,8 @@ def _finish(result, model, scene, start) -> dict:
               "elements": scene["beam"]["elements"]}
     header.update(result)
     header["wall_time_s"] = time.perf_counter() - start
+    header["provenance"] = provenance()
+    header["resolved_scene"] = scene
     return header
 
 
