@@ -21,8 +21,8 @@ first-order system in mass-matrix form
 whose Jacobian is J = [[0, I], [-K, 0]], K = dF/dq.  M^-1 never appears.
 
 Newton iteration.  The stage increments Z_i = Y_i - y0 solve
-Z = h (A x I) F(Z) (with B); simplified Newton with the Jacobian frozen
-at the start of the step.  A^-1 has one real eigenvalue gamma and a complex
+(I x B) Z = h (A x I) f(t0 + c h, y0 + Z), by simplified Newton with the
+Jacobian frozen at the start of the step.  A^-1 has one real eigenvalue gamma and a complex
 pair alpha +- i beta; with T^-1 A^-1 T = Lambda = [[gamma, 0, 0], [0, alpha,
 -beta], [0, beta, alpha]] the iteration on W = (T^-1 x I) Z decouples into one
 real and one complex system:
@@ -45,8 +45,9 @@ Error estimate ("Error estimation" in Sec. IV.8).  With the embedded
 order-3 formula err~ = gamma0 h f(y0) + sum e_i Z_i, gamma0 = 1/gamma (e from
 the order conditions, below), the estimate filtered for the stiff components
 is err = (B - h gamma0 J)^-1 B err~: one more real solve with the factored
-matrix, without which err~ would be O(1) for stiff components and the step
-size would collapse.  On the first step and after a rejection, an estimate
+matrix.  err~ grows like h |lambda| on stiff components (their force is large
+even where their amplitude is far below the tolerance); the filter keeps the
+estimate bounded, so that steps of many fast periods are accepted.  On the first step and after a rejection, an estimate
 err >= 1 is refined once with f evaluated at y0 + err in place of f(y0).
 
 Step size.  h_new = h / max(1/8, min(5, err^(1/4) / fac)) with
@@ -65,7 +66,7 @@ like h while g^2 M shrinks like h^-2, and THETA grows like h^2 (measured:
 0.05 at h = 1 ms, 0.5 at 3 ms, > 10 at 10 ms on the pendulum).  Without the
 cap the error-based controller keeps proposing steps the iteration cannot
 solve, and four steps in ten were rejected; with NEWTON_RATE = 0.3 about one
-in four, for 20-30 % less work.  It never binds on (nearly) linear problems.
+in four, for 15-30 % less work.  It never binds on (nearly) linear problems.
 
 Tolerances.  Like RADAU5 (ITOL = 0), the user tolerances are converted to
 rtol' = 0.1 rtol^(2/3), atol' = atol rtol'/rtol, because the estimate is of
@@ -89,8 +90,8 @@ is accepted.  Below ``options.min_step`` the integration stops with
 ``converged = False`` and a message saying where and why.
 
 Dense output.  The trajectory at ``output_grid(options)`` comes from the
-collocation polynomial of each accepted step (degree 3 through y0 and the
-three stages: O(h^4) inside a step, exact at the step ends).  With
+collocation polynomials (q and v) of each accepted step: degree 3 through
+y0 and the three stages, O(h^4) inside a step, the step's values at its ends.  With
 ``options.adaptive = False`` the step is ``options.time_step`` throughout
 (no error control), for convergence studies.
 
@@ -292,7 +293,7 @@ class _Radau:
         _, real, _ = self.matrices
         g = real[0]
         BeZ = g * np.stack([E @ Z[:, 0], self.mass_times(E @ Z[:, 1])])   # B sum e_i Z_i / (gamma0 h)
-        err = (f0 + BeZ) / g
+        err = np.stack(self.solve(real, *(f0 + BeZ)))
         size = max(self.norm(err, sc), 1e-10)
         if size >= 1.0 and refine:
             try:
