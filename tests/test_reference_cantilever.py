@@ -31,7 +31,7 @@ def beam_theory_tip(scene_density=7.2, L=1.0, h=0.04, mu10=1e6, k=1e9):
     return q * L ** 4 / (8 * E * I) + q * L ** 2 / (2 * kappa * G * A)
 
 
-SMALL = ["material.density=7.2", "reference.load_steps=1"]   # q L^3/(EI) = 0.18: linear range
+SMALL = ["material.density=7.2", "reference.load_steps=1", "reference.grading=1"]   # q L^3/(EI) = 0.18: linear
 
 
 @pytest.fixture(scope="module")
