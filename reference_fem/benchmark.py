@@ -62,10 +62,10 @@ def case(material, element="q2-q1", divisions=(40, 2, 2), quadrature=4, grading=
                                f"reference.divisions=[{nx},{ny},{nz}]", f"reference.quadrature_degree={quadrature}",
                                f"reference.grading={grading}"])
     row = _row(run_scene(scene))
+    row["grading"] = grading
     row["provenance"] = provenance()
     path.parent.mkdir(parents=True, exist_ok=True)
     write_json(path, row)
-    row["grading"] = grading
     print(f"{material} {element} {divisions} q{quadrature} g{grading}: {row['tip_displacement']} "
           f"({row['wall_time_s']:.0f} s)", flush=True)
     return row
@@ -166,6 +166,8 @@ def _markdown(converged) -> str:
               "| solve (s) | wall (s) | tip dx (m) | tip dy (m) |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for path in sorted((RESULTS / "cases").glob("*/*.json")):
         r = json.loads(path.read_text())
+        if "_g" in path.stem:          # the first graded cases were stored without the field
+            r.setdefault("grading", float(path.stem.rsplit("_g", 1)[1]))
         tip = r["tip_displacement"] or [float("nan")] * 2      # nan: not converged
         stats = r.get("statistics") or {}
         lines.append(f"| {path.parent.name} | {r['element']} | {r['divisions']} | {r.get('grading', 1.0):.4g} | "
