@@ -288,7 +288,7 @@ class _Radau:
                 return Z, newt, theta
         raise NewtonFailed(f"Newton did not converge in {self.nit} iterations")
 
-    def error(self, t, h, y, f0, Z, sc, refine):
+    def error(self, t, y, f0, Z, sc, refine):
         """The filtered error estimate, refined once through f(y0 + err) if asked."""
         _, real, _ = self.matrices
         g = real[0]
@@ -381,7 +381,7 @@ def integrate_radau(problem, q0, v0, options: DynamicOptions = DynamicOptions(),
         try:
             radau.factor(h)
             Z, newt, theta = radau.newton(t, h, y, Z, sc)
-            err = radau.error(t, h, y, f0, Z, sc, first or reject) if adaptive else 0.0
+            err = radau.error(t, y, f0, Z, sc, first or reject) if adaptive else 0.0
             if err < 1.0:
                 y1 = y + Z[2]
                 new_jacobian = theta > THET
