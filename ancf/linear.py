@@ -6,16 +6,20 @@ beam.  Reverse Cuthill-McKee finds that order from the pattern, once per
 pattern; the matrix is then factored by LAPACK's banded LU with partial
 pivoting (gbtrf/gbtrs, real or complex), which costs n b^2 for bandwidth b:
 about a millisecond for the 3-layer cantilever, where SuperLU needs several.
-Matrices whose ordered bandwidth is not small (b > n/8, which no beam here
-has) go to SuperLU instead.
+Small matrices (n <= 200, e.g. the 4-element pendulum) are factored dense,
+where SuperLU's set-up costs more than the factorization; matrices whose
+ordered bandwidth is not small (b > n/8) go to SuperLU.
 """
 from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from scipy.linalg import get_lapack_funcs
+from scipy.linalg import get_lapack_funcs, lu_factor, lu_solve
 from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+
+DENSE_SIZE = 200
 
 
 class SparseSolver:
@@ -42,8 +46,13 @@ class SparseSolver:
         return self._pattern[1:]
 
     def factor(self, K: sp.spmatrix):
-        K = sp.csr_matrix(K)
         n = K.shape[0]
+        if n <= DENSE_SIZE:
+            lu = lu_factor(K.toarray() if sp.issparse(K) else np.asarray(K), check_finite=False)
+            if np.any(np.diag(lu[0]) == 0.0):
+                raise RuntimeError("singular matrix")
+            return lambda rhs: lu_solve(lu, rhs, check_finite=False)
+        K = sp.csr_matrix(K)
         perm, inverse, bandwidth = self._ordering(K)
         if bandwidth > max(n // 8, 8):
             lu = spla.splu(K.tocsc())
