@@ -1,6 +1,7 @@
-"""Radau IIA vs generalized-alpha on the pendulum scene: wall time at plotting accuracy.
+"""Radau IIA vs generalized-alpha on the dynamic scenes: wall time at plotting accuracy.
 
-For each beam variant (1 layer; ``beam.layers=3``) of ``studies/scenes/pendulum.toml``:
+For each beam variant (1 layer; ``beam.layers=3``) of a scene (``--scene pendulum`` or
+``rubber_cantilever``, default: both):
 
 1. a reference run: Radau at ``--reference-rtol``, and a check run at ten
    times that tolerance whose deviation from it is printed (it bounds the
@@ -16,13 +17,18 @@ For each beam variant (1 layer; ``beam.layers=3``) of ``studies/scenes/pendulum.
 The machine is shared and noisy: medians of a few runs, and the ratio, mean
 more than the absolute seconds.  Usage::
 
-    .venv/bin/python studies/bench_radau.py [--layers 1 3] [--end-time 1] [--repeats 3] [--json out.json]
+    .venv/bin/python -m studies.bench_dynamics [--scene pendulum] [--layers 1 3] [--end-time 1] [--repeats 3]
+
+It writes results/ancf/benchmark_dynamics.{json,md} (with provenance).  Generalized-alpha
+runs at the scene's ``analysis.rho_inf`` (0.5 in the scenes: it damps the unresolved
+volumetric modes, which otherwise dominate its error estimate and force tiny steps).
 """
 from __future__ import annotations
 
 import argparse
 import json
 import statistics
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -32,15 +38,18 @@ from ancf.model import DynamicProblem, build_model
 from ancf.probes import position
 from ancf.radau import integrate_radau
 from ancf.scene import load_scene, tip_point
+from studies.bench_ancf import provenance
 
-SCENE = Path(__file__).parent / "scenes" / "pendulum.toml"
+SCENES = Path(__file__).parent / "scenes"
+OUT = Path(__file__).resolve().parents[1] / "results" / "ancf"
 INTEGRATORS = {"radau": integrate_radau, "generalized-alpha": integrate_generalized_alpha}
-LADDER = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6)      # the same for both integrators
+LADDER = (1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6)      # the same for both integrators
 
 
 class Case:
-    def __init__(self, layers: int, end_time: float):
-        scene = load_scene(SCENE, [f"beam.layers={layers}", f"analysis.end_time={end_time}"])
+    def __init__(self, scene_name: str, layers: int, end_time: float):
+        scene = load_scene(SCENES / f"{scene_name}.toml", [f"beam.layers={layers}", f"analysis.end_time={end_time}"])
+        self.rho_inf = scene["analysis"]["rho_inf"]
         self.model = build_model(scene, dynamic=True)
         self.problem = DynamicProblem(self.model)
         self.tip, self.end_time = tip_point(scene), end_time
@@ -49,7 +58,7 @@ class Case:
 
     def run(self, name: str, rtol: float):
         options = DynamicOptions(end_time=self.end_time, rtol=rtol, atol=rtol, time_step=1e-4,
-                                 output_times=self.times)
+                                 rho_inf=self.rho_inf, output_times=self.times)
         trajectory = INTEGRATORS[name](self.problem, self.q0, np.zeros_like(self.q0), options)
         if not trajectory.converged:
             return trajectory, None
@@ -63,16 +72,17 @@ def statistics_of(trajectory) -> dict:
             ("steps", "rejected_steps", "newton_iterations", "factorizations", "wall_time_s")}
 
 
-def benchmark(layers: int, end_time: float, repeats: int, accuracy: float, reference_rtol: float) -> dict:
-    case = Case(layers, end_time)
+def benchmark(scene: str, layers: int, end_time: float, repeats: int, accuracy: float,
+              reference_rtol: float) -> dict:
+    case = Case(scene, layers, end_time)
     reference, ref_tips = case.run("radau", reference_rtol)
     if ref_tips is None:
         raise SystemExit(f"the reference run failed: {reference.message}")
     check, check_tips = case.run("radau", 10 * reference_rtol)
     deviation = np.inf if check_tips is None else float(np.abs(check_tips - ref_tips).max())
-    out = {"layers": layers, "dofs": case.problem.n, "reference": statistics_of(reference),
+    out = {"scene": scene, "layers": layers, "dofs": case.problem.n, "rho_inf": case.rho_inf, "reference": statistics_of(reference),
            "reference_rtol": reference_rtol, "reference_check_deviation_m": deviation, "integrators": {}}
-    print(f"\n== pendulum, {layers} layer(s), n = {case.problem.n}: reference Radau rtol {reference_rtol:g} "
+    print(f"\n== {scene}, {layers} layer(s), n = {case.problem.n}: reference Radau rtol {reference_rtol:g} "
           f"({reference.steps} steps, {reference.wall_time_s:.1f} s); at rtol {10 * reference_rtol:g} "
           f"the tip deviates by {deviation:.2e} m", flush=True)
     for name in INTEGRATORS:
@@ -101,25 +111,39 @@ def benchmark(layers: int, end_time: float, repeats: int, accuracy: float, refer
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scene", nargs="+", default=["pendulum", "rubber_cantilever"])
     parser.add_argument("--layers", type=int, nargs="+", default=[1, 3])
     parser.add_argument("--end-time", type=float, default=1.0)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--accuracy", type=float, default=1e-3, help="tip tolerance (m)")
-    parser.add_argument("--reference-rtol", type=float, default=1e-7)
-    parser.add_argument("--json", type=Path, help="write the results here")
+    parser.add_argument("--reference-rtol", type=float, default=1e-6)
     args = parser.parse_args(argv)
-    results = [benchmark(n, args.end_time, args.repeats, args.accuracy, args.reference_rtol) for n in args.layers]
-    print("\nlayers  integrator          rtol   median wall (s)   runs")
+    prov = provenance("python -m studies.bench_dynamics " + " ".join(sys.argv[1:] if argv is None else argv))
+    results = [benchmark(s, n, args.end_time, args.repeats, args.accuracy, args.reference_rtol)
+               for s in args.scene for n in args.layers]
+    lines = [f"# ANCF dynamics: wall time at plotting accuracy\n",
+             f"Tip within {args.accuracy * 1e3:g} mm of a Radau run at rtol {args.reference_rtol:g} at every output "
+             f"time, {args.end_time:g} s simulated; the loosest tolerance of the ladder {LADDER} that achieves it; "
+             f"median of {args.repeats} runs.\n",
+             f"`{prov['command']}`, {prov['date']}, {prov['machine']['cpu']} ({prov['machine']['cores']} cores), "
+             f"load average at start {prov['load_average_at_start'][0]:.1f}, commit {prov['git']['commit']}.\n",
+             "| scene | layers | dofs | integrator | rtol | tip error (m) | steps | rejected | Newton | "
+             "median wall (s) |", "|" + "---|" * 10]
     for r in results:
         for name, entry in r["integrators"].items():
-            med = entry.get("median_wall_time_s")
-            runs = ", ".join(f"{t:.1f}" for t in entry.get("wall_times_s", []))
-            print(f"{r['layers']:6d}  {name:18s}  {entry['rtol'] or float('nan'):6.0e}  "
-                  f"{med if med else float('nan'):14.2f}   {runs}")
-        if "ratio_alpha_over_radau" in r:
-            print(f"        generalized-alpha / radau wall time: {r['ratio_alpha_over_radau']:.2f}")
-    if args.json:
-        args.json.write_text(json.dumps(results, indent=1))
+            row = next((x for x in entry["ladder"] if x["rtol"] == entry["rtol"]), None)
+            if row is None:
+                lines.append(f"| {r['scene']} | {r['layers']} | {r['dofs']} | {name} | not reached | | | | | |")
+                continue
+            lines.append(f"| {r['scene']} | {r['layers']} | {r['dofs']} | {name} | {entry['rtol']:g} | "
+                         f"{row['tip_error_m']:.2e} | {row['steps']} | {row['rejected_steps']} | "
+                         f"{row['newton_iterations']} | {entry['median_wall_time_s']:.1f} |")
+    lines.append("\nThe reference's own error: " + ", ".join(
+        f"{r['scene']} {r['layers']} layer(s) {r['reference_check_deviation_m']:.1e} m (rtol x 10)" for r in results))
+    OUT.mkdir(parents=True, exist_ok=True)
+    (OUT / "benchmark_dynamics.json").write_text(json.dumps({"provenance": prov, "results": results}, indent=1))
+    (OUT / "benchmark_dynamics.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
 
 
 if __name__ == "__main__":
