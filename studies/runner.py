@@ -234,6 +234,9 @@ def run_study(study: Study, options: Options, out=None) -> Outcome:
     if report is not None:
         try:
             outcome.written += [Path(p) for p in (report(results) or [])]
+        except StudyError as err:   # bad input the report found (a missing or unreadable file): one line
+            outcome.warnings.append(f"report {study.report} failed: {err}; records are intact")
+            outcome.report_failed = True
         except Exception:   # a bug in report code: the records are safe, say so
             traceback.print_exc()
             outcome.warnings.append(f"report {study.report} failed (traceback above); records are intact")

@@ -99,7 +99,8 @@ def test_list_names_every_study_and_main_runs_the_default_one(tmp_path):
     done = cli("--list", defs=REPOSITORY / "studies" / "definitions", results=tmp_path / "r")
     assert done.returncode == 0
     listed = dict(line.split(None, 1) for line in done.stdout.splitlines())
-    assert listed["main"].startswith("alias of ") and "placeholder" in listed
+    assert listed["main"].startswith("alias of ") and "cantilever" in listed["main"]
+    assert all(name in listed for name in listed["main"][len("alias of "):].split(", "))
     done = cli("main", "--dry-run", defs=REPOSITORY / "studies" / "definitions", results=tmp_path / "r")
     assert done.returncode == 0 and "to run" in done.stdout and not (tmp_path / "r").exists()
 

@@ -1,0 +1,141 @@
+"""Report of the ``cantilever`` study: the ANCF tip beside the converged solid (SPEC 6 scene 2).
+
+For each material (NH, MR), treatment and layer count NoL the table gives the
+ANCF tip displacement (X, Y) = r(L, 0, 0) - (L, 0, 0) at 48 elements per
+layer, its difference from the solid reference in per cent of that
+component, and the error |tip - reference| / |reference| in the (X, Y)
+plane, which is what the figures and the other studies use.  The reference
+and its uncertainty come from :mod:`studies.reference`; the table says which
+source it was.  A difference smaller than the reference's own uncertainty
+cannot be told from zero: the table marks it.
+
+Written to ``results/cantilever/``: ``tip.md``/``.csv`` (the main table),
+``solid.md``/``.csv`` (the study's own solid runs, each beside the solid
+reference's own run on the same mesh: the study reproduces the reference's
+levels), ``tip_error.png`` and the 3D picture ``deformed.png``
+(:mod:`studies.picture`).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from studies import picture, plots
+from studies.reference import from_file, model_of, stored_twin
+from studies.reporting import Table, not_shown, outcome, percent, provenance, stamp
+
+
+def _within(delta, reference, component) -> str:
+    """'yes' when |ANCF - reference| is inside the reference's uncertainty in that component."""
+    if delta is None:
+        return "-"
+    return "yes" if abs(delta) <= reference.uncertainty[component] else "no"
+
+
+def references(results, sweep="ancf") -> dict:
+    """``{material label: Reference}`` for the materials of ``sweep``."""
+    found = {}
+    for material in results.labels(sweep, "material"):
+        ref = from_file(model_of(results, sweep, material))
+        if ref is not None:
+            found[material] = ref
+    return found
+
+
+def tip_table(results, refs) -> tuple[Table, list]:
+    """A row for every case of the ``ancf`` sweep; one without a value says why in ``status``."""
+    table = Table(["material", "treatment", "NoL", "tip X (m)", "dX (%)", "tip Y (m)", "dY (%)",
+                   "error (%)", "inside ref. uncertainty (X, Y)", "DOFs", "Newton it.", "wall (s)", "status"],
+                  title="Cantilever under self-weight: ANCF tip (48 elements per layer) against the solid")
+    shown = []
+    for material in results.labels("ancf", "material"):
+        ref = refs.get(material)
+        for treatment in results.labels("ancf", "treatment"):
+            for layers in results.labels("ancf", "layers"):
+                case, status = outcome(results, "ancf", material=material, treatment=treatment, layers=layers)
+                if case is None:
+                    if status:
+                        table.add([material, treatment, layers] + [None] * 9 + [status])
+                    continue
+                x, y, _ = case.value("tip_displacement")
+                dx = dy = err = None
+                inside = "-"
+                if ref is not None:
+                    dx, dy, err = percent(x, ref.value[0]), percent(y, ref.value[1]), ref.error((x, y))
+                    inside = f"{_within(x - ref.value[0], ref, 0)}, {_within(y - ref.value[1], ref, 1)}"
+                table.add([material, treatment, layers, x, dx, y, dy, err, inside, case.value("dofs"),
+                           case.value("newton_iterations"), case.wall_time_s, status])
+                shown.append(case)
+    return table, shown
+
+
+def reference_notes(refs) -> list[str]:
+    if not refs:
+        return ["No solid reference: `results/reference/cantilever_converged.json` is missing or unreadable "
+                "(`python -m reference_fem.benchmark combine` writes it)."]
+    lines = ["Solid reference (dX, dY, error: ANCF minus reference, per cent of the reference):", ""]
+    for material, ref in refs.items():
+        lines.append(f"- {material}: X = {ref.value[0]:.5f} +- {ref.uncertainty[0]:.1e} m, "
+                     f"Y = {ref.value[1]:.5f} +- {ref.uncertainty[1]:.1e} m "
+                     f"(+- {100 * ref.uncertainty[0] / abs(ref.value[0]):.2f} %, "
+                     f"{100 * ref.uncertainty[1] / abs(ref.value[1]):.2f} %); source: {ref.source}")
+    return lines
+
+
+def solid_table(results, refs) -> tuple[Table, list]:
+    table = Table(["material", "element", "mesh", "tip X (m)", "tip Y (m)", "DOFs", "Newton it.", "wall (s)",
+                   "|d| to the reference's own run on this mesh (m)", "|d| to the converged reference (m)"],
+                  title="Cantilever: the solid runs of this study (graded towards the clamp)")
+    cases = results.converged("reference")
+    for case in cases:
+        x, y, _ = case.value("tip_displacement")
+        twin = stored_twin(case.scene)
+        ref = refs.get(case.label("material"))
+        ref_mesh = case.scene["reference"]
+        table.add([case.label("material"), ref_mesh["element"],
+                   "x".join(map(str, ref_mesh["divisions"])) + f" g{ref_mesh['grading']:.3g}", x, y,
+                   case.value("dofs"), case.value("newton_iterations"), case.wall_time_s,
+                   None if twin is None or twin["tip"] is None else float(np.hypot(x - twin["tip"][0], y - twin["tip"][1])),
+                   None if ref is None else ref.distance((x, y))])
+    return table, cases
+
+
+def error_figure(results, refs):
+    """Bars of the error per treatment, one bar per NoL, one panel per material (log scale)."""
+    materials = [m for m in results.labels("ancf", "material") if m in refs]
+    fig, axes = plots.figure(1, max(len(materials), 1), width=6.0)
+    treatments = results.labels("ancf", "treatment")
+    layers = results.labels("ancf", "layers")
+    width = 0.8 / len(layers)
+    for ax, material in zip(axes, materials):
+        ref = refs[material]
+        for n, nol in enumerate(layers):
+            heights = []
+            for treatment in treatments:
+                case = results.one("ancf", material=material, treatment=treatment, layers=nol)
+                heights.append(ref.error(case.value("tip_displacement")) if case else np.nan)
+            ax.bar(np.arange(len(treatments)) + (n - (len(layers) - 1) / 2) * width, heights, width,
+                   label=f"NoL {nol}", color=plots.COLOURS["solid"], alpha=0.3 + 0.7 * n / max(len(layers) - 1, 1))
+        ax.axhline(ref.relative_uncertainty, color="tab:red", linestyle="--",
+                   label="reference uncertainty")
+        ax.set_yscale("log")
+        ax.set_xticks(range(len(treatments)), treatments, rotation=30, ha="right")
+        plots.decorate(ax, "treatment", "tip error |r - r_ref| / |r_ref| (%)",
+                       f"{material}: ANCF, 48 elements per layer", fontsize=9)
+    return fig
+
+
+def report(results):
+    out = results.output_dir
+    refs = references(results)
+    written = []
+    table, shown = tip_table(results, refs)
+    written += table.write(out / "tip", notes=reference_notes(refs) + [""] + not_shown(results, "ancf"),
+                           footer=provenance(results, shown))
+    table, solid = solid_table(results, refs)
+    written += table.write(out / "solid", notes=not_shown(results, "reference"),
+                           footer=provenance(results, solid))
+    if refs:
+        written.append(plots.save(error_figure(results, refs), out / "tip_error.png", stamp(results)))
+    written += picture.cantilever_picture(results, out / "deformed.png")
+    return written
+

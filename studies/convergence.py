@@ -1,0 +1,175 @@
+"""Report of the ``convergence`` study: how the cantilever tip converges (SPEC 6 scene 2, NH).
+
+* ``elements``: the ANCF tip error against the solid reference versus the
+  elements per layer (6 ... 96) for each NoL and treatment, and the
+  self-convergence |r(n) - r(96)| that shows the ANCF discretization error
+  apart from the model error (``elements.png``, ``elements.md``).
+* ``bases``: the four F-bar projection bases and ``sri`` on the same meshes
+  (``bases.png``, ``bases.md``).
+* ``continuity``: the layer tie rules ``position``, ``slope``, ``slope-ends``
+  (SPEC 4) against the number of layers, NoL = 1 ... 5 at 48 elements per
+  layer: which rule converges to the solid as layers are added, and which
+  locks (``continuity.png``, ``continuity.md``).
+* the solid tip versus the mesh for each element technology, with the
+  change per level and the Richardson value, from the solid reference's
+  stored runs (:mod:`studies.solid_convergence`; ``solid.png``, ``solid.md``).
+
+The reference is the converged NH tip of record (:func:`studies.reference.
+from_file`); without it the tables have no error columns.
+"""
+from __future__ import annotations
+
+import math
+
+from studies import plots
+from studies.reference import from_file
+from studies.reporting import Table, not_shown, outcome, provenance, stamp
+from studies.solid_convergence import solid_figure, solid_table
+
+FINEST = "96"
+
+
+def tip(case):
+    return None if case is None else case.value("tip_displacement")[:2]
+
+
+def self_change(results, sweep, case, finest=None):
+    """|r(n) - r(finest)| / |r(finest)| in per cent: the discretization error's estimate
+    (``finest``: the sweep's last ``elements`` label)."""
+    finest = finest or results.labels(sweep, "elements")[-1]
+    best = results.one(sweep, treatment=case.label("treatment"), layers=case.label("layers"),
+                       elements=finest)
+    if best is None or best.case_id == case.case_id:
+        return None
+    a, b = tip(case), tip(best)
+    return 100.0 * math.hypot(a[0] - b[0], a[1] - b[1]) / math.hypot(*b)
+
+
+def ancf_table(results, sweep, reference, title) -> tuple[Table, list]:
+    finest = results.labels(sweep, "elements")[-1]
+    t = Table(["treatment", "NoL", "elements", "tip X (m)", "tip Y (m)", "error vs solid (%)",
+               f"change to {finest} el. (%)", "DOFs", "Newton it.", "wall (s)", "status"], title=title)
+    cases = []
+    for treatment in results.labels(sweep, "treatment"):
+        for layers in results.labels(sweep, "layers"):
+            for elements in results.labels(sweep, "elements"):
+                case, status = outcome(results, sweep, treatment=treatment, layers=layers, elements=elements)
+                if case is None:
+                    if status:
+                        t.add([treatment, layers, elements] + [None] * 7 + [status])
+                    continue
+                x, y = tip(case)
+                t.add([treatment, layers, elements, x, y, reference.error((x, y)) if reference else None,
+                       self_change(results, sweep, case), case.value("dofs"), case.value("newton_iterations"),
+                       case.wall_time_s, status])
+                cases.append(case)
+    return t, cases
+
+
+def _curves(ax, results, sweep, reference, group, series, measure):
+    """One curve per label of axis ``series`` at fixed ``group`` labels, error versus elements."""
+    for label in results.labels(sweep, series):
+        where = {**group, series: label}
+        cases = [c for c in results.converged(sweep, **where)]
+        xs = [int(c.label("elements")) for c in cases]
+        ys = [measure(c) for c in cases]
+        pairs = [(x, y) for x, y in zip(xs, ys) if y is not None and y > 0]
+        if not pairs:
+            continue
+        treatment = where.get("treatment")
+        kw = plots.style(treatment, where.get("layers"), marker=True)
+        ax.plot(*zip(*pairs), label=f"{series} {label}" if series != "treatment" else label, **kw)
+    if reference is not None:
+        ax.axhline(reference.relative_uncertainty, color="gray", linestyle="--", label="reference uncertainty")
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log")
+
+
+def elements_figure(results, reference):
+    treatments = results.labels("elements", "treatment")
+    fig, axes = plots.figure(2, len(treatments), width=4.8, height=4.0)
+    for n, treatment in enumerate(treatments):
+        top, bottom = axes[n], axes[len(treatments) + n]
+        _curves(top, results, "elements", reference, {"treatment": treatment}, "layers",
+                lambda c: reference.error(tip(c)) if reference else None)
+        plots.decorate(top, "elements per layer", "tip error against the solid (%)",
+                       f"{treatment}: error against the solid")
+        _curves(bottom, results, "elements", None, {"treatment": treatment}, "layers",
+                lambda c: self_change(results, "elements", c))
+        plots.decorate(bottom, "elements per layer", f"|r(n) - r({FINEST})| / |r({FINEST})| (%)",
+                       f"{treatment}: change to {FINEST} elements")
+    return fig
+
+
+def bases_figure(results, reference):
+    layers = results.labels("bases", "layers")
+    fig, axes = plots.figure(1, len(layers), width=5.6, height=4.4)
+    for ax, nol in zip(axes, layers):
+        _curves(ax, results, "bases", reference, {"layers": nol}, "treatment",
+                lambda c: reference.error(tip(c)) if reference else None)
+        plots.decorate(ax, "elements per layer", "tip error against the solid (%)", f"F-bar bases and sri, NoL {nol}")
+    return fig
+
+
+def continuity_table(results, reference) -> tuple[Table, list]:
+    t = Table(["treatment", "ties", "NoL", "tip X (m)", "tip Y (m)", "dX (%)", "dY (%)", "error (%)",
+               "DOFs", "wall (s)"], title="Cantilever: the layer tie rules against NoL (48 elements per layer)")
+    cases = results.converged("continuity")
+    for case in cases:
+        x, y = tip(case)
+        row = [case.label("treatment"), case.label("continuity"), case.label("layers"), x, y]
+        if reference:
+            row += [100 * (x - reference.value[0]) / abs(reference.value[0]),
+                    100 * (y - reference.value[1]) / abs(reference.value[1]), reference.error((x, y))]
+        else:
+            row += [None] * 3
+        t.add(row + [case.value("dofs"), case.wall_time_s])
+    return t, cases
+
+
+def continuity_figure(results, reference):
+    treatments = results.labels("continuity", "treatment")
+    fig, axes = plots.figure(1, len(treatments), width=5.6, height=4.4)
+    rules = {"position": "-", "slope": "--", "slope-ends": ":"}
+    for ax, treatment in zip(axes, treatments):
+        for rule, dash in rules.items():
+            cases = results.converged("continuity", treatment=treatment, continuity=rule)
+            if rule != "position":   # one layer has no ties: every rule starts there
+                cases = results.converged("continuity", treatment=treatment, continuity="position",
+                                          layers=1) + cases
+            pairs = [(int(c.label("layers")), reference.error(tip(c))) for c in cases] if reference else []
+            if pairs:
+                ax.plot(*zip(*sorted(pairs)), linestyle=dash, marker="o",
+                        color=plots.COLOURS[treatment], label=f"ties: {rule}")
+        if reference:
+            ax.axhline(reference.relative_uncertainty, color="gray", linestyle="--",
+                       label="reference uncertainty")
+        ax.set_yscale("log")
+        plots.decorate(ax, "layers NoL", "tip error against the solid (%)",
+                       f"Layer tie rules, {treatment}, 48 el./layer")
+    return fig
+
+
+def report(results):
+    out, source = results.output_dir, stamp(results)
+    reference = from_file("neo-hookean")
+    ref_note = ([f"Reference: X = {reference.value[0]:.5f} +- {reference.uncertainty[0]:.1e} m, "
+                 f"Y = {reference.value[1]:.5f} +- {reference.uncertainty[1]:.1e} m; source: {reference.source}.",
+                 ""] if reference else ["No solid reference yet.", ""])
+    written = []
+    for sweep, title in (("elements", "Cantilever (NH): ANCF tip against elements per layer"),
+                         ("bases", "Cantilever (NH): F-bar projection bases and sri against elements per layer")):
+        t, cases = ancf_table(results, sweep, reference, title)
+        written += t.write(out / sweep, notes=ref_note + not_shown(results, sweep), footer=provenance(results, cases))
+    t, cases = continuity_table(results, reference)
+    written += t.write(out / "continuity", notes=ref_note + not_shown(results, "continuity"),
+                       footer=provenance(results, cases))
+    written += solid_table(reference).write(out / "solid", notes=ref_note + [
+        "Read from the solid reference's stored runs (`results/reference/cases/neo-hookean/`, "
+        "`python -m reference_fem.benchmark cantilever neo-hookean`); this study runs no solid case."],
+        footer=provenance(results))
+    for name, make in (("elements", elements_figure), ("bases", bases_figure),
+                       ("continuity", continuity_figure)):
+        written.append(plots.save(make(results, reference), out / f"{name}.png", source))
+    written.append(plots.save(solid_figure(reference), out / "solid.png", source))
+    return written

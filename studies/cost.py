@@ -1,0 +1,140 @@
+"""Report of the ``cost`` study: what accuracy costs in time (cantilever, NH).
+
+Every NH cantilever configuration that any study has stored -- this study's
+own cheap sweeps, the 48-element cases of ``cantilever`` and everything of
+``convergence`` once it has run -- and every run of the solid reference's own
+mesh sequences (``results/reference/``, up to graded [48, 4, 4]) is one point: its tip error against the
+converged solid reference (|r - r_ref| / |r_ref| in the X-Y plane), its
+DOFs and its wall time (the solve as measured in the case's own process;
+for the solid including the form compilation or cache load).  A case id is
+a hash of the resolved scene and the solver code, so a configuration stored
+by two studies is counted once.
+
+``cost.md``/``.csv`` lists them sorted by wall time; ``pareto.png`` plots
+error against wall time (log-log) and marks the Pareto front: the
+configurations that no other one beats in both time and error.  Errors below
+the reference's own uncertainty cannot be ranked against each other (dashed
+line), and the solid runs on the meshes the reference was extrapolated from
+are marked ("behind the reference"), since their error against it is small by
+construction.
+"""
+from __future__ import annotations
+
+from studies import plots
+from studies.definition import StudyError
+from studies.reference import from_file, stored_runs, stored_twin
+from studies.reporting import Table, not_shown, other_study, provenance, stamp
+
+SOURCES = ("cantilever", "convergence")
+SOLID_MARKERS = {"q2-q1": "o", "q2-dpc1": "s", "s2-dpc1": "D", "q1-dg0": "^", "q1": "v"}
+
+
+def configurations(results) -> list:
+    """Converged NH cantilever cases of this study and of SOURCES, each case id once; a solid
+    case that repeats a stored run of the solid reference is left to that run."""
+    found = {}
+    for study in [results] + [other_study(results, name) for name in SOURCES]:
+        for case in (study.converged() if study is not None else []):
+            if (case.scene["scene"]["name"] == "cantilever"
+                    and case.scene["material"]["model"] == "neo-hookean"
+                    and not (case.solver == "reference_fem" and stored_twin(case.scene))):
+                found.setdefault(case.case_id, (case, study.name))
+    return list(found.values())
+
+
+def _point(case, study: str, reference) -> dict:
+    """One configuration: what it is, its error, DOFs and time, and how to draw it."""
+    tip = case.value("tip_displacement")
+    row = {"study": study, "case": case.case_id, "error": reference.error(tip), "time": case.wall_time_s,
+           "dofs": case.value("dofs")}
+    if case.solver == "ancf":
+        beam, treatment = case.scene["beam"], case.scene["locking"]["treatment"]
+        tie = "" if beam["continuity"] == "position" or beam["layers"] == 1 else f", ties {beam['continuity']}"
+        return {**row, "label": f"ANCF {treatment}, NoL {beam['layers']}, {beam['elements']} el.{tie}",
+                "kind": f"ANCF {treatment}", "layers": beam["layers"], "in_reference": False}
+    ref = case.scene["reference"]
+    mesh = "x".join(map(str, ref["divisions"])) + (f" g{ref['grading']:.3g}" if ref["grading"] != 1.0 else "")
+    return {**row, "label": f"solid {ref['element']} {mesh}", "kind": f"solid {ref['element']}",
+            "in_reference": False}
+
+
+def _stored_point(row: dict, reference) -> dict:
+    """One stored run of the solid reference (results/reference/cases/)."""
+    return {"study": "results/reference", "case": row["path"].rsplit("/", 1)[-1],
+            "error": reference.error(row["tip"]), "time": row["wall_time_s"], "dofs": row["dofs"],
+            "label": f"solid {row['element']} {row['mesh']}" + (f" q{row['quadrature']}" if row["quadrature"] != 4 else ""),
+            "kind": f"solid {row['element']}",
+            "in_reference": row["sequence"] == "graded" and row["element"] in ("q2-q1", "q2-dpc1")}
+
+
+def points(results, reference) -> list[dict]:
+    rows = [_point(case, study, reference) for case, study in configurations(results)]
+    rows += [_stored_point(row, reference) for row in stored_runs("neo-hookean") if row["converged"]]
+    rows = [r for r in rows if r["time"] is not None and r["error"] is not None]
+    rows.sort(key=lambda r: r["time"])
+    front = set(plots.pareto_front([(r["time"], r["error"]) for r in rows]))
+    for n, row in enumerate(rows):
+        row["pareto"] = n in front
+    return rows
+
+
+def table(rows) -> Table:
+    t = Table(["configuration", "error (%)", "DOFs", "wall (s)", "Pareto front", "study", "case"],
+              title="Cantilever (NH): tip error against wall time, every stored configuration, sorted by time")
+    for r in rows:
+        note = " (behind the reference)" if r["in_reference"] else ""
+        t.add([r["label"] + note, r["error"], r["dofs"], r["time"], "yes" if r["pareto"] else "",
+               r["study"], r["case"]])
+    return t
+
+
+FLOOR = 1e-3   # per cent: errors below are drawn here (log axis)
+
+
+def figure(rows, reference):
+    fig, (ax,) = plots.figure(1, 1, width=9.5, height=6.8)
+    seen = set()
+    for r in rows:
+        if r["kind"].startswith("ANCF"):
+            kw = {"color": plots.COLOURS.get(r["kind"][5:]), "marker": plots.MARKERS.get(r["layers"], "o")}
+        else:
+            kw = {"color": "black", "marker": SOLID_MARKERS.get(r["kind"][6:], "x"), "fillstyle": "none"}
+        ax.plot(r["time"], max(r["error"], FLOOR), linestyle="none", markersize=6, alpha=0.8,
+                label=None if r["kind"] in seen else r["kind"], **kw)
+        seen.add(r["kind"])
+    front = [r for r in rows if r["pareto"]]
+    ax.step([r["time"] for r in front], [max(r["error"], FLOOR) for r in front], where="post",
+            color="tab:red", linewidth=1.5, label="Pareto front")
+    for r in front:
+        ax.annotate(r["label"], (r["time"], max(r["error"], FLOOR)), fontsize=6, xytext=(4, 4),
+                    textcoords="offset points")
+    ax.axhline(max(reference.relative_uncertainty, FLOOR), color="gray", linestyle="--",
+               label="reference uncertainty")
+    for layers in sorted({r["layers"] for r in rows if "layers" in r}):
+        ax.plot([], [], linestyle="none", marker=plots.MARKERS.get(layers, "o"), color="gray",
+                label=f"ANCF NoL {layers}")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    plots.decorate(ax, "wall time of the solve (s)", "tip error |r - r_ref| / |r_ref| (%)",
+                   "Cantilever under self-weight (NH): accuracy against time", legend=False)
+    ax.legend(fontsize=7, ncol=2)
+    return fig
+
+
+def report(results):
+    out = results.output_dir
+    reference = from_file("neo-hookean")
+    if reference is None:
+        raise StudyError("no converged solid reference (results/reference/cantilever_converged.json "
+                           "is missing or unreadable); nothing to measure the error against")
+    rows = points(results, reference)
+    notes = [f"Reference: X = {reference.value[0]:.5f}, Y = {reference.value[1]:.5f} m, uncertainty "
+             f"{reference.relative_uncertainty:.3f} % of |r_ref|; source: {reference.source}.",
+             "Rows of study `results/reference` are the solid reference's own runs (benchmark, one core "
+             "each); the others are case records of the studies named.",
+             "Wall times were measured on a shared 2-core machine with other jobs running: compare "
+             "orders of magnitude, not per cent.", ""] + not_shown(results)
+    cases = [case for case, _ in configurations(results)]
+    written = table(rows).write(out / "cost", notes=notes, footer=provenance(results, cases))
+    written.append(plots.save(figure(rows, reference), out / "pareto.png", stamp(results)))
+    return written

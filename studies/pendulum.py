@@ -1,0 +1,114 @@
+"""Report of the ``pendulum`` study: the physical pendulum on a moving base (SPEC 6 scene 1).
+
+For NH and MR: the tip's vertical position Y(t) (``tip_y.png``), J at the
+point A = (L/2, h/2, 0) over time (``J_A.png``) and J across the thickness
+from A to B = (L/2, -h/2, 0) at t = 0.2 s (``J_AB.png``), for ``full``
+against ``fbar-constant`` with 1 and 3 layers and ``sri``, beside the solid.
+``pendulum.md``/``.csv`` tabulates the maximum and RMS differences of tip Y
+from the solid over 0 <= t <= 1 s and the range of J.
+
+What J means differs by design: ANCF reports det F of the element's own
+field (before any F-bar projection), so a one-layer F-bar or sri element,
+whose penalty acts on a mean or centre-line J only, shows the volume change
+across its thickness that it cannot avoid; ``full`` keeps J = 1 everywhere
+and locks instead.
+
+The solid is the solid reference's own NH runs in
+``results/reference/dynamics/`` (q2-q1 [20, 2, 2], fixed 2 ms steps; the
+line X = 0, Y = 0 pinned along Z and moved with the base, the reference, and
+the point-pin check drawn dashed); this study does not rerun them (about
+1000 s each), and there is none for MR.  Their J at A was recorded as det F
+of the displacement field, which for a mixed element is not the volume
+change its pressure enforces (docs/reference_fem.md: it reaches 0.95-1.15 at
+A), so the solid's J is not compared; its tip is.
+"""
+from __future__ import annotations
+
+from studies import plots
+from studies.reference import model_of
+from studies.reporting import Table, not_shown, outcome, provenance, stamp
+from studies.series import difference, from_case, model_label, plot_runs, stored_solid_runs
+
+LINE_TIME = 0.2
+
+
+def runs(results, material):
+    """``(ANCF runs, solid runs)`` of one material; the first solid run is the reference."""
+    ancf = [from_case(c, f"ANCF {c.label('model')}") for c in results.converged("ancf", material=material)]
+    return ancf, stored_solid_runs("pendulum", model_of(results, "ancf", material))
+
+
+def table(results, materials) -> tuple[Table, list]:
+    table = Table(["material", "model", "reference", "span (s)", "max |dY_tip| (m)", "RMS dY_tip (m)",
+                   "t of max (s)", "J_A min", "J_A max", f"J_AB min at {LINE_TIME} s",
+                   f"J_AB max at {LINE_TIME} s", "steps", "Newton it.", "wall (s)", "status"],
+                  title="Pendulum: ANCF tip Y(t) against the solid, and the range of J")
+    shown = []
+    for material in materials:
+        ancf, solids = runs(results, material)
+        ref = solids[0] if solids else None
+        for model in results.labels("ancf", "model"):
+            case, status = outcome(results, "ancf", material=material, model=model)
+            if case is None:
+                if status:
+                    table.add([material, f"ANCF {model}"] + [None] * 12 + [status])
+                continue
+            run = next(r for r in ancf if r.case.case_id == case.case_id)
+            dy = difference(run, ref, "tip", 1) if ref else None
+            line = run.line("J_AB", LINE_TIME)
+            j_a = run.values("J_A")
+            table.add([material, run.label, ref.label if ref else "none (no solid run for this material)",
+                       dy and f"{dy['span'][0]:g}-{dy['span'][1]:g}", dy and dy["max"], dy and dy["rms"],
+                       dy and dy["t_max"], float(j_a.min()), float(j_a.max()),
+                       None if line is None else float(line[1].min()),
+                       None if line is None else float(line[1].max()),
+                       run.result.get("steps"), run.result.get("newton_iterations"),
+                       run.result.get("wall_time_s"), status])
+            shown.append(case)
+        for other in solids[1:]:
+            dy = difference(other, ref, "tip", 1)
+            table.add([material, other.label, ref.label, dy and f"{dy['span'][0]:g}-{dy['span'][1]:g}",
+                       dy and dy["max"], dy and dy["rms"], dy and dy["t_max"]] + [None] * 4
+                      + [other.result.get("statistics", {}).get("steps"), other.result.get("newton_iterations"),
+                         other.result.get("wall_time_s"), "stored solid run (the pin check)"])
+    return table, shown
+
+
+def panels(results, materials, draw, ylabel, xlabel="t (s)"):
+    fig, axes = plots.figure(1, len(materials), width=6.4, height=4.6)
+    for ax, material in zip(axes, materials):
+        ancf, solids = runs(results, material)
+        draw(ax, ancf, solids)
+        plots.decorate(ax, xlabel, ylabel, f"Pendulum, {material}")
+    return fig
+
+
+def _line_at(ax, ancf, solids):
+    for run in ancf:
+        line = run.line("J_AB", LINE_TIME)
+        if line is None:
+            continue
+        s, values = line
+        y = s[-1] / 2 - s          # A is at y = h/2, B at y = -h/2
+        if run.case is not None and run.case.solver == "ancf":
+            ax.plot(y, values, label=run.label, **plots.style(*model_label(run.case), marker=True))
+
+
+
+def report(results):
+    out, source = results.output_dir, stamp(results)
+    materials = results.labels("ancf", "material")
+    t, shown = table(results, materials)
+    notes = ["dY: ANCF minus the solid reference's tip Y over the span both cover (on the ANCF output "
+             "times, the solid interpolated); the solid runs are NH only. J: det F of the ANCF field at A and "
+             "along A-B (before any F-bar projection).", ""] + not_shown(results)
+    written = t.write(out / "pendulum", notes=notes, footer=provenance(results, shown))
+    figures = {
+        "tip_y.png": (lambda ax, a, s: plot_runs(ax, a, s, "tip", 1), "tip Y (m)", "t (s)"),
+        "J_A.png": (lambda ax, a, s: plot_runs(ax, a, [], "J_A"), "J at A = (L/2, h/2, 0)", "t (s)"),
+        "J_AB.png": (_line_at, f"J at t = {LINE_TIME} s", "y (m), from A (y = h/2) to B (y = -h/2)"),
+    }
+    for name, (draw, ylabel, xlabel) in figures.items():
+        written.append(plots.save(panels(results, materials, draw, ylabel, xlabel), out / name, source))
+    return written
+

@@ -1,0 +1,161 @@
+"""What every report of the verification studies shares: tables, provenance, other studies.
+
+A report writes Markdown for people and CSV for programs from the same rows::
+
+    table = Table(["material", "tip X (m)"], title="Cantilever tip")
+    table.add(["NH", -0.8346])
+    written = table.write(results.output_dir / "tip", notes=[...], footer=provenance(results, cases))
+
+Each Markdown file ends with its provenance: the command that regenerates
+it, the commit of the working tree, the date, and for the cases it shows
+their solvers' versions, the machines and the summed wall time (each case's
+own record in ``cases/`` holds the full provenance).
+
+A report may also read another study's stored records (:func:`other_study`):
+the ``cost`` study gathers every configuration the other studies computed,
+and the dynamic studies find their solid reference in a study of its own.
+Reading a record never runs anything; a study that has not run yet simply
+has no converged cases.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import math
+from pathlib import Path
+
+from studies import provenance as prov
+from studies.definition import DEFINITIONS, StudyError, load_study
+from studies.plan import expand
+from studies.results import StudyResults
+from studies.store import Store, write_text_atomic
+
+
+def number(value, digits: int = 5) -> str:
+    """A table cell: a float to ``digits`` significant digits, a missing value as a dash."""
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.{digits}g}"
+    return " ".join(str(value).replace("|", "\\|").split())   # one Markdown cell: no '|', no newline
+
+
+def percent(value, reference) -> float | None:
+    """``100 (value - reference) / |reference|``, None when either is missing."""
+    if value is None or reference is None or reference == 0.0:
+        return None
+    return 100.0 * (value - reference) / abs(reference)
+
+
+class Table:
+    """Rows of cells written as ``NAME.md`` (with a title, notes and footer) and ``NAME.csv``."""
+
+    def __init__(self, header: list[str], title: str = ""):
+        self.header, self.title, self.rows = list(header), title, []
+
+    def add(self, row: list) -> None:
+        self.rows.append(list(row))
+
+    def markdown(self) -> list[str]:
+        lines = ["| " + " | ".join(number(h) for h in self.header) + " |", "|" + "---|" * len(self.header)]
+        return lines + ["| " + " | ".join(number(c) for c in row) + " |" for row in self.rows]
+
+    def csv(self) -> str:
+        text = io.StringIO()
+        writer = csv.writer(text, lineterminator="\n")
+        writer.writerow(self.header)
+        writer.writerows([["" if c is None else c for c in row] for row in self.rows])
+        return text.getvalue()
+
+    def write(self, stem: Path, notes=(), footer=()) -> list[Path]:
+        stem = Path(stem)
+        stem.parent.mkdir(parents=True, exist_ok=True)
+        md = ([f"# {self.title}", ""] if self.title else []) + self.markdown() + [""]
+        md += [*notes, *([""] if notes else []), *footer]
+        write_text_atomic(stem.with_suffix(".md"), "\n".join(md) + "\n")
+        write_text_atomic(stem.with_suffix(".csv"), self.csv())
+        return [stem.with_suffix(".md"), stem.with_suffix(".csv")]
+
+
+def not_shown(results: StudyResults, *sweeps: str) -> list[str]:
+    """Markdown lines for the cases of ``sweeps`` (all if none) that have no value (failed, not run)."""
+    lines = []
+    for sweep in sweeps or (None,):
+        lines += [f"- `{f.name}`: {f.status}: {f.reason}" for f in results.failures(sweep)]
+        lines += [f"- `{name}`: not run yet" for name in results.missing(sweep)]
+    return ["Cases without a value (not in the table):", "", *lines] if lines else []
+
+
+def outcome(results: StudyResults, sweep: str, **where):
+    """``(CaseResult or None, status)`` of the one case of ``sweep`` with these labels.
+
+    ``status`` is ``"converged"``, ``"<status>: <reason>"`` for a case that ran
+    without a value, ``"not run yet"``, or ``""`` if the study has no such case
+    (excluded)."""
+    case = results.one(sweep, **where)
+    if case is not None:
+        return case, "converged"
+    failed = results.failures(sweep, **where)
+    if failed:
+        return None, f"{failed[0].status}: {failed[0].reason}"
+    return None, "not run yet" if results.missing(sweep, **where) else ""
+
+
+def _commit() -> str:
+    git = prov.git_state()
+    return (git["commit"] or "unknown")[:12] + (" (with uncommitted changes)" if git["dirty"] else "")
+
+
+def stamp(results: StudyResults) -> str:
+    """One line of provenance for a figure's metadata: command, commit, date."""
+    return f"python -m studies {results.name}; commit {_commit()}; {prov.now()}"
+
+
+def provenance(results: StudyResults, cases=()) -> list[str]:
+    """Footer lines: regenerating command, commit, date, and what the shown cases ran on."""
+    lines = ["---", "",
+             f"Regenerate: `python -m studies {results.name}` (reuses the stored case records in "
+             f"`results/{results.name}/cases/`; `--force` recomputes).",
+             f"Written {prov.now()} at commit {_commit()}."]
+    cases = [c for c in cases if c is not None]
+    if cases:
+        versions, machines, commits = set(), set(), set()
+        for case in cases:
+            p = case.provenance or {}
+            v = p.get("versions") or {}
+            shown = ("python", "numpy", "scipy", *(k for k in ("dolfinx", "petsc") if k in v.get("imported", ())
+                                                   or (k == "petsc" and "dolfinx" in v.get("imported", ()))))
+            versions.add(", ".join(f"{k} {v[k]}" for k in shown if k in v))
+            m = p.get("machine") or {}
+            machines.add(f"{m.get('cpu', '?')}, {m.get('cores', '?')} cores ({m.get('hostname', '?')})")
+            commits.add(((p.get("git") or {}).get("commit") or "unknown")[:12])
+        total = sum(c.wall_time_s or 0.0 for c in cases)
+        lines += [f"Cases shown: {len(cases)}, solved at commit(s) {', '.join(sorted(commits))}, "
+                  f"total solve wall time {total:.0f} s (each case's record holds its own date, "
+                  "command, versions and machine).",
+                  "Versions: " + "; ".join(sorted(versions)) + ".",
+                  "Machine(s): " + "; ".join(sorted(machines)) + " -- shared with other jobs, so wall "
+                  "times are indicative."]
+    return lines
+
+
+def other_study(results: StudyResults, name: str, definitions: Path = DEFINITIONS) -> StudyResults | None:
+    """The stored results of study ``name`` beside this one (None if it is not declared).
+
+    Only records whose case id is in that study's current plan count, exactly as
+    for the study itself: a record made with other code or another scene is stale.
+    """
+    try:
+        study = load_study(name, definitions)
+    except StudyError:
+        return None
+    records, _ = Store(results.output_dir.parent, name).records()
+    return StudyResults(study, expand(study), records, results.output_dir.parent / name)
+
+
+def relative(path: Path) -> str:
+    """A path as the reader of ``results/README.md`` sees it: relative to the repository."""
+    try:
+        return str(Path(path).resolve().relative_to(prov.REPOSITORY))
+    except ValueError:
+        return str(path)

@@ -1,0 +1,97 @@
+"""Report of the ``rubber`` study: the falling rubber cantilever (SPEC 6 scene 3).
+
+The tip displacement X(t), Y(t) of the ANCF beam with 1 and 3 layers, ``sri``
+and ``fbar-constant``, beside the solid (``tip.png``), and the maximum and RMS
+differences from the solid over the time both cover (``differences.md`` /
+``.csv``, in metres and in per cent of the length L).
+
+The solid runs are the solid reference's own (``python -m
+reference_fem.benchmark dynamics studies/scenes/rubber_cantilever.toml
+...``, stored in ``results/reference/dynamics/``): a whole second of this
+whipping motion takes the solid far longer than the ANCF runs, so this study
+does not repeat it.  The finest stored mesh is the reference; the others are
+drawn dashed.  Without any stored solid run the figure shows ANCF alone and
+the table has no differences.
+
+The first 0.2 s (the fall before the whip) is what
+``tests/test_cross_validation.py`` checks: ``short.md``/``.csv`` gives, over
+0 <= t <= 0.2 s, the difference of every ANCF run from the stored solid and
+that of the small solid mesh the test runs (the ``short_solid`` sweep, q2-q1
+[15, 1, 1] with 2 ms steps) from the same stored solid, i.e. the CI mesh's
+own error: the numbers behind the test's tolerance.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from studies import plots
+from studies.reporting import Table, not_shown, provenance, stamp
+from studies.series import difference, from_case, plot_runs, stored_solid_runs
+
+COMPONENTS = {"X": 0, "Y": 1}
+
+
+def runs(results):
+    ancf = [from_case(c, f"ANCF {c.label('treatment')}, NoL {c.label('layers')}")
+            for c in results.converged("ancf")]
+    model = ancf[0].case.scene["material"]["model"] if ancf else "neo-hookean"
+    return ancf, stored_solid_runs("rubber_cantilever", model)
+
+
+def table(ancf, solids) -> Table:
+    header = ["model", "reference", "span (s)"]
+    for c in COMPONENTS:
+        header += [f"max |d{c}| (m)", f"max |d{c}| (% L)", f"RMS d{c} (m)", f"t of max |d{c}| (s)"]
+    table = Table(header + ["steps", "Newton it.", "wall (s)"],
+                  title="Rubber cantilever: ANCF tip against the solid")
+    ref = solids[0] if solids else None
+    for run in ancf:
+        length = run.case.scene["beam"]["length"]
+        row = [run.label, ref.label if ref else "-"]
+        diffs = [difference(run, ref, "tip_displacement", i) if ref else None for i in COMPONENTS.values()]
+        row.append(f"{diffs[0]['span'][0]:g}-{diffs[0]['span'][1]:g}" if diffs[0] else "-")
+        for d in diffs:
+            row += [d and d["max"], d and 100 * d["max"] / length, d and d["rms"], d and d["t_max"]]
+        table.add(row + [run.result.get("steps"), run.result.get("newton_iterations"),
+                         run.result.get("wall_time_s")])
+    return table
+
+
+SHORT = 0.2   # s: the span of the cross-validation test
+
+
+def short_table(results, ancf, solids) -> tuple[Table, list]:
+    """Over 0 <= t <= SHORT: every ANCF run and the small solid runs against the stored solid."""
+    small = [from_case(c, f"solid {c.label('mesh')}") for c in results.converged("short_solid")]
+    t = Table(["run", "reference", "span (s)", "max |dX| (mm)", "max |dY| (mm)", "RMS dX (mm)", "RMS dY (mm)",
+               "wall (s)"], title=f"Rubber cantilever, 0 <= t <= {SHORT} s: differences from the stored solid run")
+    ref = solids[0] if solids else None
+    for run in (small + ancf) if ref else []:
+        d = [difference(run, ref, "tip_displacement", i, until=SHORT) for i in COMPONENTS.values()]
+        if None in d:
+            continue
+        t.add([run.label, ref.label, f"{d[0]['span'][0]:g}-{d[0]['span'][1]:g}", *(1e3 * x["max"] for x in d),
+               *(1e3 * x["rms"] for x in d), run.result.get("wall_time_s")])
+    return t, [r.case for r in small + ancf]
+
+
+def figure(ancf, solids):
+    fig, axes = plots.figure(1, 2, width=6.6, height=4.8)
+    for ax, (name, i) in zip(axes, COMPONENTS.items()):
+        plot_runs(ax, ancf, solids, "tip_displacement", i)
+        plots.decorate(ax, "t (s)", f"tip displacement {name} (m)", f"Rubber cantilever: tip {name}(t)")
+    return fig
+
+
+def report(results):
+    out = results.output_dir
+    ancf, solids = runs(results)
+    notes = [f"Solid reference: {solids[0].label}, from {solids[0].source}." if solids else
+             "No stored solid run yet (results/reference/dynamics/rubber_cantilever_*.reference.json)."]
+    written = table(ancf, solids).write(out / "differences", notes=notes + [""] + not_shown(results, "ancf"),
+                                        footer=provenance(results, [r.case for r in ancf]))
+    written.append(plots.save(figure(ancf, solids), out / "tip.png", stamp(results)))
+    table_short, cases = short_table(results, ancf, solids)
+    written += table_short.write(out / "short", notes=notes + [""] + not_shown(results, "short_solid"),
+                                 footer=provenance(results, cases))
+    return written

@@ -1,0 +1,125 @@
+"""Cross-validation: the ANCF beam and the 3D solid on the same scene (issue 5).
+
+Each test runs both models on one scene of SPEC section 6 and asserts that
+they agree within a stated tolerance, or -- for the locking model -- that they
+do not.  Every tolerance is the sum of two measured numbers, never a value
+chosen to make the test pass:
+
+* ANCF's own modelling error against the converged solid, as the studies
+  measured it (results/cantilever/tip.md, results/rubber/short.md), and
+* the discretization error of the small solid mesh the test can afford,
+  measured against the solid reference's converged or finest runs
+  (results/reference/, results/cantilever/solid.md, results/rubber/short.md).
+
+If ANCF or the solid drifts by more than that, the test fails: that is the
+point.  Runtime about 2-3 minutes on 2 cores (the solid's JIT compilation
+included when its cache is cold).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from reference_helpers import ROOT, SCENES, needs_dolfinx
+
+pytestmark = [pytest.mark.solid, pytest.mark.slow, needs_dolfinx]
+
+CANTILEVER = os.path.join(SCENES, "cantilever.toml")
+RUBBER = os.path.join(SCENES, "rubber_cantilever.toml")
+CONVERGED = os.path.join(ROOT, "results", "reference", "cantilever_converged.json")
+
+# The solid CI mesh of the cantilever: q2-q1 [24, 2, 2] graded 1.1 towards the
+# clamp, the middle level of the reference's own sequence.  Its stored run
+# (results/reference/cases/neo-hookean/q2-q1_24x2x2_q4_g1.1000.json) is
+# (-0.82895, -0.94099) m, the converged reference (-0.82912, -0.94118) m
+# +- (4.0e-5, 5.5e-5): the CI mesh is off by 1.7e-4 m in X and 1.9e-4 m in Y,
+# 2.5e-4 m in the plane.
+SOLID_CI = ["reference.element=q2-q1", "reference.divisions=[24,2,2]", "reference.grading=1.1"]
+SOLID_CI_ERROR = 2.0e-4            # m, per component (the measured 1.7e-4 and 1.9e-4)
+
+# Cantilever tolerance on |tip_ANCF - tip_solid| in the X-Y plane, m.
+# ANCF's modelling error at 48 elements per layer against the converged solid
+# (results/cantilever/tip.md, NH): 3 layers sri (-0.8294, -0.9381) is 3.1e-3 m
+# off, 3 layers fbar-constant (-0.8316, -0.9402) 2.7e-3 m -- mostly the
+# first-order discretization error of the layered beam (docs/ancf.md); plus
+# the CI mesh's own 2.5e-4 m; plus 1.5e-4 m for the two solvers' convergence
+# tolerances and the rounding of these numbers.
+TOL_CANTILEVER = 3.1e-3 + 2.5e-4 + 1.5e-4
+
+
+def solid(scene, *overrides):
+    from ancf.scene import load_scene
+    from reference_fem.run import run_scene
+    result = run_scene(load_scene(scene, list(overrides)))
+    assert result["converged"], result["message"]
+    return result
+
+
+def ancf(scene, *overrides):
+    from ancf.run import run_scene
+    from ancf.scene import load_scene
+    result = run_scene(load_scene(scene, list(overrides)))
+    assert result["converged"], result["message"]
+    return result
+
+
+def tip_distance(a, b) -> float:
+    """|tip_a - tip_b| in the X-Y plane, m."""
+    (xa, ya, _), (xb, yb, _) = a["tip_displacement"], b["tip_displacement"]
+    return math.hypot(xa - xb, ya - yb)
+
+
+@pytest.fixture(scope="module")
+def solid_cantilever():
+    return solid(CANTILEVER, *SOLID_CI)
+
+
+def test_the_solid_ci_mesh_is_as_close_to_the_converged_reference_as_stated(solid_cantilever):
+    with open(CONVERGED) as handle:
+        reference = json.load(handle)["materials"]["neo-hookean"]
+    x, y, _ = solid_cantilever["tip_displacement"]
+    assert abs(x - reference["dx"]["value"]) < SOLID_CI_ERROR
+    assert abs(y - reference["dy"]["value"]) < SOLID_CI_ERROR
+
+
+@pytest.mark.parametrize("treatment", ["sri", "fbar-constant"])
+def test_three_layer_cantilever_agrees_with_the_solid(solid_cantilever, treatment):
+    beam = ancf(CANTILEVER, "beam.layers=3", "beam.elements=48", f"locking.treatment={treatment}")
+    assert tip_distance(beam, solid_cantilever) < TOL_CANTILEVER
+
+
+def test_one_layer_full_beam_locks_against_the_same_solid(solid_cantilever):
+    # Locking is not a small error: the 1-layer `full` beam sags by a few per
+    # cent of the solid's tip deflection (results/cantilever/tip.md: 0.084 m of 0.94 m).
+    locked = ancf(CANTILEVER, "beam.layers=1", "beam.elements=48", "locking.treatment=full")
+    assert tip_distance(locked, solid_cantilever) > 100 * TOL_CANTILEVER
+    assert abs(locked["tip_displacement"][1]) < 0.2 * abs(solid_cantilever["tip_displacement"][1])
+
+
+# The rubber cantilever over its first TIME_RUBBER seconds (the fall before the
+# whip), ANCF 3 layers fbar-constant with the scene's 30 elements against the
+# solid q2-q1 [15, 1, 1] with 2 ms steps.  Tolerance on
+# max_t |tip_ANCF(t) - tip_solid(t)| per component, m: ANCF's own difference
+# from the stored solid run (q2-q1 [30, 2, 2], 1 ms; results/rubber/short.md)
+# over this span, RUBBER_MODEL_ERROR, plus the CI mesh's difference from that
+# run over this span, 0.50 mm in X and 0.34 mm in Y (results/rubber/short.md).
+TIME_RUBBER = 0.2
+RUBBER_MODEL_ERROR = 1.0e-3        # m; see results/rubber/short.md
+TOL_RUBBER = RUBBER_MODEL_ERROR + 0.5e-3
+
+
+def test_rubber_cantilever_first_fall_agrees_with_the_solid():
+    common = [f"analysis.end_time={TIME_RUBBER}"]
+    beam = ancf(RUBBER, *common, "beam.layers=3", "locking.treatment=fbar-constant")
+    body = solid(RUBBER, *common, "reference.element=q2-q1", "reference.divisions=[15,1,1]",
+                 "reference.time_step=2e-3")
+    t_beam, t_body = (np.asarray(r["time_series"]["t"]) for r in (beam, body))
+    tip_beam, tip_body = (np.asarray(r["time_series"]["tip_displacement"])[:, :2] for r in (beam, body))
+    on_beam_times = np.stack([np.interp(t_beam, t_body, tip_body[:, i]) for i in range(2)], axis=1)
+    assert t_body[-1] == pytest.approx(TIME_RUBBER) and t_beam[-1] == pytest.approx(TIME_RUBBER)
+    assert np.abs(tip_beam - on_beam_times).max() < TOL_RUBBER
+    assert abs(tip_body[-1, 1]) > 20 * TOL_RUBBER        # it has really fallen by then

@@ -1,0 +1,81 @@
+"""The report helpers of the verification studies (no solver runs).
+
+The scene variant of the 3D picture must stay the cantilever scene; the
+reference, time-series and Pareto helpers must compute what their tables
+claim; and every declared study must expand (every case resolves) and name
+a report function that exists.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ancf.scene import load_scene
+from studies.definition import list_names, load_study, resolve_alias
+from studies.plan import expand
+from studies.plots import pareto_front
+from studies.reference import Reference
+from studies.reporting import Table, percent
+from studies.runner import report_function
+from studies.series import Run, difference
+
+SCENES = Path(__file__).resolve().parents[1] / "studies" / "scenes"
+
+
+def test_the_surface_scene_is_the_cantilever_scene_with_lines():
+    plain = load_scene(SCENES / "cantilever.toml")
+    surface = load_scene(SCENES / "cantilever_surface.toml")
+    assert len(surface["lines"]) == 8 and not plain["lines"]
+    assert {line["quantity"] for line in surface["lines"]} == {"displacement"}
+    for scene in (plain, surface):
+        scene["lines"] = []
+        scene["scene"] = {}
+    assert surface == plain
+
+
+@pytest.mark.parametrize("name", [n for n in list_names() if n != "main"])
+def test_every_study_expands_and_has_its_report(name):
+    study = load_study(name)
+    assert expand(study)
+    assert study.report and callable(report_function(study.report))
+
+
+def test_main_runs_every_study_and_cost_after_its_sources():
+    names = resolve_alias("main")
+    assert set(names) == {n for n in list_names() if n != "main"}
+    assert names.index("cantilever") < names.index("cost") and names.index("convergence") < names.index("cost")
+
+
+def test_reference_error_is_the_relative_distance_in_the_plane():
+    ref = Reference((-0.8, -0.6), (0.003, 0.004), "test")
+    assert ref.norm == pytest.approx(1.0)
+    assert ref.error((-0.8, -0.6)) == 0.0
+    assert ref.error((-0.83, -0.64)) == pytest.approx(5.0)
+    assert ref.relative_uncertainty == pytest.approx(0.5)
+    assert percent(-0.81, -0.8) == pytest.approx(-1.25) and percent(None, 1.0) is None
+
+
+def test_pareto_front_keeps_what_nothing_beats_in_time_and_error():
+    points = [(1.0, 10.0), (2.0, 5.0), (3.0, 7.0), (4.0, 1.0), (0.5, 50.0), (5.0, 1.0)]
+    assert sorted(pareto_front(points)) == [0, 1, 3, 4]
+
+
+def test_time_series_difference_on_the_common_span():
+    t = np.linspace(0.0, 1.0, 11)
+    a = Run("a", {"time_series": {"t": t.tolist(), "y": np.sin(t).tolist()}}, "test")
+    b = Run("b", {"time_series": {"t": t[:6].tolist(), "y": (np.sin(t[:6]) + 0.1).tolist()}}, "test")
+    d = difference(a, b, "y")
+    assert d["span"] == (0.0, 0.5)
+    assert d["max"] == pytest.approx(0.1) and d["rms"] == pytest.approx(0.1)
+
+
+def test_table_writes_markdown_and_csv(tmp_path):
+    table = Table(["a", "b"], title="T")
+    table.add(["x", 1.23456789])
+    table.add(["y", None])
+    md, csv = table.write(tmp_path / "t", notes=["note"], footer=["foot"])
+    text = md.read_text()
+    assert "| x | 1.2346 |" in text and "| y | - |" in text and text.rstrip().endswith("foot")
+    assert csv.read_text().splitlines() == ["a,b", "x,1.23456789", "y,"]
