@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .integrate import InadmissibleState
+from .admissible import InadmissibleState
 from .linear import SparseSolver
 
 
@@ -145,13 +145,15 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions = Dynam
     stats = dict(steps=0, rejected_steps=0, newton_iterations=0, factorizations=0)
     t, h = 0.0, min(options.time_step, options.end_time)
     message, converged, sizes = "converged", True, []
+    pressure = None                    # the penalty's pressure of the last accepted step
     while t < options.end_time * (1 - 1e-12):
         if stats["steps"] + stats["rejected_steps"] >= options.max_steps:
             message, converged = f"stopped after {options.max_steps} steps at t = {t:.6g} s", False
             break
         h = min(h, options.end_time - t, options.max_step)
         try:
-            q1, a1, iterations = _alpha_step(problem, solver, q, v, a, t, h, am, af, gamma, beta, M, options)
+            q1, a1, iterations, pressure1 = _alpha_step(problem, solver, q, v, a, t, h, am, af, gamma,
+                                                        beta, M, options, pressure)
             stats["newton_iterations"] += iterations
             stats["factorizations"] += iterations
             error = h**2 * (beta - 1.0 / 6.0) * (a1 - a)
@@ -161,7 +163,7 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions = Dynam
         if err <= 1.0:
             v1 = v + h * ((1 - gamma) * a + gamma * a1)
             recorder.record(t, q, v, t + h, q1, v1)
-            t, q, v, a = t + h, q1, v1, a1
+            t, q, v, a, pressure = t + h, q1, v1, a1, pressure1
             stats["steps"] += 1
             sizes.append(h)
             h = (h * min(2.0, 0.9 * max(err, 1e-10) ** (-1.0 / 3.0)) if options.adaptive
@@ -177,17 +179,26 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions = Dynam
                                wall_time_s=time.perf_counter() - start, step_sizes=sizes, **stats)
 
 
-def _alpha_step(problem, solver, q0, v0, a0, t0, h, am, af, gamma, beta, M, options):
-    """Newton solve of one generalized-alpha step; returns q1, a1 and the iterations."""
+def _alpha_step(problem, solver, q0, v0, a0, t0, h, am, af, gamma, beta, M, options, pressure=None):
+    """Newton solve of one generalized-alpha step; returns q1, a1, the iterations and the
+    penalty's pressure at the balance point.
+
+    For problems with ``linearize`` (:class:`ancf.model.DynamicProblem`) the iteration
+    carries the penalty's pressure (as :mod:`ancf.statics` does), starting from that of
+    the previous step; a plain problem gives ``force_and_stiffness``.
+    """
     t_mid = t0 + (1 - af) * h
     predictor = q0 + h * v0 + h * h * (0.5 - beta) * a0
     inertia = am * (M @ a0)
     q1 = predictor + h * h * beta * a0                 # start from a1 = a0
-    scale = None
+    scale, mixed = None, hasattr(problem, "linearize")
     for iteration in range(1, options.max_iterations + 1):
         a1 = (q1 - predictor) / (beta * h * h)
         try:
-            F, K = problem.force_and_stiffness((1 - af) * q1 + af * q0, t_mid)
+            if mixed:
+                F, K, constraint = problem.linearize((1 - af) * q1 + af * q0, t_mid, pressure)
+            else:
+                (F, K), constraint = problem.force_and_stiffness((1 - af) * q1 + af * q0, t_mid), None
         except InadmissibleState as err:
             raise StepFailed(str(err)) from None
         R = (1 - am) * (M @ a1) + inertia + F
@@ -198,9 +209,11 @@ def _alpha_step(problem, solver, q0, v0, a0, t0, h, am, af, gamma, beta, M, opti
         except RuntimeError as err:
             raise StepFailed(f"singular iteration matrix ({err})") from None
         q1 = q1 + dq
+        if constraint is not None:
+            pressure = constraint.pressure(problem.element_increments((1 - af) * dq))
         # converged when the correction is far below the integration tolerance
         size = error_norm(dq, problem.magnitude(q1), options)
         scale = size if scale is None else scale
         if size <= 1e-3 or (iteration > 1 and size <= 1e-12 * max(scale, 1.0)):
-            return q1, (q1 - predictor) / (beta * h * h), iteration
+            return q1, (q1 - predictor) / (beta * h * h), iteration, pressure
     raise StepFailed(f"Newton did not converge in {options.max_iterations} iterations")

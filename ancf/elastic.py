@@ -20,11 +20,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .beam import LayeredBeam
-from .integrate import SparseAssembler, check_admissible
-from .invariants import Kinematics, PointSet
+from .admissible import check_admissible
+from .assembly import SparseAssembler
+from .invariants import J, Kinematics, PointSet
 from .materials import MooneyRivlin, Penalty, SaintVenantKirchhoff
 from .quadrature import box_rule
-from .volumetric import FBAR_DEGREE, ProjectedPenalty, ReducedPenalty, default_penalty_points
+from .volumetric import (FBAR_DEGREE, ProjectedPenalty, ReducedPenalty, VolumetricConstraint,
+                         default_penalty_points)
 
 
 @dataclass(frozen=True)
@@ -63,9 +65,14 @@ class ElasticEnergy:
             self.projected = ProjectedPenalty(penalty, degree, l, area, self.volume, points[:, 0], n_line)
         self.assembler = SparseAssembler(beam.element_first_coordinate, 24, beam.n_coordinates)
 
-    def element_terms(self, u, order=2):
-        """U, element forces (n_el, 24) and element tangents (n_el, 24, 24) (or None)
-        for the displacement u = e - e_ref from the straight reference."""
+    def element_terms(self, u, order=2, pressure=None):
+        """U, element forces (n_el, 24), element tangents (n_el, 24, 24) and the
+        :class:`~ancf.volumetric.VolumetricConstraint` of the penalty (the last two at
+        order 2, else None) for the displacement u = e - e_ref from the straight reference.
+
+        ``pressure`` (the shape of the constraint's g) replaces k g in the tangent's
+        curvature term: the tangent of the pressure-carrying Newton iteration.
+        """
         E = self.beam.element_coordinates(u)
         kin = Kinematics(E, self.volume, self.need_I2)
         check_admissible(kin.J)
@@ -79,20 +86,29 @@ class ElasticEnergy:
             if order >= 2:
                 W_xx = W_xx + parts[2] * w[:, None, None]
         U = float(np.sum(W * w))
+        W_x_tangent, constraint = W_x, None
+        if order >= 2 and pressure is not None:
+            W_x_tangent = np.array(W_x)
+        if order >= 2 and self.treatment == "full" and len(self.volume_energies) == 2:
+            k = self.volume_energies[1].k
+            constraint = VolumetricConstraint(k, kin.x.dJ, kin.b[..., -1, :])
+            if pressure is not None:
+                W_x_tangent[..., J] += (pressure - k * kin.x.dJ) * w
         coupling = None
         if self.projected is not None:
-            U_p, coupling = self.projected.evaluate(kin, W_x, W_xx, order)
+            U_p, coupling, constraint = self.projected.evaluate(kin, W_x, W_xx, order, W_x_tangent, pressure)
             U += U_p
         Q = kin.force(W_x) if order >= 1 else None
-        K = kin.tangent(W_x, W_xx) if order >= 2 else None
+        K = kin.tangent(W_x_tangent, W_xx) if order >= 2 else None
         if coupling is not None:
             K += coupling
         if self.reduced is not None:
-            U_r, Q_r, K_r = self.reduced.evaluate(E, order)
+            U_r, Q_r, K_r, constraint_r = self.reduced.evaluate(E, order, pressure)
             U += U_r
             Q = Q + Q_r if order >= 1 else None
             K = K + K_r if order >= 2 else None
-        return U, Q, K
+            constraint = constraint_r
+        return U, Q, K, constraint
 
     def energy(self, u) -> float:
         return self.element_terms(u, 0)[0]
@@ -103,8 +119,15 @@ class ElasticEnergy:
 
     def evaluate(self, u):
         """(U, Q_s, K) with K the sparse tangent d2U/de2, at the displacement u = e - e_ref."""
-        U, Q, K = self.element_terms(u, 2)
+        U, Q, K, _ = self.element_terms(u, 2)
         return U, self.beam.scatter(Q), self.assembler.assemble(K)
+
+    def evaluate_mixed(self, u, pressure=None):
+        """(U, Q_s, K_p, constraint): K_p the tangent with the carried ``pressure`` in its
+        curvature term (K_p = K for pressure None) and the penalty's
+        :class:`~ancf.volumetric.VolumetricConstraint` (None without a penalty)."""
+        U, Q, K, constraint = self.element_terms(u, 2, pressure)
+        return U, self.beam.scatter(Q), self.assembler.assemble(K), constraint
 
     def jacobians(self, u):
         """J at every volume integration point, (n_el, q)."""

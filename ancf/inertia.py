@@ -11,7 +11,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .beam import LayeredBeam
-from .integrate import SparseAssembler
+from .assembly import SparseAssembler
 from .quadrature import box_rule
 from .shape import shape_values
 

@@ -22,7 +22,7 @@ from .beam import LayeredBeam
 from .constraints import Constraints, NullSpace, clamp, layer_ties, spherical_joint
 from .elastic import ElasticEnergy, Quadrature, material_energies
 from .inertia import gravity_force, mass_matrix, point_force
-from .integrate import InadmissibleState
+from .admissible import InadmissibleState
 
 
 @dataclass
@@ -94,7 +94,18 @@ def build_model(scene: dict, dynamic: bool | None = None) -> Model:
     return Model(beam, elastic, null_space, external, mass, tuple(effects))
 
 
-class StaticProblem:
+class _ReducedProblem:
+    """What the static and dynamic problems share: a model and its null space."""
+
+    model: Model
+
+    def element_increments(self, dq):
+        """The element coordinate increments (n_el, 24) of a change dq of q (the
+        carried pressure's update, :class:`ancf.volumetric.VolumetricConstraint`)."""
+        return self.model.beam.element_coordinates(self.model.null_space.T @ dq).reshape(-1, 24)
+
+
+class StaticProblem(_ReducedProblem):
     """Pi(q, lambda), its gradient and Hessian on the constraint manifold (for :mod:`ancf.statics`)."""
 
     def __init__(self, model: Model, t: float = 0.0):
@@ -120,19 +131,28 @@ class StaticProblem:
         ns = self.model.null_space
         return ns.reduce(Q - lam * self.external), ns.reduce_matrix(K)
 
+    def linearize(self, q, lam, pressure=None):
+        """(r, T^T K_p T, constraint): the residual, the tangent with the carried
+        ``pressure`` in its curvature term, and the penalty's constraint
+        (:meth:`ancf.elastic.ElasticEnergy.evaluate_mixed`)."""
+        u = self.model.displacements(q, self.t)
+        _, Q, K, constraint = self.model.elastic.evaluate_mixed(u, pressure)
+        ns = self.model.null_space
+        return ns.reduce(Q - lam * self.external), ns.reduce_matrix(K), constraint
+
     def displacement_scale(self, q) -> float:
         """max |q| + h: what a Newton correction is measured against."""
         return float(np.abs(q).max(initial=0.0)) + self.model.beam.height
 
 
-class DynamicProblem:
+class DynamicProblem(_ReducedProblem):
     """M q'' + F(q, t) = 0 on the constraint manifold (SPEC section 5), with
 
         M       = T^T M T                                   (constant, SPD)
         F(q, t) = T^T (Q_s(e) - Q_e + M e_p''(t)),   e = T q + e_p(t).
 
     ``force`` and ``force_and_stiffness`` raise
-    :class:`ancf.integrate.InadmissibleState` where J <= 0: an integrator
+    :class:`ancf.admissible.InadmissibleState` where J <= 0: an integrator
     must then reject the step.
     """
 
@@ -168,6 +188,14 @@ class DynamicProblem:
         _, Q, K = self.model.elastic.evaluate(u)
         ns = self.model.null_space
         return ns.reduce(Q) - self._load(t), ns.reduce_matrix(K)
+
+    def linearize(self, q, t, pressure=None):
+        """(F, T^T K_p T, constraint) with the carried ``pressure`` in the tangent's
+        curvature term (see :meth:`StaticProblem.linearize`)."""
+        u = self.model.displacements(q, t)
+        _, Q, K, constraint = self.model.elastic.evaluate_mixed(u, pressure)
+        ns = self.model.null_space
+        return ns.reduce(Q) - self._load(t), ns.reduce_matrix(K), constraint
 
     def velocities(self, v, t):
         """e' = u' = T v + u_p'(t)."""

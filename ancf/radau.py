@@ -82,7 +82,7 @@ pendulum's bending modes of interest are below 1e3 rad/s).  t_v -> 0 leaves
 the positions only, as the generalized-alpha estimate does.
 
 Failures.  A step in which ``force`` raises
-:class:`ancf.integrate.InadmissibleState` (J <= 0), the Newton iteration
+:class:`ancf.admissible.InadmissibleState` (J <= 0), the Newton iteration
 diverges or does not converge, a factorization is singular, or a value is not
 finite, is rejected and retried with h/2 (RADAU5's "unexpected step
 rejection"); the state after a step must itself be admissible before the step
@@ -106,7 +106,7 @@ import time
 import numpy as np
 
 from .dynamics import DynamicOptions, StepFailed, Trajectory, _Recorder, output_grid
-from .integrate import InadmissibleState
+from .admissible import InadmissibleState
 from .linear import SparseSolver
 
 # --------------------------------------------------------------------------

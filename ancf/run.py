@@ -26,7 +26,8 @@ from .statics import StaticOptions, solve_static
 def static_options(analysis: dict) -> StaticOptions:
     return StaticOptions(load_steps=analysis["load_steps"], max_load_steps=analysis["max_load_steps"],
                          min_increment=analysis["min_increment"], tolerance=analysis["tolerance"],
-                         max_iterations=analysis["max_iterations"])
+                         max_iterations=analysis["max_iterations"],
+                         carry_pressure=analysis["newton"] == "mixed")
 
 
 def jacobian_statistics(model, u) -> dict:

@@ -46,7 +46,7 @@ def shape_gradients(x, y, z, l):
     y = np.asarray(y, float)
     z = np.asarray(z, float)
     xi, y, z = np.broadcast_arrays(xi, y, z)
-    zero, one = np.zeros_like(xi), np.ones_like(xi)
+    zero = np.zeros_like(xi)
     d_dx = [(-6 * xi + 6 * xi**2) / l, 1 - 4 * xi + 3 * xi**2, -y / l, -z / l,
             (6 * xi - 6 * xi**2) / l, -2 * xi + 3 * xi**2, y / l, z / l]
     d_dy = [zero, zero, 1 - xi, zero, zero, zero, xi, zero]

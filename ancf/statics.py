@@ -6,16 +6,27 @@ constraint manifold,
     Pi(q, lambda) = U(T q + e_p) - lambda Q_e . (T q + e_p),
 
 for the load factor lambda in [0, 1] (dead loads: gravity, point forces).
-Each load increment is solved by Newton's method with the exact tangent
-T^T K T.  What makes the soft, nearly incompressible cantilever of SPEC
-section 8 robust:
+The penalty part of U is k/2 sum_p c_p g_p^2, with g = J - 1 (or Jbar - 1)
+at the treatment's points (:class:`ancf.volumetric.VolumetricConstraint`).
 
-* a secant predictor from the two previous converged load levels;
-* a backtracking (Armijo) line search on Pi itself, not on the residual norm,
-  whose parts have different units; a state with J <= 0 somewhere has
-  Pi = +inf, so the line search also keeps every iterate admissible;
-* adaptive increments: a step that fails (divergence, J <= 0, NaN, too many
-  iterations) is cut back and retried, an easy step lets the next one grow.
+The iteration (``carry_pressure``, the default) is Newton's method for the
+mixed form of that penalty, Pi_dev + sum_p c_p (p_p g_p - p_p^2 / 2k), with
+the pressures p condensed out point by point.  Condensed, it is the penalty
+iteration with one change: the tangent's curvature term sum_p c_p m_p d2g_p
+takes the carried pressure m = p instead of m = k g, and the next pressure
+comes from the linearized constraint, p = k (g + dg . de).  That matters
+because a linearized rotation by dtheta changes g by O(dtheta^2): k g at the
+new iterate is then a spurious pressure of order k dtheta^2 that the plain
+penalty iteration feeds into its tangent and its energy line search (the
+Maratos effect), so it can turn a cross-section by only ~(M / k V)^(1/3) per
+iteration; the mixed iteration converges like Newton's method on a k-
+independent problem (docs/ancf.md, "Newton").  It takes full steps, halved
+only where J <= 0.  ``carry_pressure=False`` is the plain penalty iteration,
+kept for comparison, with a backtracking (Armijo) line search on Pi.
+
+Both use a secant predictor from the two previous converged load levels and
+adaptive increments: a step that fails (divergence, J <= 0, NaN, too many
+iterations) is cut back and retried, an easy step lets the next one grow.
 
 Convergence of a step, with tol = ``tolerance`` and the displacement scale
 s = max|u| + h (h the beam height): the residual force is small,
@@ -34,7 +45,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from .integrate import InadmissibleState
+from .admissible import InadmissibleState
 from .linear import SparseSolver
 
 
@@ -47,6 +58,7 @@ class StaticOptions:
     max_iterations: int = 25
     armijo: float = 1e-4
     min_step_length: float = 1.0 / 64
+    carry_pressure: bool = True     # the mixed (pressure-carrying) Newton iteration
 
 
 @dataclass
@@ -74,6 +86,7 @@ def solve_static(problem, q0, options: StaticOptions = StaticOptions()) -> Stati
     load_norm = np.linalg.norm(problem.load)
     increment = 1.0 / options.load_steps
     previous = None                                   # (lambda, q) before the current one
+    pressure = None                                   # the penalty's pressure at result.q
     solver = SparseSolver(getattr(problem, "ordering", None))
     attempts = 0
     while result.load_factor < 1.0:
@@ -84,7 +97,8 @@ def solve_static(problem, q0, options: StaticOptions = StaticOptions()) -> Stati
         lam = min(1.0, result.load_factor + increment)
         guess = _secant_guess(problem, result.q, result.load_factor, previous, lam)
         try:
-            q, norms, cuts = _newton(problem, guess, lam, lam * load_norm, options, solver)
+            q, norms, cuts, new_pressure = _newton(problem, guess, lam, lam * load_norm, options,
+                                                   solver, pressure)
         except _StepFailed as failure:
             result.rejected_steps += 1
             increment *= 0.25 if result.load_factor == 0.0 else 0.5
@@ -94,7 +108,7 @@ def solve_static(problem, q0, options: StaticOptions = StaticOptions()) -> Stati
                 break
             continue
         previous = (result.load_factor, result.q)
-        result.q, result.load_factor = q, lam
+        result.q, result.load_factor, pressure = q, lam, new_pressure
         result.load_steps += 1
         result.newton_iterations += len(norms) - 1
         result.line_search_cuts += cuts
@@ -118,15 +132,27 @@ def _secant_guess(problem, q, lam, previous, lam_next):
     return guess if np.isfinite(problem.potential(guess, lam_next)) else q
 
 
-def _newton(problem, q, lam, load_scale, options, solver):
-    """Newton iterations at a fixed load factor; returns (q, residual norms, line-search cuts)."""
+def _newton(problem, q, lam, load_scale, options, solver, pressure=None):
+    """Newton iterations at a fixed load factor.
+
+    Returns (q, residual norms, line-search cuts, pressure).  With
+    ``options.carry_pressure`` the penalty's pressure is an iterate of its own (see the
+    module docstring); otherwise every tangent takes it as k g at the current state.
+    """
     force_tolerance = options.tolerance * (load_scale if load_scale > 0.0 else 1.0)
-    r, K = _evaluate(problem, q, lam)
+    carry = options.carry_pressure
+    r, K, constraint = _evaluate(problem, q, lam, pressure if carry else None)
     potential = problem.potential(q, lam)
     norms, cuts = [float(np.linalg.norm(r))], 0
+
+    def finish(q, dq=None):
+        if constraint is None:
+            return q, norms, cuts, None
+        return q, norms, cuts, constraint.pressure(None if dq is None else problem.element_increments(dq))
+
     for _ in range(options.max_iterations):
         if norms[-1] <= force_tolerance:
-            return q, norms, cuts
+            return finish(q)
         try:
             dq = solver.factor(K)(-r)
         except RuntimeError as err:                       # exactly singular tangent
@@ -135,32 +161,49 @@ def _newton(problem, q, lam, load_scale, options, solver):
             raise _StepFailed("non-finite Newton correction")
         correction = np.abs(dq).max() / problem.displacement_scale(q)
         if correction <= options.tolerance:
-            return q + dq, norms, cuts
+            return finish(q + dq, dq)
         at_noise_floor = correction <= np.sqrt(options.tolerance)
         if at_noise_floor and len(norms) > 1 and norms[-1] > 0.5 * norms[-2]:
-            return q + dq, norms, cuts
+            return finish(q + dq, dq)
         try:
-            alpha, n_cuts, potential = _line_search(problem, q, dq, r, lam, potential, options)
+            if carry:
+                alpha, n_cuts = _admissible_step(problem, q, dq, lam, options)
+            else:
+                alpha, n_cuts, potential = _line_search(problem, q, dq, r, lam, potential, options)
         except _StepFailed:
             if at_noise_floor:
-                return q + dq, norms, cuts
+                return finish(q + dq, dq)
             raise
         cuts += n_cuts
+        if carry and constraint is not None:
+            old = constraint.pressure() if pressure is None else pressure
+            pressure = old + alpha * (constraint.pressure(problem.element_increments(dq)) - old)
         q = q + alpha * dq
-        r, K = _evaluate(problem, q, lam)
+        r, K, constraint = _evaluate(problem, q, lam, pressure if carry else None)
         norms.append(float(np.linalg.norm(r)))
     raise _StepFailed(f"no convergence in {options.max_iterations} iterations "
                       f"(residual {norms[-1]:.3g}, tolerance {force_tolerance:.3g})")
 
 
-def _evaluate(problem, q, lam):
+def _evaluate(problem, q, lam, pressure):
     try:
-        r, K = problem.residual_and_tangent(q, lam)
+        r, K, constraint = problem.linearize(q, lam, pressure)
     except InadmissibleState as err:
         raise _StepFailed(str(err)) from None
     if not np.all(np.isfinite(r)):
         raise _StepFailed("non-finite residual")
-    return r, K
+    return r, K, constraint
+
+
+def _admissible_step(problem, q, dq, lam, options):
+    """The largest alpha in 1, 1/2, ... whose state is admissible (J > 0): the
+    pressure-carrying iteration takes full Newton steps otherwise."""
+    alpha, cuts = 1.0, 0
+    while alpha >= options.min_step_length:
+        if np.isfinite(problem.potential(q + alpha * dq, lam)):
+            return alpha, cuts
+        alpha, cuts = 0.5 * alpha, cuts + 1
+    raise _StepFailed("no admissible step along the Newton direction")
 
 
 def _line_search(problem, q, dq, r, lam, pi0, options):

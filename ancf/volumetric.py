@@ -27,9 +27,11 @@ layer, so Jbar is discontinuous across elements and layers.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from .integrate import check_admissible
+from .admissible import check_admissible
 from .invariants import J, Kinematics, PointSet
 from .quadrature import line_rule
 
@@ -57,6 +59,35 @@ def default_penalty_points(treatment: str) -> int:
     return 5 if treatment == "sri" else 3 * FBAR_DEGREE[treatment] + 1
 
 
+@dataclass(frozen=True)
+class VolumetricConstraint:
+    """The penalty k/2 sum_p c_p g_p^2 seen as a constraint g = 0 at its points p.
+
+    g_p is J - 1 at the volume points (``full``), J - 1 on the centre line
+    (``sri``) or Jbar - 1 on the centre line (``fbar-*``); ``dg`` = dg_p/de.
+    The pressure-carrying Newton iteration (:mod:`ancf.statics`) takes the
+    pressure of its next iterate from the linearized constraint,
+    p_p = k (g_p + dg_p . de), instead of k g_p at the new state, which a
+    linearized rotation spoils by k O(de^2) (docs/ancf.md, "Newton").
+    """
+
+    k: float
+    g: np.ndarray          # (n_el, p)
+    dg: np.ndarray         # (n_el, p, 24)
+
+    def pressure(self, dE=None):
+        """k (g + dg . dE) for element coordinate increments dE (n_el, 24), or k g."""
+        if dE is None:
+            return self.k * self.g
+        return self.k * (self.g + (self.dg @ dE[..., None])[..., 0])
+
+
+def curvature_multiplier(penalty_k, g, pressure):
+    """What multiplies d2g/de2 in the tangent: k g (the penalty's exact Hessian) or a
+    carried pressure (the mixed iteration's)."""
+    return penalty_k * g if pressure is None else pressure
+
+
 class ReducedPenalty:
     """``sri``: the penalty on the centre line, A int_0^l U_p(J(x, 0, 0)) dx."""
 
@@ -65,22 +96,27 @@ class ReducedPenalty:
         self.points = PointSet.at(points, area * weights, l)
         self.penalty = penalty
 
-    def evaluate(self, E, order):
-        """U, element forces (n, 24) and tangents (n, 24, 24) of the line integral."""
+    def evaluate(self, E, order, pressure=None):
+        """U, element forces (n, 24), tangents (n, 24, 24) of the line integral and the
+        :class:`VolumetricConstraint` (order 2); ``pressure`` (n, p) replaces k (J - 1)
+        in the tangent's curvature term."""
         kin = Kinematics(E, self.points, need_I2=False, only_J=True)
         check_admissible(kin.J, "J on the centre line")
         U_p, dU, d2U = self.penalty.of_excess(kin.x.dJ, order)
-        U = float(np.sum(U_p * self.points.w))
+        w = self.points.w
+        U = float(np.sum(U_p * w))
         if order == 0:
-            return U, None, None
+            return U, None, None, None
         W_x = np.zeros(kin.J.shape + (3,))
-        W_x[..., J] = dU * self.points.w
+        W_x[..., J] = dU * w
         Q = kin.force(W_x)
         if order == 1:
-            return U, Q, None
+            return U, Q, None, None
         W_xx = np.zeros(kin.J.shape + (3, 3))
-        W_xx[..., J, J] = d2U * self.points.w
-        return U, Q, kin.tangent(W_x, W_xx)
+        W_xx[..., J, J] = d2U * w
+        W_x[..., J] = curvature_multiplier(self.penalty.k, kin.x.dJ, pressure) * w
+        constraint = VolumetricConstraint(self.penalty.k, kin.x.dJ, kin.b[..., 0, :])
+        return U, Q, kin.tangent(W_x, W_xx), constraint
 
 
 class ProjectedPenalty:
@@ -95,25 +131,35 @@ class ProjectedPenalty:
         self.c = area * line_w
         self.k = penalty.k
 
-    def evaluate(self, kin: Kinematics, W_x, W_xx, order):
+    def evaluate(self, kin: Kinematics, W_x, W_xx, order, W_x_tangent=None, pressure=None):
         """Add the penalty's per-point J derivatives to W_x, W_xx (weights included);
-        return U and the coupling tangent sum_p c_p u'' beta_p beta_p^T (or None)."""
+        return U, the coupling tangent sum_p c_p u'' beta_p beta_p^T (or None) and the
+        :class:`VolumetricConstraint` g = Jbar - 1 (order 2).
+
+        For the tangent, ``W_x_tangent`` receives the first derivatives with the carried
+        ``pressure`` (n, p) in place of k (Jbar - 1) (by default it is W_x itself)."""
         # theta - 1 = R (phi - 1) (the bases reproduce constants), without cancellation
         phi_excess = np.expm1(np.log1p(kin.x.dJ) / 3.0)
         theta_excess = phi_excess @ self.R.T
         phi, theta = 1.0 + phi_excess, 1.0 + theta_excess
         check_admissible(theta, "Jbar")
-        theta3 = theta**3
         theta3_excess = theta_excess * (3.0 + theta_excess * (3.0 + theta_excess))   # theta^3 - 1
         U = 0.5 * self.k * float(np.sum(theta3_excess**2 * self.c))
         if order == 0:
-            return U, None
+            return U, None, None
         g = (3.0 * self.k * theta**2 * theta3_excess * self.c) @ self.R                   # dU/dphi_q
         dphi = phi / (3.0 * kin.J)
         W_x[..., J] += g * dphi
         if order == 1:
-            return U, None
-        W_xx[..., J, J] += g * (-2.0 * phi / (9.0 * kin.J**2))
+            return U, None, None
+        # U = sum_p c_p psi(theta_p^3 - 1): its Hessian is sum_p c_p [m_p d2(theta^3) +
+        # k d(theta^3) d(theta^3)^T], m_p = k (theta_p^3 - 1) or the carried pressure
+        m = curvature_multiplier(self.k, theta3_excess, pressure)
+        g_tangent = (3.0 * theta**2 * m * self.c) @ self.R
+        if W_x_tangent is not None and W_x_tangent is not W_x:
+            W_x_tangent[..., J] += g_tangent * dphi
+        W_xx[..., J, J] += g_tangent * (-2.0 * phi / (9.0 * kin.J**2))
         beta = (self.R[None] * dphi[:, None, :]) @ kin.b[..., -1, :]                     # (n, p, 24)
-        d2u = self.k * theta * (15.0 * theta3 - 6.0) * self.c
-        return U, np.swapaxes(beta * d2u[..., None], 1, 2) @ beta
+        d2u = (9.0 * self.k * theta**4 + 6.0 * theta * m) * self.c
+        constraint = VolumetricConstraint(self.k, theta3_excess, 3.0 * theta[..., None]**2 * beta)
+        return U, np.swapaxes(beta * d2u[..., None], 1, 2) @ beta, constraint

@@ -186,7 +186,7 @@ class DynamicSolver:
         disc.w.x.scatter_forward()
         self.w_n.x.array[:] = disc.w.x.array
         record(0.0)
-        t, dt, k_out, message = 0.0, self.dt0, 1, ""
+        t, dt, message = 0.0, self.dt0, ""
         # the line probes may ask for times between output times: stop there too
         stops = sorted(set(out_times[1:]) | {s for ts in line_times.values() for s in ts if 0 < s <= end})
         stop_index = 0

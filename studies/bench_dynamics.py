@@ -121,7 +121,7 @@ def main(argv=None):
     prov = provenance("python -m studies.bench_dynamics " + " ".join(sys.argv[1:] if argv is None else argv))
     results = [benchmark(s, n, args.end_time, args.repeats, args.accuracy, args.reference_rtol)
                for s in args.scene for n in args.layers]
-    lines = [f"# ANCF dynamics: wall time at plotting accuracy\n",
+    lines = ["# ANCF dynamics: wall time at plotting accuracy\n",
              f"Tip within {args.accuracy * 1e3:g} mm of a Radau run at rtol {args.reference_rtol:g} at every output "
              f"time, {args.end_time:g} s simulated; the loosest tolerance of the ladder {LADDER} that achieves it; "
              f"median of {args.repeats} runs.\n",

@@ -1,6 +1,5 @@
 """ANCF dynamics with generalized-alpha (issue 4); Radau IIA has its own tests."""
 import numpy as np
-import pytest
 from scipy.integrate import solve_ivp
 
 from ancf.dynamics import DynamicOptions, integrate_generalized_alpha

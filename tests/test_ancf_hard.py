@@ -4,7 +4,7 @@ import pytest
 
 from ancf.beam import LayeredBeam
 from ancf.dynamics import DynamicOptions, integrate_generalized_alpha
-from ancf.integrate import InadmissibleState
+from ancf.admissible import InadmissibleState
 from ancf.model import DynamicProblem, StaticProblem, build_model
 from ancf.run import run_scene
 
@@ -34,8 +34,8 @@ def tips_over_penalty(treatment, ratios):
 @pytest.mark.parametrize("treatment", ["sri", "fbar-constant"])
 def test_penalty_ratios_from_1e2_to_1e6(treatment):
     """k/mu = 1e2 ... 1e6 (k/G = 50 ... 5e5): the solve converges, and the tip changes
-    smoothly with k toward its incompressible limit.  With k/mu = 1e6 each iteration turns a
-    cross-section by little (docs/ancf.md), so a step may take up to 100 Newton iterations."""
+    smoothly with k toward its incompressible limit (the mixed Newton iteration converges
+    independently of k, docs/ancf.md "Statics"; the iteration limit is generous)."""
     tips = tips_over_penalty(treatment, [1e2, 1e3, 1e4, 1e5, 1e6])
     changes = [np.abs(b - a).max() for a, b in zip(tips, tips[1:])]
     assert all(c < 0.5 * changes[0] + 1e-5 for c in changes[1:])   # smaller and smaller
@@ -51,11 +51,11 @@ def test_linear_and_quadratic_projections_at_extreme_penalties(treatment):
 def test_the_cubic_projection_stiffens_as_the_penalty_grows():
     """A finding, not a tolerance: on 8 elements the cubic basis imposes four volumetric
     moments per element, more than the element's axial field can follow without strain, and
-    it stiffens measurably from k/mu = 1e4 on (docs/ancf.md); at 1e6 it no longer converges."""
-    tips = tips_over_penalty("fbar-cubic", [1e3, 1e4, 1e5])
+    it stiffens measurably from k/mu = 1e4 on (docs/ancf.md, "F-bar bases"): by 10 % at 1e6."""
+    tips = tips_over_penalty("fbar-cubic", [1e3, 1e4, 1e5, 1e6])
     dx = [-t[0] for t in tips]
-    assert dx[0] > dx[1] > dx[2]
-    assert dx[2] < 0.99 * dx[0]
+    assert dx[0] > dx[1] > dx[2] > dx[3]
+    assert dx[2] < 0.99 * dx[0] and dx[3] < 0.95 * dx[0]
 
 
 @pytest.mark.parametrize("height,elements,expected", [

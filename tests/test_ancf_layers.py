@@ -69,7 +69,6 @@ def test_interface_stays_closed_at_the_stations_in_bending(layers, continuity):
     assert -position(beam, e, [1.0, 0, 0])[1] > 0.05                # a real bending case
     hl = beam.layer_height
     for b in range(layers - 1):
-        y = beam.centres[b, 0] + hl / 2                             # the interface above layer b
         for x in np.linspace(0.0, 1.0, 9):                          # the stations
             X = e.reshape(-1, 3)
             slots_lo, w_lo = beam.local_operator(*_station(beam, b, x, +hl / 2))

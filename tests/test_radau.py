@@ -13,7 +13,7 @@ import scipy.linalg as sl
 import scipy.sparse as sp
 
 from ancf.dynamics import DynamicOptions, integrate_generalized_alpha
-from ancf.integrate import InadmissibleState
+from ancf.admissible import InadmissibleState
 from ancf.model import DynamicProblem, build_model
 from ancf.probes import position
 from ancf import radau

@@ -1,4 +1,4 @@
-"""Admissibility of states and the sparse assembly of element matrices.
+"""Sparse assembly of element matrices.
 
 Element matrices are (n_el, 24, 24) in coordinate order 3 k + a (slot k,
 component a); element e owns 24 contiguous coordinates (:mod:`ancf.beam`).
@@ -7,17 +7,6 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-
-
-class InadmissibleState(ArithmeticError):
-    """J <= 0 (or a non-finite value) at an integration point: not a state (SPEC section 2)."""
-
-
-def check_admissible(J, what="J"):
-    bad = ~(J > 0.0)   # catches NaN too
-    if bad.any():
-        raise InadmissibleState(f"{what} <= 0 or not finite at {int(bad.sum())} integration "
-                                f"point(s) (min {np.nanmin(J):.3g})")
 
 
 class SparseAssembler:
