@@ -64,18 +64,19 @@ def cantilever_picture(results, path: Path, vtk: Path = VTK) -> list[Path]:
                   -beam["width"] / 2, beam["width"] / 2))
     plotter.add_mesh(box, style="wireframe", color="gray", line_width=1)
     legend.append(("undeformed", "gray"))
-    plotter.add_legend(legend, bcolor="white", face="rectangle", size=(0.32, 0.14), loc="center")
-    plotter.show_bounds(xtitle="X (m)", ytitle="Y (m)", show_zaxis=False, show_zlabels=False,
+    box_actor = plotter.add_legend(legend, bcolor="white", face="rectangle", size=(0.3, 0.14))
+    box_actor.SetPosition(0.42, 0.25)        # the empty lower middle of the frame, clear of the axes
+    plotter.show_bounds(xtitle="X (m)", ytitle="Y (m)", ztitle="", show_zaxis=False, show_zlabels=False, fmt="%.2f",
                         color="black", font_size=12)
     plotter.add_text("Cantilever under self-weight, NH: ANCF surfaces over the deformed solid",
                      font_size=12, color="black")
     # Parallel projection, seen from +Z turned by 30 degrees about the vertical:
     # the screen height stays Y, so the Y ticks hold for every part of the picture.
     plotter.enable_parallel_projection()
-    focus = (0.5 * beam["length"], -0.5 * beam["length"], 0.0)
+    focus = (0.5 * beam["length"], -0.53 * beam["length"], 0.0)
     turn = np.radians(30.0)
     plotter.camera_position = [(focus[0] + 5 * np.sin(turn), focus[1], 5 * np.cos(turn)), focus, (0, 1, 0)]
-    plotter.camera.parallel_scale = 0.7 * beam["length"]
+    plotter.camera.parallel_scale = 0.67 * beam["length"]
     plotter.reset_camera_clipping_range()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
