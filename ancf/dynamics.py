@@ -113,7 +113,7 @@ class _Recorder:
 
 
 def initial_acceleration(problem, q0, t0=0.0):
-    solve = SparseSolver().factor(problem.mass)
+    solve = SparseSolver(symmetric=True).factor(problem.mass)
     return solve(-problem.force(q0, t0))
 
 
@@ -135,7 +135,7 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions = Dynam
     am, af = (2 * rho - 1) / (rho + 1), rho / (rho + 1)
     gamma, beta = 0.5 - am + af, 0.25 * (1 - am + af) ** 2
     M = problem.mass
-    solver = SparseSolver(getattr(problem, "ordering", None))
+    solver = SparseSolver(getattr(problem, "ordering", None), symmetric=True)
     q, v = np.array(q0, float), np.array(v0, float)
     try:
         a = initial_acceleration(problem, q, 0.0)

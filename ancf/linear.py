@@ -27,12 +27,15 @@ class SparseSolver:
 
     ``ordering``: a bandwidth-reducing permutation of the unknowns known from
     the model (e.g. station by station along the beam); reverse Cuthill-McKee
-    of the pattern otherwise.
+    of the pattern otherwise.  ``symmetric``: the caller's matrices are
+    symmetric (tangents, iteration matrices g M + K), so a banded Cholesky is
+    tried before the LU.
     """
 
-    def __init__(self, ordering=None):
+    def __init__(self, ordering=None, symmetric=False):
         self._pattern = None
         self._given = None if ordering is None else np.asarray(ordering)
+        self.symmetric = symmetric
 
     def _ordering(self, K: sp.csr_matrix):
         key = (K.shape[0], K.nnz)
@@ -57,25 +60,59 @@ class SparseSolver:
         if bandwidth > max(n // 8, 8):
             lu = spla.splu(K.tocsc())
             return lu.solve
+        K.sum_duplicates()                                      # then one entry per (row, col)
         coo = K.tocoo()
         rows, cols = inverse[coo.row], inverse[coo.col]
-        b = bandwidth
-        ab = np.zeros((3 * b + 1, n), dtype=K.dtype)            # gbtrf storage, kl = ku = b
-        np.add.at(ab, (2 * b + rows - cols, cols), coo.data)
-        gbtrf, gbtrs = get_lapack_funcs(("gbtrf", "gbtrs"), (ab,))
-        lu, piv, info = gbtrf(ab, b, b, overwrite_ab=True)
-        if info != 0:
-            raise RuntimeError(f"singular matrix (gbtrf info {info})")
+        factors = _banded_cholesky(rows, cols, coo.data, n, bandwidth, K.dtype) if self.symmetric else None
+        if factors is None:
+            factors = _banded_lu(rows, cols, coo.data, n, bandwidth, K.dtype)
+        dtype, solve_permuted = factors
 
         def solve_real(rhs):
-            x, info = gbtrs(lu, b, b, rhs[perm], piv)
-            if info != 0:
-                raise RuntimeError(f"banded solve failed (gbtrs info {info})")
-            return x[inverse]
+            return solve_permuted(rhs[perm])[inverse]
 
         def solve(rhs):
             rhs = np.asarray(rhs)
-            if np.iscomplexobj(rhs) and not np.iscomplexobj(lu):
+            if np.iscomplexobj(rhs) and not np.issubdtype(dtype, np.complexfloating):
                 return solve_real(rhs.real) + 1j * solve_real(rhs.imag)
-            return solve_real(rhs.astype(lu.dtype, copy=False))
+            return solve_real(rhs.astype(dtype, copy=False))
         return solve
+
+
+def _banded_cholesky(rows, cols, values, n, b, dtype):
+    """pbtrf/pbtrs of a symmetric positive definite banded matrix (lower storage), or None
+    if the matrix is not (numerically) SPD: the tangents usually are, at a quarter of
+    the cost of the LU."""
+    if np.issubdtype(dtype, np.complexfloating):
+        return None
+    lower = rows >= cols
+    ab = np.zeros((b + 1, n), dtype=dtype)
+    ab[rows[lower] - cols[lower], cols[lower]] = values[lower]
+    pbtrf, pbtrs = get_lapack_funcs(("pbtrf", "pbtrs"), (ab,))
+    c, info = pbtrf(ab, lower=1, overwrite_ab=True)
+    if info != 0:
+        return None
+
+    def solve(rhs):
+        x, info = pbtrs(c, rhs, lower=1)
+        if info != 0:
+            raise RuntimeError(f"banded solve failed (pbtrs info {info})")
+        return x
+    return dtype, solve
+
+
+def _banded_lu(rows, cols, values, n, b, dtype):
+    """gbtrf/gbtrs with partial pivoting (any nonsingular banded matrix)."""
+    ab = np.zeros((3 * b + 1, n), dtype=dtype)                # gbtrf storage, kl = ku = b
+    ab[2 * b + rows - cols, cols] = values
+    gbtrf, gbtrs = get_lapack_funcs(("gbtrf", "gbtrs"), (ab,))
+    lu, piv, info = gbtrf(ab, b, b, overwrite_ab=True)
+    if info != 0:
+        raise RuntimeError(f"singular matrix (gbtrf info {info})")
+
+    def solve(rhs):
+        x, info = gbtrs(lu, b, b, rhs, piv)
+        if info != 0:
+            raise RuntimeError(f"banded solve failed (gbtrs info {info})")
+        return x
+    return lu.dtype, solve

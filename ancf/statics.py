@@ -87,7 +87,7 @@ def solve_static(problem, q0, options: StaticOptions = StaticOptions()) -> Stati
     increment = 1.0 / options.load_steps
     previous = None                                   # (lambda, q) before the current one
     pressure = None                                   # the penalty's pressure at result.q
-    solver = SparseSolver(getattr(problem, "ordering", None))
+    solver = SparseSolver(getattr(problem, "ordering", None), symmetric=True)
     attempts = 0
     while result.load_factor < 1.0:
         if attempts >= options.max_load_steps:
@@ -142,7 +142,7 @@ def _newton(problem, q, lam, load_scale, options, solver, pressure=None):
     force_tolerance = options.tolerance * (load_scale if load_scale > 0.0 else 1.0)
     carry = options.carry_pressure
     r, K, constraint = _evaluate(problem, q, lam, pressure if carry else None)
-    potential = problem.potential(q, lam)
+    potential = None if carry else problem.potential(q, lam)
     norms, cuts = [float(np.linalg.norm(r))], 0
 
     def finish(q, dq=None):
@@ -167,42 +167,53 @@ def _newton(problem, q, lam, load_scale, options, solver, pressure=None):
             return finish(q + dq, dq)
         try:
             if carry:
-                alpha, n_cuts = _admissible_step(problem, q, dq, lam, options)
+                q, pressure, r, K, constraint, n_cuts = _admissible_step(problem, q, dq, lam, pressure,
+                                                                         constraint, options)
             else:
                 alpha, n_cuts, potential = _line_search(problem, q, dq, r, lam, potential, options)
+                q = q + alpha * dq
+                r, K, constraint = _evaluate(problem, q, lam, None)
         except _StepFailed:
             if at_noise_floor:
                 return finish(q + dq, dq)
             raise
         cuts += n_cuts
-        if carry and constraint is not None:
-            old = constraint.pressure() if pressure is None else pressure
-            pressure = old + alpha * (constraint.pressure(problem.element_increments(dq)) - old)
-        q = q + alpha * dq
-        r, K, constraint = _evaluate(problem, q, lam, pressure if carry else None)
         norms.append(float(np.linalg.norm(r)))
     raise _StepFailed(f"no convergence in {options.max_iterations} iterations "
                       f"(residual {norms[-1]:.3g}, tolerance {force_tolerance:.3g})")
 
 
-def _evaluate(problem, q, lam, pressure):
+def _evaluate(problem, q, lam, pressure, admissible=True):
+    """(r, K, constraint) at q; a state with J <= 0 fails the step, or with
+    ``admissible=False`` raises :class:`InadmissibleState` for the caller to handle."""
     try:
         r, K, constraint = problem.linearize(q, lam, pressure)
     except InadmissibleState as err:
+        if not admissible:
+            raise
         raise _StepFailed(str(err)) from None
     if not np.all(np.isfinite(r)):
         raise _StepFailed("non-finite residual")
     return r, K, constraint
 
 
-def _admissible_step(problem, q, dq, lam, options):
-    """The largest alpha in 1, 1/2, ... whose state is admissible (J > 0): the
-    pressure-carrying iteration takes full Newton steps otherwise."""
+def _admissible_step(problem, q, dq, lam, pressure, constraint, options):
+    """The mixed iteration's update: the largest alpha in 1, 1/2, ... whose state is
+    admissible (J > 0), with the pressure moved by alpha along its own Newton step.
+
+    Returns the new q and pressure, r, K and the constraint there, and the number of cuts.
+    """
+    if constraint is not None:
+        old = constraint.pressure() if pressure is None else pressure
+        target = constraint.pressure(problem.element_increments(dq))
     alpha, cuts = 1.0, 0
     while alpha >= options.min_step_length:
-        if np.isfinite(problem.potential(q + alpha * dq, lam)):
-            return alpha, cuts
-        alpha, cuts = 0.5 * alpha, cuts + 1
+        new_pressure = None if constraint is None else old + alpha * (target - old)
+        try:
+            r, K, new_constraint = _evaluate(problem, q + alpha * dq, lam, new_pressure, admissible=False)
+            return q + alpha * dq, new_pressure, r, K, new_constraint, cuts
+        except InadmissibleState:
+            alpha, cuts = 0.5 * alpha, cuts + 1
     raise _StepFailed("no admissible step along the Newton direction")
 
 

@@ -1,8 +1,9 @@
 """Benchmarks of the ANCF solver (issues 2 and 4), recorded in results/ancf/.
 
     python -m studies.bench_ancf statics      # assembly, static solves, the 30 cantilever cases
-    python -m studies.bench_ancf penalty      # Newton iterations against k/mu
-    python -m studies.bench_ancf dynamics     # wall time per simulated second, both integrators
+    python -m studies.bench_ancf penalty      # Newton iterations against k: mixed and penalty iteration
+
+(the dynamics benchmark is :mod:`studies.bench_dynamics`).
 
 The machine is shared and noisy: every timing is the median of repeated runs,
 and the load average at the start is recorded with the results.
@@ -127,20 +128,36 @@ def statics():
 def penalty():
     prov = provenance("python -m studies.bench_ancf penalty")
     rows = []
-    for ratio in (1e1, 1e2, 1e3, 1e4):
-        scene = load_scene(SCENES / "cantilever.toml", ["locking.treatment=sri", f"material.k={2e6 * ratio}"])
-        r = run_scene(scene)
-        rows.append({"k_over_G": ratio, "k": 2e6 * ratio, "converged": r["converged"],
-                     "newton_iterations": r["newton_iterations"], "load_steps": r["load_steps"],
-                     "wall_time_s": r["wall_time_s"], "tip_dy": r["tip_displacement"] and r["tip_displacement"][1]})
-    fmt = {"k_over_G": ".0e", "k": ".0e", "wall_time_s": ".1f", "tip_dy": ".5f"}
+    for k in (1e7, 1e8, 1e9, 1e10, 1e11):
+        for newton in ("mixed", "penalty"):
+            if newton == "penalty" and k > 1e10:
+                continue                          # over 2000 iterations: the point is made
+            scene = load_scene(SCENES / "cantilever.toml", ["locking.treatment=sri", f"material.k={k}",
+                                                            f"analysis.newton={newton}",
+                                                            "analysis.max_iterations=100"])
+            r = run_scene(scene)
+            rows.append({"k": k, "k_over_G": k / 2e6, "newton": newton, "converged": r["converged"],
+                         "newton_iterations": r["newton_iterations"], "load_steps": r["load_steps"],
+                         "wall_time_s": r["wall_time_s"],
+                         "tip_dy": r["tip_displacement"] and r["tip_displacement"][1]})
+    fmt = {"k_over_G": ".0e", "k": ".0e", "wall_time_s": ".1f", "tip_dy": ".6f"}
     md = (f"# Newton iterations against the penalty (cantilever, 1 layer, 48 elements, sri, NH)\n\n"
-          f"`{prov['command']}`, {prov['date']}, load average {prov['load_average_at_start'][0]:.1f}.\n\n"
-          + markdown_table(rows, ["k_over_G", "k", "converged", "newton_iterations", "load_steps",
+          f"`{prov['command']}`, {prov['date']}, load average {prov['load_average_at_start'][0]:.1f}, "
+          f"commit {prov['git']['commit']}.\n\n"
+          + markdown_table(rows, ["k", "k_over_G", "newton", "converged", "newton_iterations", "load_steps",
                                   "wall_time_s", "tip_dy"], fmt)
-          + "\n\nThe iterations grow like k^(1/3): see docs/ancf.md, 'What limits the solve time'.\n")
+          + "\n\n`mixed` carries the penalty's pressure from iteration to iteration, `penalty` takes it "
+            "as k g at every iterate (docs/ancf.md, 'Statics'): the first converges independently of k, "
+            "the second needs ~k^(1/3) more iterations.\n")
     write("benchmark_penalty", {"provenance": prov, "rows": rows}, md)
 
 
+BENCHMARKS = {"statics": statics, "penalty": penalty}
+
 if __name__ == "__main__":
-    {"statics": statics, "penalty": penalty}[sys.argv[1] if len(sys.argv) > 1 else "statics"]()
+    names = sys.argv[1:] or ["statics"]
+    unknown = [n for n in names if n not in BENCHMARKS]
+    if unknown:
+        sys.exit(f"bench_ancf: unknown benchmark {unknown[0]!r}; allowed: {', '.join(BENCHMARKS)}")
+    for name in names:
+        BENCHMARKS[name]()
