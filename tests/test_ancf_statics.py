@@ -22,6 +22,7 @@ def test_cantilever_tip_converges_under_refinement():
     assert tips[-1][0] < -0.8 and tips[-1][1] < -0.9           # almost a metre in X and in Y
 
 
+@pytest.mark.hard
 def test_whole_load_in_one_step_cuts_back_to_the_same_answer():
     fine, fine_result = tip("beam.elements=6", "analysis.load_steps=40")
     one, one_result = tip("beam.elements=6", "analysis.load_steps=1")
