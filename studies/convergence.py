@@ -145,6 +145,7 @@ def continuity_figure(results, reference):
             ax.axhline(reference.relative_uncertainty, color="gray", linestyle="--",
                        label="reference uncertainty")
         ax.set_yscale("log")
+        ax.set_xticks([int(n) for n in results.labels("continuity", "layers")])
         plots.decorate(ax, "layers NoL", "tip error against the solid (%)",
                        f"Layer tie rules, {treatment}, 48 el./layer")
     return fig

@@ -1,14 +1,19 @@
 """Report of the ``cost`` study: what accuracy costs in time (cantilever, NH).
 
-Every NH cantilever configuration that any study has stored -- this study's
-own cheap sweeps, the 48-element cases of ``cantilever`` and everything of
-``convergence`` once it has run -- and every run of the solid reference's own
-mesh sequences (``results/reference/``, up to graded [48, 4, 4]) is one point: its tip error against the
-converged solid reference (|r - r_ref| / |r_ref| in the X-Y plane), its
-DOFs and its wall time (the solve as measured in the case's own process;
-for the solid including the form compilation or cache load).  A case id is
-a hash of the resolved scene and the solver code, so a configuration stored
-by two studies is counted once.
+Every NH cantilever configuration that the studies have stored -- this
+study's own sweep (many layers, few elements), the 48-element cases of
+``cantilever`` and every case of ``convergence`` -- and every stored run of
+the solid reference (``results/reference/cases/neo-hookean/``: q2-q1,
+q2-dpc1, s2-dpc1, q1-dg0 on uniform, graded and along-X meshes up to
+[80,2,2] and [48,4,4]) is one point: its tip error against the converged
+solid reference (|r - r_ref| / |r_ref| in the X-Y plane), its DOFs and its
+wall time (the solve as measured in the case's own process; for the solid
+including the form compilation or cache load).  A case id is a hash of the
+resolved scene and the solver code, so a configuration stored by two
+studies is counted once; a solid case of a study that repeats a stored run
+is left to the stored run.  Nothing is rerun: the other studies' records
+are read (:func:`studies.reporting.other_study`), so ``cost`` runs after
+them (``main`` orders it so).
 
 ``cost.md``/``.csv`` lists them sorted by wall time; ``pareto.png`` plots
 error against wall time (log-log) and marks the Pareto front: the

@@ -43,13 +43,16 @@ def sequences(model: str = "neo-hookean") -> list[Sequence]:
 
 
 def richardson(values, ratio=2.0):
-    """(extrapolated value, observed order) from the last three levels, or (None, None)."""
+    """(extrapolated value, observed order) from the last three levels, or (None, None) when
+    the changes do not shrink monotonically at an order of at least 1."""
     if len(values) < 3:
         return None, None
     d1, d2 = values[-2] - values[-3], values[-1] - values[-2]
     if d1 * d2 <= 0 or abs(d2) >= abs(d1):
         return None, None
     p = math.log(d1 / d2) / math.log(ratio)
+    if p < 1.0:   # changes that barely shrink: not in the asymptotic range, an extrapolation would be a guess
+        return None, None
     return values[-1] + d2 / (ratio**p - 1), p
 
 

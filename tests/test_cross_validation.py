@@ -101,15 +101,18 @@ def test_one_layer_full_beam_locks_against_the_same_solid(solid_cantilever):
 
 
 # The rubber cantilever over its first TIME_RUBBER seconds (the fall before the
-# whip), ANCF 3 layers fbar-constant with the scene's 30 elements against the
+# whip): ANCF 3 layers fbar-constant with the scene's 30 elements against the
 # solid q2-q1 [15, 1, 1] with 2 ms steps.  Tolerance on
-# max_t |tip_ANCF(t) - tip_solid(t)| per component, m: ANCF's own difference
-# from the stored solid run (q2-q1 [30, 2, 2], 1 ms; results/rubber/short.md)
-# over this span, RUBBER_MODEL_ERROR, plus the CI mesh's difference from that
-# run over this span, 0.50 mm in X and 0.34 mm in Y (results/rubber/short.md).
+# max_t |tip_ANCF(t) - tip_solid(t)| per component (X, Y), m, the sum of
+# * ANCF's own difference from the stored solid run (q2-q1 [30, 2, 2], 1 ms;
+#   results/rubber/short.md) over this span: 0.40 mm in X, 1.32 mm in Y;
+# * the CI mesh's difference from that stored run over this span: 0.50 mm in
+#   X, 0.35 mm in Y (results/rubber/short.md);
+# * 0.1 mm for the step-size control of the two integrators (ANCF adaptive at
+#   rtol 1e-4 of positions ~0.35 m, the solid at fixed steps): the two
+#   measured maxima above come from different runs' step sequences.
 TIME_RUBBER = 0.2
-RUBBER_MODEL_ERROR = 1.0e-3        # m; see results/rubber/short.md
-TOL_RUBBER = RUBBER_MODEL_ERROR + 0.5e-3
+TOL_RUBBER = np.array([0.40e-3 + 0.50e-3, 1.32e-3 + 0.35e-3]) + 0.1e-3
 
 
 def test_rubber_cantilever_first_fall_agrees_with_the_solid():
@@ -121,5 +124,5 @@ def test_rubber_cantilever_first_fall_agrees_with_the_solid():
     tip_beam, tip_body = (np.asarray(r["time_series"]["tip_displacement"])[:, :2] for r in (beam, body))
     on_beam_times = np.stack([np.interp(t_beam, t_body, tip_body[:, i]) for i in range(2)], axis=1)
     assert t_body[-1] == pytest.approx(TIME_RUBBER) and t_beam[-1] == pytest.approx(TIME_RUBBER)
-    assert np.abs(tip_beam - on_beam_times).max() < TOL_RUBBER
-    assert abs(tip_body[-1, 1]) > 20 * TOL_RUBBER        # it has really fallen by then
+    assert np.all(np.abs(tip_beam - on_beam_times).max(axis=0) < TOL_RUBBER)
+    assert abs(tip_body[-1, 1]) > 100 * TOL_RUBBER.max()        # it has really fallen by then (0.23 m)
