@@ -7,6 +7,7 @@ a report function that exists.
 """
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -79,3 +80,46 @@ def test_table_writes_markdown_and_csv(tmp_path):
     text = md.read_text()
     assert "| x | 1.2346 |" in text and "| y | - |" in text and text.rstrip().endswith("foot")
     assert csv.read_text().splitlines() == ["a,b", "x,1.23456789", "y,"]
+
+
+def test_stored_solid_runs_carry_their_mesh_grading_and_sequence(tmp_path):
+    from studies.reference import stored_runs
+    folder = tmp_path / "neo-hookean"
+    folder.mkdir()
+    run = {"element": "q2-q1", "divisions": [24, 2, 2], "quadrature_degree": 4, "dofs": 3900, "converged": True,
+           "tip_displacement": [-0.82895, -0.94099, 0.0], "newton_iterations": 62, "wall_time_s": 32.5}
+    (folder / "q2-q1_24x2x2_q4_g1.1000.json").write_text(json.dumps(run))
+    (folder / "q2-q1_24x2x2_q4.json").write_text(json.dumps({**run, "converged": False}))
+    graded, uniform = sorted(stored_runs("neo-hookean", tmp_path), key=lambda r: r["sequence"])
+    assert graded["mesh"] == "24x2x2 g1.1" and graded["sequence"] == "graded" and graded["tip"] == (-0.82895, -0.94099)
+    assert uniform["sequence"] == "uniform" and not uniform["converged"] and uniform["tip"] is None
+
+
+def test_a_missing_reference_is_none_and_a_corrupt_one_is_a_one_line_error(tmp_path):
+    from studies.definition import StudyError
+    from studies.reference import from_file, stored_runs
+    assert from_file("neo-hookean", tmp_path / "absent.json") is None
+    bad = tmp_path / "converged.json"
+    bad.write_text('{"materials": {"neo-hookean": {"dx": {"value": "x"}}}}')
+    with pytest.raises(StudyError, match="converged.json") as err:
+        from_file("neo-hookean", bad)
+    assert "\n" not in str(err.value)
+    (tmp_path / "neo-hookean").mkdir()
+    (tmp_path / "neo-hookean" / "run.json").write_text("{ torn")
+    with pytest.raises(StudyError, match="run.json: unreadable"):
+        stored_runs("neo-hookean", tmp_path)
+
+
+def bad_input_report(results):
+    from studies.definition import StudyError
+    raise StudyError("results/reference/x.json: unreadable (JSONDecodeError: torn)")
+
+
+def test_a_report_that_meets_bad_input_fails_in_one_line(tmp_path):
+    from test_study_runner import fake_study, run, write_study
+    write_study(tmp_path / "defs", "bad", fake_study({"ok": ""}, head='report = "test_studies_reports:bad_input_report"'))
+    outcome, text = run(tmp_path / "defs", "bad", tmp_path / "results")
+    assert outcome.report_failed and outcome.exit_status == 1
+    assert "Traceback" not in text
+    (line,) = [l for l in text.splitlines() if "x.json" in l]
+    assert line.startswith("warning: report test_studies_reports:bad_input_report failed: results/reference/x.json")
