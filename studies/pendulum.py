@@ -21,6 +21,11 @@ the point-pin check drawn dashed); this study does not rerun them (about
 of the displacement field, which for a mixed element is not the volume
 change its pressure enforces (docs/reference_fem.md: it reaches 0.95-1.15 at
 A), so the solid's J is not compared; its tip is.
+
+The ``refined`` sweep repeats the F-bar and sri models with 16 elements
+instead of the scene's 4 (NH): ``refined.png`` and the table's 16-element
+rows show how much of the ANCF-solid difference, and of the excursions of J
+at A, is the coarse mesh.
 """
 from __future__ import annotations
 
@@ -36,6 +41,15 @@ def runs(results, material):
     """``(ANCF runs, solid runs)`` of one material; the first solid run is the reference."""
     ancf = [from_case(c, f"ANCF {c.label('model')}") for c in results.converged("ancf", material=material)]
     return ancf, stored_solid_runs("pendulum", model_of(results, "ancf", material))
+
+
+def refined(results, material) -> list:
+    """The ``refined`` sweep's runs (16 elements, NH) if ``material`` is their material."""
+    if "refined" not in results.sweeps:
+        return []
+    model = model_of(results, "ancf", material)
+    return [from_case(c, f"ANCF {c.label('model')}, {c.scene['beam']['elements']} el.")
+            for c in results.converged("refined") if c.scene["material"]["model"] == model]
 
 
 def table(results, materials) -> tuple[Table, list]:
@@ -65,6 +79,16 @@ def table(results, materials) -> tuple[Table, list]:
                        run.result.get("steps"), run.result.get("newton_iterations"),
                        run.result.get("wall_time_s"), status])
             shown.append(case)
+        for run in refined(results, material):
+            dy = difference(run, ref, "tip", 1) if ref else None
+            line = run.line("J_AB", LINE_TIME)
+            j_a = run.values("J_A")
+            table.add([material, run.label, ref.label if ref else "-", dy and f"{dy['span'][0]:g}-{dy['span'][1]:g}",
+                       dy and dy["max"], dy and dy["rms"], dy and dy["t_max"], float(j_a.min()), float(j_a.max()),
+                       None if line is None else float(line[1].min()), None if line is None else float(line[1].max()),
+                       run.result.get("steps"), run.result.get("newton_iterations"), run.result.get("wall_time_s"),
+                       "converged (refined sweep)"])
+            shown.append(run.case)
         for other in solids[1:]:
             dy = difference(other, ref, "tip", 1)
             table.add([material, other.label, ref.label, dy and f"{dy['span'][0]:g}-{dy['span'][1]:g}",
@@ -80,6 +104,28 @@ def panels(results, materials, draw, ylabel, xlabel="t (s)"):
         ancf, solids = runs(results, material)
         draw(ax, ancf, solids)
         plots.decorate(ax, xlabel, ylabel, f"Pendulum, {material}")
+    return fig
+
+
+def refined_figure(results, material):
+    """Tip Y(t) and J_A(t) with the scene's 4 elements (dotted) and with 16 (solid lines), per NoL."""
+    fine = refined(results, material)
+    coarse, solids = runs(results, material)
+    wanted = {r.case.label("model") for r in fine}
+    layers = sorted({model_label(r.case)[1] for r in fine})
+    fig, axes = plots.figure(2, max(len(layers), 1), width=6.4, height=4.2)
+    for column, nol in enumerate(layers):
+        for row, (key, component, ylabel) in enumerate((("tip", 1, "tip Y (m)"), ("J_A", None, "J at A"))):
+            ax = axes[row * len(layers) + column]
+            for group, dash, suffix in ((fine, "-", ""), (coarse, ":", ", 4 el.")):
+                for run in group:
+                    treatment, n = model_label(run.case)
+                    if n == nol and run.case.label("model") in wanted:
+                        ax.plot(run.times(), run.values(key, component), color=plots.COLOURS[treatment],
+                                linestyle=dash, label=run.label + suffix)
+            if solids and key == "tip":
+                ax.plot(solids[0].times(), solids[0].values(key, component), label=solids[0].label, **plots.SOLID)
+            plots.decorate(ax, "t (s)", ylabel, f"Pendulum, {material}, NoL {nol}: 4 and 16 elements")
     return fig
 
 
@@ -110,5 +156,7 @@ def report(results):
     }
     for name, (draw, ylabel, xlabel) in figures.items():
         written.append(plots.save(panels(results, materials, draw, ylabel, xlabel), out / name, source))
+    if materials and refined(results, materials[0]):
+        written.append(plots.save(refined_figure(results, materials[0]), out / "refined.png", source))
     return written
 
