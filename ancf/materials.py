@@ -59,7 +59,7 @@ class Invariants:
     @classmethod
     def of(cls, H, with_I2=True):
         """From the displacement gradient H = F - I (..., 3, 3)."""
-        Ht = np.swapaxes(H, -1, -2)
+        Ht = np.ascontiguousarray(np.swapaxes(H, -1, -2))    # (arithmetic on the view is slow)
         S = H + Ht + Ht @ H
         trH = H[..., 0, 0] + H[..., 1, 1] + H[..., 2, 2]
         trS = S[..., 0, 0] + S[..., 1, 1] + S[..., 2, 2]

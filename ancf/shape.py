@@ -59,4 +59,6 @@ def deformation_gradient(E, G):
     shape gradients ``G`` (q, 8, 3): returns (n, q, 3, 3), as one matrix product."""
     n, q = E.shape[0], G.shape[0]
     F = np.swapaxes(E, 1, 2).reshape(3 * n, 8) @ G.transpose(1, 0, 2).reshape(8, 3 * q)
-    return F.reshape(n, 3, q, 3).transpose(0, 2, 1, 3)
+    # a contiguous copy: numpy's elementwise arithmetic on (n, q, 3, 3) views with permuted
+    # strides is 20-30x slower than on contiguous arrays
+    return np.ascontiguousarray(F.reshape(n, 3, q, 3).transpose(0, 2, 1, 3))
