@@ -40,6 +40,7 @@ ROWS = [
     (PENDULUM, ["analysis.end_time=0"], "analysis.end_time: must be > 0"),
     (PENDULUM, ["analysis.end_time=-1"], "analysis.end_time: must be > 0"),
     (PENDULUM, ["analysis.integrator=euler"], "analysis.integrator: unknown value 'euler'; allowed"),
+    (CANTILEVER, ["analysis.newton=quasi"], "analysis.newton: unknown value 'quasi'; allowed: mixed, penalty"),
     (PENDULUM, ["loads.0.force=[1, 0, 0]"], "loads.0: there are only 0 entries"),
     (PENDULUM, ["supports.clamp=true"], "joints.0 and supports.clamp: the constraints contradict each other"),
     (CANTILEVER, ["beam.layers"], "beam.layers: an override must look like KEY=VALUE"),
