@@ -29,6 +29,7 @@ from studies.reporting import Table, not_shown, provenance, stamp
 from studies.series import difference, from_case, plot_runs, stored_solid_runs
 
 COMPONENTS = {"X": 0, "Y": 1}
+SPANS = (0.2, 0.5, 0.8)   # s: the differences up to these times as well (the whip starts after 0.6 s)
 
 
 def runs(results):
@@ -42,8 +43,9 @@ def table(ancf, solids) -> Table:
     header = ["model", "reference", "span (s)"]
     for c in COMPONENTS:
         header += [f"max |d{c}| (m)", f"max |d{c}| (% L)", f"RMS d{c} (m)", f"t of max |d{c}| (s)"]
+    header += [f"max |dX|, |dY| over 0-{t:g} s (mm)" for t in SPANS]
     table = Table(header + ["steps", "Newton it.", "wall (s)"],
-                  title="Rubber cantilever: ANCF tip against the solid")
+                  title="Rubber cantilever: ANCF tip against the solid over the interval both cover")
     ref = solids[0] if solids else None
     for run in ancf:
         length = run.case.scene["beam"]["length"]
@@ -52,6 +54,10 @@ def table(ancf, solids) -> Table:
         row.append(f"{diffs[0]['span'][0]:g}-{diffs[0]['span'][1]:g}" if diffs[0] else "-")
         for d in diffs:
             row += [d and d["max"], d and 100 * d["max"] / length, d and d["rms"], d and d["t_max"]]
+        for until in SPANS:
+            part = [difference(run, ref, "tip_displacement", i, until=until) if ref else None
+                    for i in COMPONENTS.values()]
+            row.append(None if None in part else f"{1e3 * part[0]['max']:.1f}, {1e3 * part[1]['max']:.1f}")
         table.add(row + [run.result.get("steps"), run.result.get("newton_iterations"),
                          run.result.get("wall_time_s")])
     return table
@@ -86,7 +92,9 @@ def figure(ancf, solids):
 def report(results):
     out = results.output_dir
     ancf, solids = runs(results)
-    notes = [f"Solid reference: {solids[0].label}, from {solids[0].source}." if solids else
+    notes = [f"Solid reference: {solids[0].label}, from {solids[0].source}. The differences are taken over "
+             f"the interval both runs cover, 0-{solids[0].times()[-1]:.2f} s (the solid run stopped there), on the "
+             "ANCF output times with the solid interpolated." if solids else
              "No stored solid run yet (results/reference/dynamics/rubber_cantilever_*.reference.json)."]
     written = table(ancf, solids).write(out / "differences", notes=notes + [""] + not_shown(results, "ancf"),
                                         footer=provenance(results, [r.case for r in ancf]))

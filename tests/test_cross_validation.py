@@ -46,8 +46,8 @@ SOLID_CI_ERROR = 2.0e-4            # m, per component (the measured 1.7e-4 and 1
 # (results/cantilever/tip.md, NH): 3 layers sri (-0.8294, -0.9381) is 3.1e-3 m
 # off, 3 layers fbar-constant (-0.8316, -0.9402) 2.7e-3 m -- mostly the
 # first-order discretization error of the layered beam (docs/ancf.md); plus
-# the CI mesh's own 2.5e-4 m; plus 1.5e-4 m for the two solvers' convergence
-# tolerances and the rounding of these numbers.
+# the CI mesh's own 2.5e-4 m; plus a 1.5e-4 m allowance for the two solvers'
+# convergence tolerances and the rounding of these numbers.
 TOL_CANTILEVER = 3.1e-3 + 2.5e-4 + 1.5e-4
 
 
@@ -108,9 +108,10 @@ def test_one_layer_full_beam_locks_against_the_same_solid(solid_cantilever):
 #   results/rubber/short.md) over this span: 0.40 mm in X, 1.32 mm in Y;
 # * the CI mesh's difference from that stored run over this span: 0.50 mm in
 #   X, 0.35 mm in Y (results/rubber/short.md);
-# * 0.1 mm for the step-size control of the two integrators (ANCF adaptive at
-#   rtol 1e-4 of positions ~0.35 m, the solid at fixed steps): the two
-#   measured maxima above come from different runs' step sequences.
+# * 0.1 mm allowance for the solvers' own tolerances (ANCF's adaptive steps at
+#   rtol 1e-4 of positions of ~0.35 m; Newton tolerances), which a change of
+#   either code may use differently.  (The test's 0.2 s ANCF run and the
+#   study's 1 s run differ by 0.004 mm over this span.)
 TIME_RUBBER = 0.2
 TOL_RUBBER = np.array([0.40e-3 + 0.50e-3, 1.32e-3 + 0.35e-3]) + 0.1e-3
 
