@@ -6,6 +6,9 @@
   apart from the model error (``elements.png``, ``elements.md``).
 * ``bases``: the four F-bar projection bases and ``sri`` on the same meshes
   (``bases.png``, ``bases.md``).
+* ``layers``: sri and fbar-constant with NoL 1 ... 5 at 24, 48 and 96
+  elements per layer: whether the layered beam tends to the solid when both
+  are refined (``layers.png``, ``layers.md``).
 * ``continuity``: the layer tie rules ``position``, ``slope``, ``slope-ends``
   (SPEC 4) against the number of layers, NoL = 1 ... 5 at 48 elements per
   layer: which rule converges to the solid as layers are added, and which
@@ -111,6 +114,26 @@ def bases_figure(results, reference):
     return fig
 
 
+def layers_figure(results, reference):
+    """Error against NoL, one line per mesh (elements per layer), one panel per treatment."""
+    treatments = results.labels("layers", "treatment")
+    fig, axes = plots.figure(1, len(treatments), width=5.6, height=4.4)
+    dashes = dict(zip(results.labels("layers", "elements"), (":", "--", "-")))
+    for ax, treatment in zip(axes, treatments):
+        for elements in results.labels("layers", "elements"):
+            cases = results.converged("layers", treatment=treatment, elements=elements)
+            pairs = [(int(c.label("layers")), reference.error(tip(c))) for c in cases] if reference else []
+            if pairs:
+                ax.plot(*zip(*sorted(pairs)), marker="o", linestyle=dashes.get(elements, "-"),
+                        color=plots.COLOURS.get(treatment), label=f"{elements} elements per layer")
+        if reference:
+            ax.axhline(reference.relative_uncertainty, color="gray", linestyle="--", label="reference uncertainty")
+        ax.set_yscale("log")
+        ax.set_xticks([int(n) for n in results.labels("layers", "layers")])
+        plots.decorate(ax, "layers NoL", "tip error against the solid (%)", f"{treatment}: layers and elements")
+    return fig
+
+
 def continuity_table(results, reference) -> tuple[Table, list]:
     t = Table(["treatment", "ties", "NoL", "tip X (m)", "tip Y (m)", "dX (%)", "dY (%)", "error (%)",
                "DOFs", "wall (s)"], title="Cantilever: the layer tie rules against NoL (48 elements per layer)")
@@ -159,7 +182,8 @@ def report(results):
                  ""] if reference else ["No solid reference yet.", ""])
     written = []
     for sweep, title in (("elements", "Cantilever (NH): ANCF tip against elements per layer"),
-                         ("bases", "Cantilever (NH): F-bar projection bases and sri against elements per layer")):
+                         ("bases", "Cantilever (NH): F-bar projection bases and sri against elements per layer"),
+                         ("layers", "Cantilever (NH): ANCF tip against NoL 1-5 at 24, 48, 96 elements per layer")):
         t, cases = ancf_table(results, sweep, reference, title)
         written += t.write(out / sweep, notes=ref_note + not_shown(results, sweep), footer=provenance(results, cases))
     t, cases = continuity_table(results, reference)
@@ -169,7 +193,7 @@ def report(results):
         "Read from the solid reference's stored runs (`results/reference/cases/neo-hookean/`, "
         "`python -m reference_fem.benchmark cantilever neo-hookean`); this study runs no solid case."],
         footer=provenance(results))
-    for name, make in (("elements", elements_figure), ("bases", bases_figure),
+    for name, make in (("elements", elements_figure), ("bases", bases_figure), ("layers", layers_figure),
                        ("continuity", continuity_figure)):
         written.append(plots.save(make(results, reference), out / f"{name}.png", source))
     written.append(plots.save(solid_figure(reference), out / "solid.png", source))
