@@ -20,7 +20,8 @@ the point-pin check drawn dashed); this study does not rerun them (about
 1000 s each), and there is none for MR.  Their J at A was recorded as det F
 of the displacement field, which for a mixed element is not the volume
 change its pressure enforces (docs/reference_fem.md: it reaches 0.95-1.15 at
-A), so the solid's J is not compared; its tip is.
+A), so the solid's J is drawn (grey, dashed, labelled as det F) but not
+compared in the table; its tip is.
 
 The ``refined`` sweep repeats the F-bar and sri models with 16 elements
 instead of the scene's 4 (NH): ``refined.png`` and the table's 16-element
@@ -28,6 +29,8 @@ rows show how much of the ANCF-solid difference, and of the excursions of J
 at A, is the coarse mesh.
 """
 from __future__ import annotations
+
+from dataclasses import replace
 
 from studies import plots
 from studies.reference import model_of
@@ -129,8 +132,23 @@ def refined_figure(results, material):
     return fig
 
 
+DET_F = {"color": "gray", "linestyle": "--", "linewidth": 1.0}
+
+
+def _det_f(solids):
+    """The stored solid runs relabelled: their J is det F of a mixed element, not its volume change."""
+    return [replace(r, label=f"{r.label}: det F (not 1 + p/k; see pendulum.md)") for r in solids[:1]
+            if "J_A" in r.result.get("time_series", {})]
+
+
+def _j_at_a(ax, ancf, solids):
+    plot_runs(ax, ancf, [], "J_A")
+    for run in _det_f(solids):
+        ax.plot(run.times(), run.values("J_A"), label=run.label, **DET_F)
+
+
 def _line_at(ax, ancf, solids):
-    for run in ancf:
+    for run in ancf + _det_f(solids):
         line = run.line("J_AB", LINE_TIME)
         if line is None:
             continue
@@ -138,7 +156,8 @@ def _line_at(ax, ancf, solids):
         y = s[-1] / 2 - s          # A is at y = h/2, B at y = -h/2
         if run.case is not None and run.case.solver == "ancf":
             ax.plot(y, values, label=run.label, **plots.style(*model_label(run.case), marker=True))
-
+        else:
+            ax.plot(y, values, label=run.label, **DET_F)
 
 
 def report(results):
@@ -147,11 +166,13 @@ def report(results):
     t, shown = table(results, materials)
     notes = ["dY: ANCF minus the solid reference's tip Y over the span both cover (on the ANCF output "
              "times, the solid interpolated); the solid runs are NH only. J: det F of the ANCF field at A and "
-             "along A-B (before any F-bar projection).", ""] + not_shown(results)
+             "along A-B (before any F-bar projection). The stored solid runs recorded J as det F of the mixed element's "
+             "displacement, which is not the volume change its pressure enforces (1 + p/k; docs/reference_fem.md): "
+             "drawn in the J figures for what it is, not compared here.", ""] + not_shown(results)
     written = t.write(out / "pendulum", notes=notes, footer=provenance(results, shown))
     figures = {
         "tip_y.png": (lambda ax, a, s: plot_runs(ax, a, s, "tip", 1), "tip Y (m)", "t (s)"),
-        "J_A.png": (lambda ax, a, s: plot_runs(ax, a, [], "J_A"), "J at A = (L/2, h/2, 0)", "t (s)"),
+        "J_A.png": (_j_at_a, "J at A = (L/2, h/2, 0)", "t (s)"),
         "J_AB.png": (_line_at, f"J at t = {LINE_TIME} s", "y (m), from A (y = h/2) to B (y = -h/2)"),
     }
     for name, (draw, ylabel, xlabel) in figures.items():
