@@ -111,6 +111,8 @@ def figure(rows, reference):
     ax.step([r["time"] for r in front], [max(r["error"], FLOOR) for r in front], where="post",
             color="tab:red", linewidth=1.5, label="Pareto front")
     for r in front:
+        if r["error"] > 10.0:   # the locked `full` beams: labelled by the legend, not one by one
+            continue
         ax.annotate(r["label"], (r["time"], max(r["error"], FLOOR)), fontsize=6, xytext=(4, 4),
                     textcoords="offset points")
     ax.axhline(max(reference.relative_uncertainty, FLOOR), color="gray", linestyle="--",
