@@ -1,4 +1,4 @@
-"""A stand-in solver for exercising the study machinery (tests, the placeholder study).
+"""A stand-in solver for exercising the study machinery (the tests of the runner).
 
 It does no mechanics.  Its behaviour is read from the scene's free-text
 ``scene.description``, a list of words:

@@ -45,7 +45,7 @@ def register(name: str, run: str, code: tuple[str, ...] | str, cli: str | None =
 
 register("ancf", "ancf.run:run_scene", "ancf", cli="ancf")
 register("reference_fem", "reference_fem.run:run_scene", "reference_fem", cli="reference_fem")
-# Exercises the machinery (tests, the placeholder study); see studies/fake_solver.py.
+# Exercises the machinery (the tests); see studies/fake_solver.py.
 register("fake", "studies.fake_solver:run_scene", "studies.fake_solver", cli="studies.fake_solver")
 
 
