@@ -12,8 +12,8 @@ chosen to make the test pass:
   (results/reference/, results/cantilever/solid.md, results/rubber/short.md).
 
 If ANCF or the solid drifts by more than that, the test fails: that is the
-point.  Runtime about 2-3 minutes on 2 cores (the solid's JIT compilation
-included when its cache is cold).
+point.  Runtime about 1 minute on 2 cores (more when the solid's JIT cache
+is cold and its forms are compiled).
 """
 from __future__ import annotations
 
