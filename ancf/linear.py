@@ -36,6 +36,7 @@ class SparseSolver:
         self._pattern = None
         self._given = None if ordering is None else np.asarray(ordering)
         self.symmetric = symmetric
+        self._spd, self._since_cholesky = True, 0
 
     def _ordering(self, K: sp.csr_matrix):
         key = (K.shape[0], K.nnz)
@@ -60,11 +61,16 @@ class SparseSolver:
         if bandwidth > max(n // 8, 8):
             lu = spla.splu(K.tocsc())
             return lu.solve
-        K.sum_duplicates()                                      # then one entry per (row, col)
         coo = K.tocoo()
         rows, cols = inverse[coo.row], inverse[coo.col]
-        factors = _banded_cholesky(rows, cols, coo.data, n, bandwidth, K.dtype) if self.symmetric else None
+        factors = None
+        # Cholesky when the last one worked or every few factorizations (Newton tangents of
+        # a rotating beam are often indefinite, and a failed attempt is wasted time)
+        if self.symmetric and (self._spd or self._since_cholesky >= 4):
+            factors = _banded_cholesky(rows, cols, coo.data, n, bandwidth, K.dtype)
+            self._spd, self._since_cholesky = factors is not None, 0
         if factors is None:
+            self._since_cholesky += 1
             factors = _banded_lu(rows, cols, coo.data, n, bandwidth, K.dtype)
         dtype, solve_permuted = factors
 
@@ -79,6 +85,17 @@ class SparseSolver:
         return solve
 
 
+def _band_storage(band_rows, cols, values, shape, dtype):
+    """LAPACK band storage ab[band_row, col] = sum of the entries (duplicates added),
+    built column-major as LAPACK wants it."""
+    flat, size = cols * shape[0] + band_rows, shape[0] * shape[1]
+    if np.issubdtype(dtype, np.complexfloating):
+        ab = np.bincount(flat, values.real, size) + 1j * np.bincount(flat, values.imag, size)
+    else:
+        ab = np.bincount(flat, values, size)
+    return ab.astype(dtype, copy=False).reshape(shape[1], shape[0]).T
+
+
 def _banded_cholesky(rows, cols, values, n, b, dtype):
     """pbtrf/pbtrs of a symmetric positive definite banded matrix (lower storage), or None
     if the matrix is not (numerically) SPD: the tangents usually are, at a quarter of
@@ -86,8 +103,7 @@ def _banded_cholesky(rows, cols, values, n, b, dtype):
     if np.issubdtype(dtype, np.complexfloating):
         return None
     lower = rows >= cols
-    ab = np.zeros((b + 1, n), dtype=dtype)
-    ab[rows[lower] - cols[lower], cols[lower]] = values[lower]
+    ab = _band_storage(rows[lower] - cols[lower], cols[lower], values[lower], (b + 1, n), dtype)
     pbtrf, pbtrs = get_lapack_funcs(("pbtrf", "pbtrs"), (ab,))
     c, info = pbtrf(ab, lower=1, overwrite_ab=True)
     if info != 0:
@@ -103,8 +119,7 @@ def _banded_cholesky(rows, cols, values, n, b, dtype):
 
 def _banded_lu(rows, cols, values, n, b, dtype):
     """gbtrf/gbtrs with partial pivoting (any nonsingular banded matrix)."""
-    ab = np.zeros((3 * b + 1, n), dtype=dtype)                # gbtrf storage, kl = ku = b
-    ab[2 * b + rows - cols, cols] = values
+    ab = _band_storage(2 * b + rows - cols, cols, values, (3 * b + 1, n), dtype)   # kl = ku = b
     gbtrf, gbtrs = get_lapack_funcs(("gbtrf", "gbtrs"), (ab,))
     lu, piv, info = gbtrf(ab, b, b, overwrite_ab=True)
     if info != 0:
