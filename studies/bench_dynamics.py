@@ -73,7 +73,7 @@ def statistics_of(trajectory) -> dict:
 
 
 def benchmark(scene: str, layers: int, end_time: float, repeats: int, accuracy: float,
-              reference_rtol: float) -> dict:
+              reference_rtol: float, integrators=tuple(INTEGRATORS)) -> dict:
     case = Case(scene, layers, end_time)
     reference, ref_tips = case.run("radau", reference_rtol)
     if ref_tips is None:
@@ -85,7 +85,7 @@ def benchmark(scene: str, layers: int, end_time: float, repeats: int, accuracy: 
     print(f"\n== {scene}, {layers} layer(s), n = {case.problem.n}: reference Radau rtol {reference_rtol:g} "
           f"({reference.steps} steps, {reference.wall_time_s:.1f} s); at rtol {10 * reference_rtol:g} "
           f"the tip deviates by {deviation:.2e} m", flush=True)
-    for name in INTEGRATORS:
+    for name in integrators:
         chosen, rows = None, []
         for rtol in LADDER:
             trajectory, tips = case.run(name, rtol)
@@ -103,7 +103,7 @@ def benchmark(scene: str, layers: int, end_time: float, repeats: int, accuracy: 
             entry["wall_times_s"] = times
             entry["median_wall_time_s"] = statistics.median(times)
         out["integrators"][name] = entry
-    radau, alpha = (out["integrators"][k].get("median_wall_time_s") for k in ("radau", "generalized-alpha"))
+    radau, alpha = (out["integrators"].get(k, {}).get("median_wall_time_s") for k in ("radau", "generalized-alpha"))
     if radau and alpha:
         out["ratio_alpha_over_radau"] = alpha / radau
     return out
@@ -117,33 +117,51 @@ def main(argv=None):
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--accuracy", type=float, default=1e-3, help="tip tolerance (m)")
     parser.add_argument("--reference-rtol", type=float, default=1e-6)
+    parser.add_argument("--integrators", nargs="+", default=list(INTEGRATORS), choices=list(INTEGRATORS))
     args = parser.parse_args(argv)
     prov = provenance("python -m studies.bench_dynamics " + " ".join(sys.argv[1:] if argv is None else argv))
-    results = [benchmark(s, n, args.end_time, args.repeats, args.accuracy, args.reference_rtol)
-               for s in args.scene for n in args.layers]
+    # the cases accumulate over runs: a case replaces the stored one of the same scene and
+    # layers, and the tables are rewritten after every case (an interrupted run keeps its cases)
+    store = OUT / "benchmark_dynamics.json"
+    results = json.loads(store.read_text())["results"] if store.exists() else []
+    for scene in args.scene:
+        for layers in args.layers:
+            result = benchmark(scene, layers, args.end_time, args.repeats, args.accuracy,
+                               args.reference_rtol, args.integrators)
+            result.update(provenance=prov, accuracy_m=args.accuracy, end_time_s=args.end_time)
+            results = [r for r in results if (r["scene"], r["layers"]) != (scene, layers)] + [result]
+            write(results)
+
+
+def write(results):
     lines = ["# ANCF dynamics: wall time at plotting accuracy\n",
-             f"Tip within {args.accuracy * 1e3:g} mm of a Radau run at rtol {args.reference_rtol:g} at every output "
-             f"time, {args.end_time:g} s simulated; the loosest tolerance of the ladder {LADDER} that achieves it; "
-             f"median of {args.repeats} runs.\n",
-             f"`{prov['command']}`, {prov['date']}, {prov['machine']['cpu']} ({prov['machine']['cores']} cores), "
-             f"load average at start {prov['load_average_at_start'][0]:.1f}, commit {prov['git']['commit']}.\n",
-             "| scene | layers | dofs | integrator | rtol | tip error (m) | steps | rejected | Newton | "
-             "median wall (s) |", "|" + "---|" * 10]
+             "For each case: the loosest tolerance of the ladder " + f"{LADDER}" + " at which the tip stays "
+             "within the stated accuracy of a Radau reference run at every output time (every 5 ms); its "
+             "median wall time over the repeats.  Each case was run by the command and at the commit and "
+             "machine load given below it.\n",
+             "| scene | layers | dofs | simulated (s) | accuracy (mm) | reference rtol | integrator | rtol | "
+             "tip error (m) | steps | rejected | Newton | median wall (s) |", "|" + "---|" * 13]
     for r in results:
         for name, entry in r["integrators"].items():
             row = next((x for x in entry["ladder"] if x["rtol"] == entry["rtol"]), None)
+            head = (f"| {r['scene']} | {r['layers']} | {r['dofs']} | {r['end_time_s']:g} | "
+                    f"{r['accuracy_m'] * 1e3:g} | {r['reference_rtol']:g} | {name} |")
             if row is None:
-                lines.append(f"| {r['scene']} | {r['layers']} | {r['dofs']} | {name} | not reached | | | | | |")
+                lines.append(head + " not reached | | | | | |")
                 continue
-            lines.append(f"| {r['scene']} | {r['layers']} | {r['dofs']} | {name} | {entry['rtol']:g} | "
-                         f"{row['tip_error_m']:.2e} | {row['steps']} | {row['rejected_steps']} | "
-                         f"{row['newton_iterations']} | {entry['median_wall_time_s']:.1f} |")
-    lines.append("\nThe reference's own error: " + ", ".join(
-        f"{r['scene']} {r['layers']} layer(s) {r['reference_check_deviation_m']:.1e} m (rtol x 10)" for r in results))
+            lines.append(head + f" {entry['rtol']:g} | {row['tip_error_m']:.2e} | {row['steps']} | "
+                         f"{row['rejected_steps']} | {row['newton_iterations']} | "
+                         f"{entry['median_wall_time_s']:.1f} |")
+    lines.append("")
+    for r in results:
+        prov = r["provenance"]
+        lines.append(f"* {r['scene']}, {r['layers']} layer(s): `{prov['command']}`, {prov['date']}, commit "
+                     f"{prov['git']['commit'][:12]}, load average at start {prov['load_average_at_start'][0]:.1f}; "
+                     f"the reference deviates from a run at 10 x its rtol by {r['reference_check_deviation_m']:.1e} m.")
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "benchmark_dynamics.json").write_text(json.dumps({"provenance": prov, "results": results}, indent=1))
+    (OUT / "benchmark_dynamics.json").write_text(json.dumps({"results": results}, indent=1))
     (OUT / "benchmark_dynamics.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    print("\n".join(lines), flush=True)
 
 
 if __name__ == "__main__":
