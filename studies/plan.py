@@ -46,7 +46,8 @@ class Case:
         """What a worker process needs to run the case (plain JSON)."""
         solver = solvers.get(self.solver)
         return {"case_id": self.case_id, "name": self.name, "solver": solver.name,
-                "run": solver.run, "cli": solver.cli, "scene": self.scene, **self.launch}
+                "run": solver.run, "cli": solver.cli, "scene": self.scene, "code_hash": self.code_hash,
+                **self.launch}
 
 
 def matches(matcher: dict, labels: dict) -> bool:

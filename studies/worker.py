@@ -26,7 +26,8 @@ import time
 import traceback
 from pathlib import Path
 
-from studies import provenance
+from studies import provenance, solvers
+from studies.definition import StudyError
 
 STATUSES = ("converged", "not-converged", "failed", "crashed", "timeout")
 
@@ -174,6 +175,22 @@ def run_command(task: dict):
     return _last_json_object(done.stdout)
 
 
+def code_changed(task: dict) -> str:
+    """Why the solver's code is not the one the case id was computed from ('' if it is):
+    edited during the sweep, the record would carry the old id with the new code's result."""
+    planned = task.get("code_hash")
+    if planned is None:
+        return ""
+    try:
+        found = solvers.code_hash(solvers.get(task["solver"]))
+    except StudyError:           # a solver registered only in the planning process (tests)
+        return ""
+    if found == planned:
+        return ""
+    return (f"the {task['solver']} code changed during the sweep (planned {planned[:12]}, now "
+            f"{found[:12]}): rerun the study")
+
+
 def run_task(task: dict) -> dict:
     """Run a task here and now; the envelope always comes back, whatever the solver does."""
     started, clock, trace = provenance.now(), time.perf_counter(), None
@@ -186,6 +203,9 @@ def run_task(task: dict) -> dict:
         trace = traceback.format_exc()
         sys.stderr.write(trace)
         status, reason, result = "failed", one_line(f"{type(err).__name__}: {err}"), None
+    changed = code_changed(task)
+    if changed:
+        status, reason, result = "failed", changed, None
     return {"status": status, "reason": reason, "result": result, "traceback": trace,
             "started": started, "finished": provenance.now(),
             "wall_time_s": time.perf_counter() - clock,

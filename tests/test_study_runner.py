@@ -362,3 +362,18 @@ def test_a_case_can_run_its_solver_command_line_under_mpirun(tmp_path, markers, 
     assert calls(markers, "a") == 2   # both ranks ran it
     assert records["b"]["status"] == "failed" and "exited with status" in records["b"]["reason"]
     assert records["a"]["provenance"]["launch"]["mpi_processes"] == 2
+
+
+def test_a_case_whose_solver_code_changed_during_the_sweep_is_not_stored_as_a_result():
+    """The case id holds the code hash of planning time; a worker that finds other code
+    (edited mid-sweep) fails the case with the reason, instead of storing the new code's
+    result under the old id."""
+    from studies.worker import run_task
+    scene = load_scene(SCENES / "cantilever.toml", ["beam.elements=2"])
+    current = solvers.code_hash(solvers.get("fake"))
+    task = {"case_id": "x", "name": "x", "solver": "fake", "run": "studies.fake_solver:run_scene",
+            "cli": None, "scene": scene}
+    assert run_task({**task, "code_hash": current})["status"] == "converged"
+    stale = run_task({**task, "code_hash": "0" * 16})
+    assert stale["status"] == "failed" and stale["result"] is None
+    assert "code changed during the sweep" in stale["reason"] and "0000000000" in stale["reason"]
