@@ -204,8 +204,8 @@ def run_task(task: dict) -> dict:
         sys.stderr.write(trace)
         status, reason, result = "failed", one_line(f"{type(err).__name__}: {err}"), None
     changed = code_changed(task)
-    if changed:
-        status, reason, result = "failed", changed, None
+    if changed:                  # retried on the next run, like a crash: not about the inputs
+        status, reason, result = "crashed", changed, None
     return {"status": status, "reason": reason, "result": result, "traceback": trace,
             "started": started, "finished": provenance.now(),
             "wall_time_s": time.perf_counter() - clock,

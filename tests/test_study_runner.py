@@ -366,8 +366,8 @@ def test_a_case_can_run_its_solver_command_line_under_mpirun(tmp_path, markers, 
 
 def test_a_case_whose_solver_code_changed_during_the_sweep_is_not_stored_as_a_result():
     """The case id holds the code hash of planning time; a worker that finds other code
-    (edited mid-sweep) fails the case with the reason, instead of storing the new code's
-    result under the old id."""
+    (edited mid-sweep) records no result, with the reason, instead of storing the new
+    code's result under the old id; like a crash, the case is retried on the next run."""
     from studies.worker import run_task
     scene = load_scene(SCENES / "cantilever.toml", ["beam.elements=2"])
     current = solvers.code_hash(solvers.get("fake"))
@@ -375,5 +375,5 @@ def test_a_case_whose_solver_code_changed_during_the_sweep_is_not_stored_as_a_re
             "cli": None, "scene": scene}
     assert run_task({**task, "code_hash": current})["status"] == "converged"
     stale = run_task({**task, "code_hash": "0" * 16})
-    assert stale["status"] == "failed" and stale["result"] is None
+    assert stale["status"] == "crashed" and stale["result"] is None      # retried next time
     assert "code changed during the sweep" in stale["reason"] and "0000000000" in stale["reason"]
