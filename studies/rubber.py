@@ -22,8 +22,6 @@ own error: the numbers behind the test's tolerance.
 """
 from __future__ import annotations
 
-import numpy as np
-
 from studies import plots
 from studies.reporting import Table, not_shown, provenance, stamp
 from studies.series import difference, from_case, plot_runs, stored_solid_runs
