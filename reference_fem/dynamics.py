@@ -54,6 +54,7 @@ from petsc4py import PETSc
 from .formulation import compile_form
 from .newton import Newton
 from .output import write_csv
+from .probes import SmallestVolumeRatio
 
 MIN_STEP = 1e-9
 
@@ -103,33 +104,39 @@ class DynamicSolver:
         u_owned = self.newton.u_owned
         self.f_scale = float(np.sqrt(disc.mesh.comm.allreduce(float(np.sum(vec.array_r[u_owned] ** 2)))))
         self._initial_acceleration(gravity)
+        self.smallest_J = SmallestVolumeRatio(disc)
 
     def _initial_acceleration(self, gravity):
-        """``M a_0 = f_ext`` on the displacement space, zero on the supports."""
+        """``M a_0 = f_ext`` with zero acceleration on the supports.
+
+        Posed on the mixed space itself, with a pressure mass matrix on the
+        pressure block (whose right-hand side is zero, so its solution is
+        zero): dolfinx 0.5 assembles forms on a collapsed subspace wrongly in
+        parallel (column indices of the parent space; seen as memory
+        corruption under ``mpirun``), so no form here lives on one."""
         disc = self.disc
-        V = disc.V
-        a, v = ufl.TrialFunction(V), ufl.TestFunction(V)
         rho = disc.material.density
-        inverse = np.full(len(disc.w.x.array), -1, dtype=np.int64)
-        inverse[disc.u_dofs] = np.arange(len(disc.u_dofs))
-        v_bcs = []
-        for bc in self.bcs:
-            dofs = inverse[bc.dof_indices()[0]]
-            v_bcs.append(fem.dirichletbc(fem.Function(V), dofs[dofs >= 0].astype(np.int32)))
-        M = fem_petsc.assemble_matrix(compile_form(rho * ufl.inner(a, v) * disc.dx), bcs=v_bcs)
+        if disc.mixed:
+            (a, p), (v, q) = ufl.TrialFunctions(disc.W), ufl.TestFunctions(disc.W)
+            mass = rho * ufl.inner(a, v) * disc.dx + p * q * disc.dx
+        else:
+            a, v = ufl.TrialFunction(disc.W), ufl.TestFunction(disc.W)
+            mass = rho * ufl.inner(a, v) * disc.dx
+        M = fem_petsc.assemble_matrix(compile_form(mass), bcs=self.bcs)   # rows and columns of the supports: identity
         M.assemble()
         b = fem_petsc.assemble_vector(compile_form(rho * ufl.dot(ufl.as_vector(gravity), v) * disc.dx))
         b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-        fem_petsc.set_bc(b, v_bcs)
+        fem_petsc.set_bc(b, self.bcs, scale=0.0)                          # zero acceleration there
         ksp = PETSc.KSP().create(disc.mesh.comm)
         ksp.setType("preonly")
-        ksp.getPC().setType("lu")
+        ksp.getPC().setType("cholesky")
         ksp.getPC().setFactorSolverType("mumps")
         ksp.setOperators(M)
-        a0 = fem.Function(V)
-        ksp.solve(b, a0.vector)
-        a0.x.scatter_forward()
-        self.a_n.x.array[disc.u_dofs] = a0.x.array
+        ksp.solve(b, self.a_n.vector)
+        self.a_n.x.scatter_forward()
+        ksp.destroy()
+        M.destroy()
+        b.destroy()
 
     # -- one step --------------------------------------------------------------
     def _kinematics(self, dt):
@@ -161,15 +168,19 @@ class DynamicSolver:
         if out_times[-1] < end - 1e-12:
             out_times.append(end)
         line_times = {ln["name"]: sorted(ln["times"] or [end]) for ln in probes.lines}
-        series = {"t": [], "tip_displacement": []}
+        series = {"t": [], "tip_displacement": [], "min_J": [], "min_J_at": []}
         series.update({p["name"]: [] for p in probes.probes})
         lines = {name: {"s": None, "times": [], "values": []} for name in line_times}
-        stats = {"steps": 0, "rejected_steps": 0, "newton_iterations": 0, "min_step": np.inf, "max_step": 0.0}
+        stats = {"steps": 0, "rejected_steps": 0, "newton_iterations": 0, "min_step": np.inf, "max_step": 0.0,
+                 "rejections": []}     # [t, dt, why] of every rejected step
 
         def record(t):
             values = probes.evaluate()
             series["t"].append(t)
             series["tip_displacement"].append(values["tip"])
+            min_J, where = self.smallest_J()
+            series["min_J"].append(min_J)
+            series["min_J_at"].append(where)
             for p in probes.probes:
                 series[p["name"]].append(values[p["name"]])
             for name, times in line_times.items():
@@ -225,10 +236,12 @@ class DynamicSolver:
                         dt = min(2 * dt, self.dt0)
                     continue
                 stats["rejected_steps"] += 1
+                stats["rejections"].append([t, dt, f"error estimate {err:.3g} > 1"])
                 dt *= max(0.3, 0.9 * err ** (-1 / 3))
             else:
                 stats["rejected_steps"] += 1
                 message = outcome.message
+                stats["rejections"].append([t, dt, message])
                 dt /= 2
             disc.w.x.array[:] = self.w_n.x.array
             if dt < MIN_STEP:

@@ -147,8 +147,11 @@ class Discretization:
         """The whole X = 0 face fixed (SPEC sections 5 and 7)."""
         facets = self.beam_mesh.facet_tags.find(CLAMP)
         dofs = fem.locate_dofs_topological((self.U, self.V) if self.mixed else self.V, 2, facets)
-        zero = fem.Function(self.V)
-        return fem.dirichletbc(zero, dofs, self.U) if self.mixed else fem.dirichletbc(zero, dofs)
+        return self._support(fem.Function(self.V), dofs)
+
+    def _support(self, value, dofs):
+        """The condition ``u = value`` on ``dofs`` (a (W, V) pair for mixed elements)."""
+        return fem.dirichletbc(value, dofs, self.U) if self.mixed else fem.dirichletbc(value, dofs)
 
     def pin(self, at, kind: str, key="reference.pin"):
         """A joint at material point ``at``: the line (X, Y) = at along Z ("line",
@@ -168,8 +171,7 @@ class Discretization:
             raise SceneError(key, f"the mesh has no nodes on the joint {kind} at {tuple(at)}; "
                                   "use divisions that put nodes there (even ny, nz)")
         value = fem.Function(self.V)
-        bc = fem.dirichletbc(value, dofs, self.U) if self.mixed else fem.dirichletbc(value, dofs)
-        return bc, value
+        return self._support(value, dofs), value
 
     # -- views ----------------------------------------------------------------
     def displacement(self):

@@ -1,4 +1,5 @@
-"""Probes: the displacement and ``J = det F`` at material points and lines.
+"""Probes: the displacement and ``J = det F`` at material points and lines, and the
+smallest ``det F`` of the mesh (:class:`SmallestVolumeRatio`).
 
 A probe point is a *material* point ``X`` of the reference configuration (the
 tip ``(L, 0, 0)``, point ``A = (L/2, h/2, 0)``, ...).  Its displacement is
@@ -15,6 +16,7 @@ every value and the result does not depend on the partition.
 """
 from __future__ import annotations
 
+import basix
 import numpy as np
 import ufl
 from dolfinx import fem, geometry
@@ -107,6 +109,35 @@ class PointSet:
             values = self.J_expression.eval(self.cells).reshape(len(self.mine), len(self.points))
             local[self.mine] = values[np.arange(len(self.mine)), self.mine]
         return self._sum(local)
+
+
+class SmallestVolumeRatio:
+    """The smallest ``det F`` over every quadrature point of the mesh, and where it is.
+
+    The mixed elements enforce the volume constraint only in the weak sense of
+    their pressure space (``p/k`` is the projection of ``J - 1``), so a
+    quadrature point whose ``det F`` is far from 1 is a discretization error:
+    the first sign of an under-resolved region, long before a state with
+    ``J <= 0`` stops a run (docs/reference_fem.md, "Dynamics")."""
+
+    def __init__(self, disc):
+        cell = basix.cell.string_to_type(disc.mesh.topology.cell_name())
+        points, _ = basix.make_quadrature(cell, disc.quadrature_degree)   # FFCx's own rule
+        params = {"form_compiler_params": FORM_PARAMS, "jit_params": JIT_PARAMS}
+        self.J = fem.Expression(ufl.det(disc.deformation_gradient(disc.w)), points, **params)
+        X = fem.Expression(ufl.SpatialCoordinate(disc.mesh), points, **params)
+        self.cells = np.arange(disc.mesh.topology.index_map(disc.mesh.topology.dim).size_local, dtype=np.int32)
+        self.X = X.eval(self.cells).reshape(-1, 3)      # material points: the mesh does not move
+        self.comm = disc.mesh.comm
+
+    def __call__(self) -> tuple[float, list]:
+        """``(min det F, [X, Y, Z] of that quadrature point)``, the same on every rank."""
+        values = self.J.eval(self.cells).ravel()
+        local = (np.inf, [np.nan] * 3)
+        if len(values):
+            i = int(np.argmin(values))
+            local = (float(values[i]), self.X[i].tolist())
+        return min(self.comm.allgather(local), key=lambda pair: pair[0])
 
 
 class Probes:

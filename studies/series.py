@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from studies.provenance import REPOSITORY
-from studies.reporting import relative
+from studies.reporting import Table, relative
 from studies.reference import read_json
 
 DYNAMICS = REPOSITORY / "results" / "reference" / "dynamics"
@@ -80,7 +80,8 @@ def stored_solid_runs(scene: str, model: str, folder: Path = DYNAMICS) -> list[R
     """Solid results ``{scene}_*.reference.json`` of material ``model`` in ``folder``.
 
     These are the solid reference's own dynamic runs (``python -m
-    reference_fem.benchmark dynamics``), finest mesh first.  A run that
+    reference_fem.benchmark dynamics``), finest mesh first and, on one mesh,
+    the smallest time step first.  A run that
     stopped early (``converged: false``) still holds the time series of
     every step that converged; it is kept, and its label says where it
     stopped, so a comparison covers only that span."""
@@ -94,7 +95,46 @@ def stored_solid_runs(scene: str, model: str, folder: Path = DYNAMICS) -> list[R
         if not result.get("converged"):     # a run that stopped keeps the steps that converged
             label += f", stopped at t = {series['t'][-1]:.2f} s"
         runs.append(Run(label, result, f"`{relative(path)}`"))
-    return sorted(runs, key=lambda r: -np.prod(r.result.get("divisions") or [0]))
+    return sorted(runs, key=lambda r: (-_cells(r), _step(r)))
+
+
+def _cells(run: Run) -> int:
+    return int(np.prod(run.result.get("divisions") or [0]))
+
+
+def _step(run: Run) -> float:
+    return (run.result.get("statistics") or {}).get("max_step") or np.inf
+
+
+def solid_table(solids: list[Run], spans, title: str):
+    """The solid's own mesh and time-step convergence: every stored run against the first.
+
+    A row per run: its cost (DOFs, steps, rejections, Newton iterations, wall
+    time), how far it got, the smallest ``det F`` at any quadrature point over
+    the run (the runs that record it), and the largest tip difference from the
+    first run (the reference) up to each of ``spans`` and over the whole span
+    both cover.  Differences between two meshes at one step size are the
+    mesh's share of the error, between two step sizes on one mesh the time
+    integration's."""
+    header = ["run", "DOFs", "dt (s)", "steps (rejected)", "Newton it.", "wall (s)", "end reached (s)",
+              "min det F at quadrature points"]
+    header += [f"max |dX|, |dY| from the first over 0-{t:g} s (mm)" for t in spans]
+    table = Table(header + ["max |dX|, |dY| over the common span (mm)"], title=title)
+    ref = solids[0] if solids else None
+    for run in solids:
+        stats = run.result.get("statistics") or {}
+        min_j = run.result["time_series"].get("min_J")
+        row = [run.label, run.result.get("dofs"), _step(run),
+               f"{stats.get('steps')} ({stats.get('rejected_steps')})", stats.get("newton_iterations"),
+               run.result.get("wall_time_s"), float(run.times()[-1]), min(min_j) if min_j else None]
+        for until in (*spans, None):
+            if run is ref:
+                row.append("reference")
+                continue
+            d = [difference(run, ref, "tip_displacement", i, until=until) for i in (0, 1)]
+            row.append(None if None in d else f"{1e3 * d[0]['max']:.1f}, {1e3 * d[1]['max']:.1f}")
+        table.add(row)
+    return table
 
 
 def model_label(case) -> tuple[str, int]:

@@ -72,6 +72,33 @@ def test_time_series_difference_on_the_common_span():
     assert d["max"] == pytest.approx(0.1) and d["rms"] == pytest.approx(0.1)
 
 
+def _solid_run(folder, name, divisions, step, offset, end=1.0, min_j=None):
+    t = np.linspace(0.0, end, int(round(end / 0.1)) + 1)
+    tip = [[offset * s, -offset * s, 0.0] for s in t]
+    series = {"t": t.tolist(), "tip_displacement": tip, **({"min_J": min_j} if min_j else {})}
+    result = {"material": "neo-hookean", "element": "q2-q1", "divisions": divisions, "dofs": 100 * divisions[0],
+              "converged": end == 1.0, "time_series": series, "wall_time_s": 1.0,
+              "statistics": {"steps": 10, "rejected_steps": 0, "newton_iterations": 20, "max_step": step}}
+    (folder / f"{name}.reference.json").write_text(json.dumps(result))
+
+
+def test_solid_runs_finest_first_and_their_convergence_table(tmp_path):
+    from studies.series import solid_table, stored_solid_runs
+    _solid_run(tmp_path, "beam_a", [30, 2, 2], 1e-3, 0.0)
+    _solid_run(tmp_path, "beam_b", [60, 2, 2], 1e-3, 0.002, min_j=[1.0, 0.9, 0.95])
+    _solid_run(tmp_path, "beam_c", [60, 2, 2], 5e-4, 0.001, end=0.5)
+    runs = stored_solid_runs("beam", "neo-hookean", tmp_path)
+    assert [r.source.split("beam_")[1][0] for r in runs] == ["c", "b", "a"]   # mesh, then step
+    assert "stopped at t = 0.50 s" in runs[0].label
+    table = solid_table(runs, (0.2,), "T")
+    first, second, third = table.rows
+    assert first[-2:] == ["reference", "reference"]
+    assert second[7] == 0.9                                   # min det F over the run
+    # tip offsets 1 mm/s (c) and 2 mm/s (b): 0.2 mm at 0.2 s, 0.5 mm at the end of the common span 0-0.5 s
+    assert second[-2:] == ["0.2, 0.2", "0.5, 0.5"]
+    assert third[-2:] == ["0.2, 0.2", "0.5, 0.5"] and third[7] is None
+
+
 def test_table_writes_markdown_and_csv(tmp_path):
     table = Table(["a", "b"], title="T")
     table.add(["x", 1.23456789])
