@@ -254,7 +254,8 @@ class DynamicSolver:
 
 
 def write_time_series(path, series) -> None:
-    """CSV: ``t, tip_dx, tip_dy, tip_dz`` (m) and one column (or ``NAME_x, _y, _z``) per probe."""
+    """CSV: ``t, tip_dx, tip_dy, tip_dz`` (m), ``min_J, min_J_at_x, _y, _z`` and one column (or
+    ``NAME_x, _y, _z``) per probe."""
     header, columns = ["t"], [series["t"]]
     for name, values in series.items():
         if name == "t":

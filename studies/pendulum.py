@@ -13,15 +13,14 @@ whose penalty acts on a mean or centre-line J only, shows the volume change
 across its thickness that it cannot avoid; ``full`` keeps J = 1 everywhere
 and locks instead.
 
-The solid is the solid reference's own NH runs in
-``results/reference/dynamics/`` (q2-q1 [20, 2, 2], fixed 2 ms steps; the
-line X = 0, Y = 0 pinned along Z and moved with the base, the reference, and
-the point-pin check drawn dashed); this study does not rerun them (about
-1000 s each), and there is none for MR.  Their J at A was recorded as det F
-of the displacement field, which for a mixed element is not the volume
-change its pressure enforces (docs/reference_fem.md: it reaches 0.95-1.15 at
-A), so the solid's J is drawn (grey, dashed, labelled as det F) but not
-compared in the table; its tip is.
+The solid is the solid reference's own runs in ``results/reference/dynamics/``
+(the finest that reaches 1 s is the reference: NH q2-q1 [40, 2, 2], MR
+[20, 2, 2], fixed 2 ms steps, the line X = 0, Y = 0 pinned along Z and moved
+with the base; a point-pin run and a 1 ms run are the checks, drawn dashed
+and listed with their differences); this study does not rerun them.  The solid's J is its
+volume change 1 + p/k (docs/reference_fem.md, "Probes"), compared like the
+ANCF runs'.  ``solid.md`` is the solid's own convergence (mesh, time step,
+pin).
 
 The ``refined`` sweep repeats the F-bar and sri models with 16 elements
 instead of the scene's 4 (NH): ``refined.png`` and the table's 16-element
@@ -30,14 +29,17 @@ at A, is the coarse mesh.
 """
 from __future__ import annotations
 
-from dataclasses import replace
-
 from studies import plots
 from studies.reference import model_of
 from studies.reporting import Table, not_shown, outcome, provenance, stamp
-from studies.series import difference, from_case, model_label, plot_runs, stored_solid_runs
+from studies.series import difference, from_case, model_label, plot_runs, solid_table, stored_solid_runs
 
 LINE_TIME = 0.2
+SPANS = (0.2, 0.6)   # s: the solid's convergence table also up to these times
+SOLID_NOTE = ("The stored solid runs (results/reference/dynamics/), finest mesh first; on one mesh the smaller step "
+              "first. Between two meshes at one step: the coarser mesh's error; between two steps on one mesh: the "
+              "time integration's; line pin against point pin: the joint model's (docs/reference_fem.md). min det F: "
+              "over every quadrature point and output time.")
 
 
 def runs(results, material):
@@ -92,12 +94,16 @@ def table(results, materials) -> tuple[Table, list]:
                        run.result.get("steps"), run.result.get("newton_iterations"), run.result.get("wall_time_s"),
                        "converged (refined sweep)"])
             shown.append(run.case)
-        for other in solids[1:]:
-            dy = difference(other, ref, "tip", 1)
-            table.add([material, other.label, ref.label, dy and f"{dy['span'][0]:g}-{dy['span'][1]:g}",
-                       dy and dy["max"], dy and dy["rms"], dy and dy["t_max"]] + [None] * 4
-                      + [other.result.get("statistics", {}).get("steps"), other.result.get("newton_iterations"),
-                         other.result.get("wall_time_s"), "stored solid run (the pin check)"])
+        for solid in solids:
+            dy = difference(solid, ref, "tip", 1) if solid is not ref else None
+            line = solid.line("J_AB", LINE_TIME)
+            j_a = solid.values("J_A")
+            table.add([material, solid.label, "-" if solid is ref else ref.label,
+                       dy and f"{dy['span'][0]:g}-{dy['span'][1]:g}", dy and dy["max"], dy and dy["rms"],
+                       dy and dy["t_max"], float(j_a.min()), float(j_a.max()),
+                       None if line is None else float(line[1].min()), None if line is None else float(line[1].max()),
+                       solid.result.get("statistics", {}).get("steps"), solid.result.get("newton_iterations"),
+                       solid.result.get("wall_time_s"), "the solid reference" if solid is ref else "stored solid run"])
     return table, shown
 
 
@@ -132,32 +138,21 @@ def refined_figure(results, material):
     return fig
 
 
-DET_F = {"color": "gray", "linestyle": "--", "linewidth": 1.0}
-
-
-def _det_f(solids):
-    """The stored solid runs relabelled: their J is det F of a mixed element, not its volume change."""
-    return [replace(r, label=f"{r.label}: det F (not 1 + p/k; see pendulum.md)") for r in solids[:1]
-            if "J_A" in r.result.get("time_series", {})]
-
-
 def _j_at_a(ax, ancf, solids):
-    plot_runs(ax, ancf, [], "J_A")
-    for run in _det_f(solids):
-        ax.plot(run.times(), run.values("J_A"), label=run.label, **DET_F)
+    plot_runs(ax, ancf, solids, "J_A")
 
 
 def _line_at(ax, ancf, solids):
-    for run in ancf + _det_f(solids):
+    for n, run in enumerate(ancf + solids[:1]):
         line = run.line("J_AB", LINE_TIME)
         if line is None:
             continue
         s, values = line
         y = s[-1] / 2 - s          # A is at y = h/2, B at y = -h/2
-        if run.case is not None and run.case.solver == "ancf":
+        if run.case is not None:
             ax.plot(y, values, label=run.label, **plots.style(*model_label(run.case), marker=True))
         else:
-            ax.plot(y, values, label=run.label, **DET_F)
+            ax.plot(y, values, label=run.label, **plots.SOLID)
 
 
 def report(results):
@@ -165,16 +160,21 @@ def report(results):
     materials = results.labels("ancf", "material")
     t, shown = table(results, materials)
     notes = ["dY: ANCF minus the solid reference's tip Y over the span both cover (on the ANCF output "
-             "times, the solid interpolated); the solid runs are NH only. J: det F of the ANCF field at A and "
-             "along A-B (before any F-bar projection). The stored solid runs recorded J as det F of the mixed element's "
-             "displacement, which is not the volume change its pressure enforces (1 + p/k; docs/reference_fem.md): "
-             "drawn in the J figures for what it is, not compared here.", ""] + not_shown(results)
+             "times, the solid interpolated). J: det F of the ANCF field at A and along A-B (before any F-bar "
+             "projection); the solid's J is its volume change 1 + p/k (docs/reference_fem.md).", ""] + not_shown(results)
     written = t.write(out / "pendulum", notes=notes, footer=provenance(results, shown))
     figures = {
         "tip_y.png": (lambda ax, a, s: plot_runs(ax, a, s, "tip", 1), "tip Y (m)", "t (s)"),
         "J_A.png": (_j_at_a, "J at A = (L/2, h/2, 0)", "t (s)"),
         "J_AB.png": (_line_at, f"J at t = {LINE_TIME} s", "y (m), from A (y = h/2) to B (y = -h/2)"),
     }
+    for material in materials:
+        solids = runs(results, material)[1]
+        if solids:
+            suffix = "" if len(materials) == 1 else "_" + material.replace(" ", "_").lower()
+            written += solid_table(solids, SPANS, f"Pendulum ({material}): the solid reference's own convergence "
+                                                  "(mesh, time step, pin), every stored run against the first").write(
+                out / f"solid{suffix}", notes=[SOLID_NOTE, ""], footer=provenance(results))
     for name, (draw, ylabel, xlabel) in figures.items():
         written.append(plots.save(panels(results, materials, draw, ylabel, xlabel), out / name, source))
     if materials and refined(results, materials[0]):

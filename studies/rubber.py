@@ -91,8 +91,9 @@ def figure(ancf, solids):
 def report(results):
     out = results.output_dir
     ancf, solids = runs(results)
+    stopped = " (the solid run stopped there)" if solids and not solids[0].result.get("converged") else ""
     notes = [f"Solid reference: {solids[0].label}, from {solids[0].source}. The differences are taken over "
-             f"the interval both runs cover, 0-{solids[0].times()[-1]:.2f} s (the solid run stopped there), on the "
+             f"the interval both runs cover, 0-{solids[0].times()[-1]:.2f} s{stopped}, on the "
              "ANCF output times with the solid interpolated." if solids else
              "No stored solid run yet (results/reference/dynamics/rubber_cantilever_*.reference.json)."]
     written = table(ancf, solids).write(out / "differences", notes=notes + [""] + not_shown(results, "ancf"),

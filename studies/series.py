@@ -80,8 +80,10 @@ def stored_solid_runs(scene: str, model: str, folder: Path = DYNAMICS) -> list[R
     """Solid results ``{scene}_*.reference.json`` of material ``model`` in ``folder``.
 
     These are the solid reference's own dynamic runs (``python -m
-    reference_fem.benchmark dynamics``), finest mesh first and, on one mesh,
-    the smallest time step first.  A run that
+    reference_fem.benchmark dynamics``): the runs that reached the end first,
+    then the finest mesh and, on one mesh, the smallest time step (ties in
+    file-name order: ``..._line`` before ``..._point``, the pendulum's
+    reference pin first).  The first is the reference.  A run that
     stopped early (``converged: false``) still holds the time series of
     every step that converged; it is kept, and its label says where it
     stopped, so a comparison covers only that span."""
@@ -91,11 +93,11 @@ def stored_solid_runs(scene: str, model: str, folder: Path = DYNAMICS) -> list[R
         series = result.get("time_series") or {}
         if result.get("material", model) != model or len(series.get("t", ())) < 2:
             continue
-        label = f"{_describe(result)} ({path.name.split('.')[0]})"
+        label = f"{_describe(result)} ({path.name.removesuffix('.reference.json')})"
         if not result.get("converged"):     # a run that stopped keeps the steps that converged
             label += f", stopped at t = {series['t'][-1]:.2f} s"
         runs.append(Run(label, result, f"`{relative(path)}`"))
-    return sorted(runs, key=lambda r: (-_cells(r), _step(r)))
+    return sorted(runs, key=lambda r: (not r.result.get("converged"), -_cells(r), _step(r)))
 
 
 def _cells(run: Run) -> int:
@@ -103,7 +105,8 @@ def _cells(run: Run) -> int:
 
 
 def _step(run: Run) -> float:
-    return (run.result.get("statistics") or {}).get("max_step") or np.inf
+    """The run's (largest) time step, to 6 digits: the step ending on an output time is a few ulps off."""
+    return float(f"{(run.result.get('statistics') or {}).get('max_step') or np.inf:.6g}")
 
 
 def solid_table(solids: list[Run], spans, title: str):

@@ -46,7 +46,9 @@ def test_dynamic_run_writes_time_series_csv(tmp_path):
     result = run_scene(scene)
     assert result["converged"]
     rows = list(csv.reader(open(tmp_path / "pendulum.reference.csv")))
-    assert rows[0] == ["t", "tip_dx", "tip_dy", "tip_dz", "tip_x", "tip_y", "tip_z", "J_A"]
+    assert rows[0] == ["t", "tip_dx", "tip_dy", "tip_dz", "min_J", "min_J_at_x", "min_J_at_y", "min_J_at_z",
+                       "tip_x", "tip_y", "tip_z", "J_A"]
     assert len(rows) == 1 + 3 and float(rows[-1][0]) == pytest.approx(0.004)
     assert float(rows[-1][2]) == pytest.approx(result["tip_displacement"][1])
-    assert float(rows[-1][7]) == pytest.approx(result["time_series"]["J_A"][-1])
+    assert float(rows[-1][4]) == pytest.approx(result["time_series"]["min_J"][-1])
+    assert float(rows[-1][11]) == pytest.approx(result["time_series"]["J_A"][-1])

@@ -87,16 +87,18 @@ def test_solid_runs_finest_first_and_their_convergence_table(tmp_path):
     _solid_run(tmp_path, "beam_a", [30, 2, 2], 1e-3, 0.0)
     _solid_run(tmp_path, "beam_b", [60, 2, 2], 1e-3, 0.002, min_j=[1.0, 0.9, 0.95])
     _solid_run(tmp_path, "beam_c", [60, 2, 2], 5e-4, 0.001, end=0.5)
+    _solid_run(tmp_path, "beam_d", [60, 2, 2], 0.0010000000000000009, 0.002)   # the same step as b
+    _solid_run(tmp_path, "beam_e", [60, 4, 4], 1e-3, 0.003, end=0.5)          # finest, but stopped
     runs = stored_solid_runs("beam", "neo-hookean", tmp_path)
-    assert [r.source.split("beam_")[1][0] for r in runs] == ["c", "b", "a"]   # mesh, then step
-    assert "stopped at t = 0.50 s" in runs[0].label
+    # complete runs first, then the finest mesh, the smallest step, the file name
+    assert [r.source.split("beam_")[1][0] for r in runs] == ["b", "d", "a", "e", "c"]
+    assert "stopped at t = 0.50 s" in runs[-1].label and "stopped" not in runs[0].label
     table = solid_table(runs, (0.2,), "T")
-    first, second, third = table.rows
-    assert first[-2:] == ["reference", "reference"]
-    assert second[7] == 0.9                                   # min det F over the run
-    # tip offsets 1 mm/s (c) and 2 mm/s (b): 0.2 mm at 0.2 s, 0.5 mm at the end of the common span 0-0.5 s
-    assert second[-2:] == ["0.2, 0.2", "0.5, 0.5"]
-    assert third[-2:] == ["0.2, 0.2", "0.5, 0.5"] and third[7] is None
+    first, _, third, _, fifth = table.rows
+    assert first[-2:] == ["reference", "reference"] and first[7] == 0.9   # min det F over the run
+    # tip offsets 2 mm/s (b), 0 (a), 1 mm/s (c): at 0.2 s, and at the end of the common span (1 s, 0.5 s)
+    assert third[-2:] == ["0.4, 0.4", "2.0, 2.0"] and third[7] is None
+    assert fifth[-2:] == ["0.2, 0.2", "0.5, 0.5"]
 
 
 def test_table_writes_markdown_and_csv(tmp_path):
