@@ -104,10 +104,10 @@ def test_one_layer_full_beam_locks_against_the_same_solid(solid_cantilever):
 # whip): ANCF 3 layers fbar-constant with the scene's 30 elements against the
 # solid q2-q1 [15, 1, 1] with 2 ms steps.  Tolerance on
 # max_t |tip_ANCF(t) - tip_solid(t)| per component (X, Y), m, the sum of
-# * ANCF's own difference from the stored solid reference (q2-q1 [60, 2, 2],
-#   1 ms; results/rubber/short.md) over this span: 0.41 mm in X, 1.27 mm in Y;
-# * the CI mesh's difference from that stored run over this span: 0.55 mm in
-#   X, 0.40 mm in Y (results/rubber/short.md);
+# * ANCF's own difference from the stored solid reference (q2-q1 [120, 2, 2],
+#   1 ms; results/rubber/short.md) over this span: 0.41 mm in X, 1.28 mm in Y;
+# * the CI mesh's difference from that stored run over this span: 0.54 mm in
+#   X, 0.39 mm in Y (results/rubber/short.md);
 #   (against the earlier reference [30, 2, 2], 0.1 mm away over this span:
 #   0.40 + 0.50 mm and 1.32 + 0.35 mm);
 # * 0.1 mm allowance for the solvers' own tolerances (ANCF's adaptive steps at
@@ -115,7 +115,7 @@ def test_one_layer_full_beam_locks_against_the_same_solid(solid_cantilever):
 #   either code may use differently.  (The test's 0.2 s ANCF run and the
 #   study's 1 s run differ by 0.004 mm over this span.)
 TIME_RUBBER = 0.2
-TOL_RUBBER = np.array([0.41e-3 + 0.55e-3, 1.27e-3 + 0.40e-3]) + 0.1e-3
+TOL_RUBBER = np.array([0.41e-3 + 0.54e-3, 1.28e-3 + 0.39e-3]) + 0.1e-3
 
 
 def test_rubber_cantilever_first_fall_agrees_with_the_solid():
