@@ -32,14 +32,11 @@ from __future__ import annotations
 from studies import plots
 from studies.reference import model_of
 from studies.reporting import Table, not_shown, outcome, provenance, stamp
-from studies.series import difference, from_case, model_label, plot_runs, solid_table, stored_solid_runs
+from studies.series import (SOLID_TABLE_NOTE, difference, from_case, model_label, plot_runs, solid_table,
+                            stored_solid_runs)
 
 LINE_TIME = 0.2
 SPANS = (0.2, 0.6)   # s: the solid's convergence table also up to these times
-SOLID_NOTE = ("The stored solid runs (results/reference/dynamics/), finest mesh first; on one mesh the smaller step "
-              "first. Between two meshes at one step: the coarser mesh's error; between two steps on one mesh: the "
-              "time integration's; line pin against point pin: the joint model's (docs/reference_fem.md). min det F: "
-              "over every quadrature point and output time.")
 
 
 def runs(results, material):
@@ -55,6 +52,17 @@ def refined(results, material) -> list:
     model = model_of(results, "ancf", material)
     return [from_case(c, f"ANCF {c.label('model')}, {c.scene['beam']['elements']} el.")
             for c in results.converged("refined") if c.scene["material"]["model"] == model]
+
+
+def _row(material, run, ref, reference: str, steps, status: str) -> list:
+    """A table row: ``run``'s tip Y against ``ref`` (none against itself) and its range of J."""
+    dy = difference(run, ref, "tip", 1) if ref is not None and ref is not run else None
+    line = run.line("J_AB", LINE_TIME)
+    j_a = run.values("J_A")
+    return [material, run.label, reference, dy and f"{dy['span'][0]:g}-{dy['span'][1]:g}",
+            dy and dy["max"], dy and dy["rms"], dy and dy["t_max"], float(j_a.min()), float(j_a.max()),
+            None if line is None else float(line[1].min()), None if line is None else float(line[1].max()),
+            steps, run.result.get("newton_iterations"), run.result.get("wall_time_s"), status]
 
 
 def table(results, materials) -> tuple[Table, list]:
@@ -73,37 +81,17 @@ def table(results, materials) -> tuple[Table, list]:
                     table.add([material, f"ANCF {model}"] + [None] * 12 + [status])
                 continue
             run = next(r for r in ancf if r.case.case_id == case.case_id)
-            dy = difference(run, ref, "tip", 1) if ref else None
-            line = run.line("J_AB", LINE_TIME)
-            j_a = run.values("J_A")
-            table.add([material, run.label, ref.label if ref else "none (no solid run for this material)",
-                       dy and f"{dy['span'][0]:g}-{dy['span'][1]:g}", dy and dy["max"], dy and dy["rms"],
-                       dy and dy["t_max"], float(j_a.min()), float(j_a.max()),
-                       None if line is None else float(line[1].min()),
-                       None if line is None else float(line[1].max()),
-                       run.result.get("steps"), run.result.get("newton_iterations"),
-                       run.result.get("wall_time_s"), status])
+            table.add(_row(material, run, ref, ref.label if ref else "none (no solid run for this material)",
+                           run.result.get("steps"), status))
             shown.append(case)
         for run in refined(results, material):
-            dy = difference(run, ref, "tip", 1) if ref else None
-            line = run.line("J_AB", LINE_TIME)
-            j_a = run.values("J_A")
-            table.add([material, run.label, ref.label if ref else "-", dy and f"{dy['span'][0]:g}-{dy['span'][1]:g}",
-                       dy and dy["max"], dy and dy["rms"], dy and dy["t_max"], float(j_a.min()), float(j_a.max()),
-                       None if line is None else float(line[1].min()), None if line is None else float(line[1].max()),
-                       run.result.get("steps"), run.result.get("newton_iterations"), run.result.get("wall_time_s"),
-                       "converged (refined sweep)"])
+            table.add(_row(material, run, ref, ref.label if ref else "-", run.result.get("steps"),
+                           "converged (refined sweep)"))
             shown.append(run.case)
         for solid in solids:
-            dy = difference(solid, ref, "tip", 1) if solid is not ref else None
-            line = solid.line("J_AB", LINE_TIME)
-            j_a = solid.values("J_A")
-            table.add([material, solid.label, "-" if solid is ref else ref.label,
-                       dy and f"{dy['span'][0]:g}-{dy['span'][1]:g}", dy and dy["max"], dy and dy["rms"],
-                       dy and dy["t_max"], float(j_a.min()), float(j_a.max()),
-                       None if line is None else float(line[1].min()), None if line is None else float(line[1].max()),
-                       solid.result.get("statistics", {}).get("steps"), solid.result.get("newton_iterations"),
-                       solid.result.get("wall_time_s"), "the solid reference" if solid is ref else "stored solid run"])
+            table.add(_row(material, solid, ref, "-" if solid is ref else ref.label,
+                           solid.result.get("statistics", {}).get("steps"),
+                           "the solid reference" if solid is ref else "stored solid run"))
     return table, shown
 
 
@@ -143,7 +131,7 @@ def _j_at_a(ax, ancf, solids):
 
 
 def _line_at(ax, ancf, solids):
-    for n, run in enumerate(ancf + solids[:1]):
+    for run in ancf + solids[:1]:
         line = run.line("J_AB", LINE_TIME)
         if line is None:
             continue
@@ -174,7 +162,7 @@ def report(results):
             suffix = "" if len(materials) == 1 else "_" + material.replace(" ", "_").lower()
             written += solid_table(solids, SPANS, f"Pendulum ({material}): the solid reference's own convergence "
                                                   "(mesh, time step, pin), every stored run against the first").write(
-                out / f"solid{suffix}", notes=[SOLID_NOTE, ""], footer=provenance(results))
+                out / f"solid{suffix}", notes=[SOLID_TABLE_NOTE, ""], footer=provenance(results))
     for name, (draw, ylabel, xlabel) in figures.items():
         written.append(plots.save(panels(results, materials, draw, ylabel, xlabel), out / name, source))
     if materials and refined(results, materials[0]):

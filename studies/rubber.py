@@ -9,8 +9,9 @@ The solid runs are the solid reference's own (``python -m
 reference_fem.benchmark dynamics studies/scenes/rubber_cantilever.toml
 ...``, stored in ``results/reference/dynamics/``): a whole second of this
 whipping motion takes the solid far longer than the ANCF runs, so this study
-does not repeat it.  The finest stored mesh is the reference; the others are
-drawn dashed.  Without any stored solid run the figure shows ANCF alone and
+does not repeat it.  The finest stored run that reached the end is the
+reference (:func:`studies.series.stored_solid_runs`); the others are drawn
+dashed.  Without any stored solid run the figure shows ANCF alone and
 the table has no differences.  ``solid.md`` is the solid's own convergence:
 every stored run (meshes, time steps) against the reference run.
 
@@ -25,7 +26,7 @@ from __future__ import annotations
 
 from studies import plots
 from studies.reporting import Table, not_shown, provenance, stamp
-from studies.series import difference, from_case, plot_runs, solid_table, stored_solid_runs
+from studies.series import SOLID_TABLE_NOTE, difference, from_case, plot_runs, solid_table, stored_solid_runs
 
 COMPONENTS = {"X": 0, "Y": 1}
 SPANS = (0.2, 0.5, 0.8)   # s: the differences up to these times as well (the whip starts after 0.6 s)
@@ -101,11 +102,7 @@ def report(results):
     written.append(plots.save(figure(ancf, solids), out / "tip.png", stamp(results)))
     convergence = solid_table(solids, SPANS, "Rubber cantilever: the solid reference's own convergence "
                                              "(mesh and time step), every stored run against the first")
-    written += convergence.write(out / "solid", notes=[
-        "The stored solid runs (results/reference/dynamics/), finest mesh first; on one mesh the smaller step "
-        "first. A difference between two meshes at one step is the coarser mesh's error, between two steps on "
-        "one mesh the time integration's. min det F: over every quadrature point and output time (runs made "
-        "before it was recorded show '-').", ""], footer=provenance(results))
+    written += convergence.write(out / "solid", notes=[SOLID_TABLE_NOTE, ""], footer=provenance(results))
     table_short, cases = short_table(results, ancf, solids)
     written += table_short.write(out / "short", notes=notes + [""] + not_shown(results, "short_solid"),
                                  footer=provenance(results, cases))

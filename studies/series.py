@@ -109,6 +109,14 @@ def _step(run: Run) -> float:
     return float(f"{(run.result.get('statistics') or {}).get('max_step') or np.inf:.6g}")
 
 
+SOLID_TABLE_NOTE = (
+    "The stored solid runs (results/reference/dynamics/): the runs that reached the end first, then the finest "
+    "mesh, on one mesh the smaller step; the first is the reference. Between two meshes at one step: the "
+    "coarser mesh's error; between two steps on one mesh: the time integration's; line pin against point pin: "
+    "the joint model's (docs/reference_fem.md). min det F: over every quadrature point and output time (runs "
+    "made before it was recorded show '-').")
+
+
 def solid_table(solids: list[Run], spans, title: str):
     """The solid's own mesh and time-step convergence: every stored run against the first.
 
