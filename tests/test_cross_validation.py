@@ -108,14 +108,17 @@ def test_one_layer_full_beam_locks_against_the_same_solid(solid_cantilever):
 #   1 ms; results/rubber/short.md) over this span: 0.41 mm in X, 1.28 mm in Y;
 # * the CI mesh's difference from that stored run over this span: 0.54 mm in
 #   X, 0.39 mm in Y (results/rubber/short.md);
-#   (against the earlier reference [30, 2, 2], 0.1 mm away over this span:
-#   0.40 + 0.50 mm and 1.32 + 0.35 mm);
+#   (each stored run bounds the difference by the triangle inequality; the
+#   earlier reference [30, 2, 2], in results/reference/dynamics/ too, gives
+#   0.40 + 0.50 mm in X and 1.32 + 0.35 mm in Y; the test keeps the tighter
+#   bound per component);
 # * 0.1 mm allowance for the solvers' own tolerances (ANCF's adaptive steps at
 #   rtol 1e-4 of positions of ~0.35 m; Newton tolerances), which a change of
 #   either code may use differently.  (The test's 0.2 s ANCF run and the
 #   study's 1 s run differ by 0.004 mm over this span.)
 TIME_RUBBER = 0.2
-TOL_RUBBER = np.array([0.41e-3 + 0.54e-3, 1.28e-3 + 0.39e-3]) + 0.1e-3
+TOL_RUBBER = np.minimum([0.41e-3 + 0.54e-3, 1.28e-3 + 0.39e-3],
+                        [0.40e-3 + 0.50e-3, 1.32e-3 + 0.35e-3]) + 0.1e-3
 
 
 def test_rubber_cantilever_first_fall_agrees_with_the_solid():
