@@ -15,7 +15,7 @@ Modules, after the mathematics they hold:
 * :mod:`ancf.inertia`     -- mass matrix, gravity, point forces
 * :mod:`ancf.model`       -- a scene's model, composed of only the terms it asks for
 * :mod:`ancf.statics`     -- load-stepped Newton with a line search (SPEC 8)
-* :mod:`ancf.scene`       -- the scene file schema, shared with the solid reference
+* (the scene file schema is the top-level package :mod:`scene`, shared with the solid reference)
 * :mod:`ancf.run`, :mod:`ancf.cli` -- running scenes
 """
 __version__ = "0.1.0"

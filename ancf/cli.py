@@ -13,7 +13,7 @@ import tempfile
 from pathlib import Path
 
 from .constraints import ConstraintError
-from .scene import SceneError, load_scene, schema_keys
+from scene import SceneError, load_scene, schema_keys
 
 
 class _Parser(argparse.ArgumentParser):

@@ -9,7 +9,7 @@ from .dynamics import DynamicOptions, integrate_generalized_alpha
 from .model import DynamicProblem, build_model
 from .probes import line_points, probe
 from .run import _finish, jacobian_statistics
-from .scene import tip_point
+from scene import tip_point
 
 
 def dynamic_options(analysis: dict, extra_times=()) -> DynamicOptions:

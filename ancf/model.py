@@ -58,7 +58,7 @@ class Model:
 
 
 def build_model(scene: dict, dynamic: bool | None = None) -> Model:
-    """The model of a resolved scene (:func:`ancf.scene.load_scene`)."""
+    """The model of a resolved scene (:func:`scene.load_scene`)."""
     if dynamic is None:
         dynamic = scene["analysis"]["type"] == "dynamic"
     b, m, quad = scene["beam"], scene["material"], scene["quadrature"]

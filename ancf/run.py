@@ -19,7 +19,7 @@ import scipy
 from . import __version__
 from .model import StaticProblem, build_model
 from .probes import line_points, probe
-from .scene import SceneError, tip_point
+from scene import SceneError, tip_point
 from .statics import StaticOptions, solve_static
 
 

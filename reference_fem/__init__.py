@@ -6,7 +6,7 @@ Modules, in the order a run uses them: :mod:`.jit` (compile cache),
 :mod:`.statics`, :mod:`.dynamics`, :mod:`.probes`, :mod:`.output`,
 :mod:`.run` (``run_scene``), :mod:`.convergence`, :mod:`.cli`.
 
-Nothing from ``ancf`` is imported except ``ancf.scene`` (the shared scene
+Nothing from ``ancf`` is imported except ``scene`` (the shared scene
 schema): a reference must not reuse what it verifies.
 """
 import os

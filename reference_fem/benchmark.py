@@ -26,7 +26,7 @@ import json
 import sys
 from pathlib import Path
 
-from ancf.scene import load_scene
+from scene import load_scene
 
 from .convergence import richardson
 from .output import atomic_write, provenance, write_json

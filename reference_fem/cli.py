@@ -17,7 +17,7 @@ import argparse
 import json
 import sys
 
-from ancf.scene import SceneError, load_scene, parse_override
+from scene import SceneError, load_scene, parse_override
 
 
 class _Parser(argparse.ArgumentParser):

@@ -39,7 +39,7 @@ import ufl
 from dolfinx import fem
 from petsc4py import PETSc
 
-from ancf.scene import SceneError
+from scene import SceneError
 
 from .jit import FORM_PARAMS, JIT_PARAMS
 from .materials import Material, mixed_energy, split_energy, strain_energy

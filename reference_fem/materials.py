@@ -34,7 +34,7 @@ import ufl
 
 @dataclass(frozen=True)
 class Material:
-    model: str                 # one of ancf.scene.MATERIAL_MODELS
+    model: str                 # one of scene.MATERIAL_MODELS
     k: float                   # penalty / bulk modulus, Pa
     density: float             # kg/m^3
     coefficients: dict = field(default_factory=dict)   # {(i, j): mu_ij}, Pa

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import gmsh
 from mpi4py import MPI
 
-from ancf.scene import SceneError
+from scene import SceneError
 
 CLAMP, TIP = 1, 2        # facet tags
 

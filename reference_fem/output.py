@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ancf.scene import SceneError
+from scene import SceneError
 
 
 def atomic_write(path: Path, text: str) -> None:

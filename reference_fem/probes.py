@@ -22,7 +22,7 @@ import ufl
 from dolfinx import fem, geometry
 from mpi4py import MPI
 
-from ancf.scene import SceneError
+from scene import SceneError
 
 from .jit import FORM_PARAMS, JIT_PARAMS
 

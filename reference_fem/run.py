@@ -4,7 +4,7 @@ This is the interface the studies code against (see ``docs/reference_fem.md``):
 
     run_scene(scene: dict, *, comm=MPI.COMM_WORLD) -> dict
 
-The scene is the resolved dict of :func:`ancf.scene.load_scene`.  The solid
+The scene is the resolved dict of :func:`scene.load_scene`.  The solid
 reads ``beam.length/height/width``, ``material.*``, ``gravity.*``,
 ``supports.clamp``, ``joints``, ``analysis.*``, ``probes``, ``lines``,
 ``output.*`` and ``reference.*``; the ANCF-only keys (elements, layers,
@@ -18,7 +18,7 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from ancf.scene import SceneError
+from scene import SceneError
 
 from . import jit
 from .formulation import Discretization, set_constant

@@ -11,10 +11,10 @@ import os
 import sys
 from pathlib import Path
 
-from ancf.scene import SceneError
-from studies.definition import DEFINITIONS, StudyError, describe, list_names, load_study, resolve_alias
-from studies.plan import expand
-from studies.runner import RESULTS, Options, run_study
+from scene import SceneError
+from studies.runner.definition import DEFINITIONS, StudyError, describe, list_names, load_study, resolve_alias
+from studies.runner.plan import expand
+from studies.runner.execution import RESULTS, Options, run_study
 
 PROG = "ancf-study"
 

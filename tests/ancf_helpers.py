@@ -8,7 +8,7 @@ from scipy.spatial.transform import Rotation
 
 from ancf.beam import LayeredBeam
 from ancf.elastic import ElasticEnergy, material_energies
-from ancf.scene import load_scene, read_toml, resolve_scene
+from scene import load_scene, read_toml, resolve_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "studies" / "scenes"

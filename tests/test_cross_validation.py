@@ -52,7 +52,7 @@ TOL_CANTILEVER = 3.1e-3 + 2.5e-4 + 1.5e-4
 
 
 def solid(scene, *overrides):
-    from ancf.scene import load_scene
+    from scene import load_scene
     from reference_fem.run import run_scene
     result = run_scene(load_scene(scene, list(overrides)))
     assert result["converged"], result["message"]
@@ -61,7 +61,7 @@ def solid(scene, *overrides):
 
 def ancf(scene, *overrides):
     from ancf.run import run_scene
-    from ancf.scene import load_scene
+    from scene import load_scene
     result = run_scene(load_scene(scene, list(overrides)))
     assert result["converged"], result["message"]
     return result

@@ -18,7 +18,7 @@ from ancf.model import DynamicProblem, build_model
 from ancf.probes import position
 from ancf import radau
 from ancf.radau import integrate_radau
-from ancf.scene import load_scene, tip_point
+from scene import load_scene, tip_point
 
 PENDULUM = Path(__file__).resolve().parents[1] / "studies" / "scenes" / "pendulum.toml"
 

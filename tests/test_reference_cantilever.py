@@ -15,7 +15,7 @@ CANTILEVER = os.path.join(SCENES, "cantilever.toml")
 
 
 def run(*overrides):
-    from ancf.scene import load_scene
+    from scene import load_scene
     from reference_fem.run import run_scene
     return run_scene(load_scene(CANTILEVER, list(overrides)))
 
@@ -65,7 +65,7 @@ def test_mixed_form_has_the_penalty_energy_and_pressure():
     displacement-only Q2 element solve the same energy: same tip, and the mixed
     pressure is k (J - 1)."""
     import ufl
-    from ancf.scene import load_scene
+    from scene import load_scene
     from dolfinx import fem
     from reference_fem.formulation import Discretization
     from reference_fem.materials import Material
@@ -108,7 +108,7 @@ def test_mixed_form_has_the_penalty_energy_and_pressure():
 def test_refinement_under_self_weight_converges():
     """The hard case (SPEC 8) on three meshes refined along the beam: the
     changes shrink level by level, for dx and dy."""
-    from ancf.scene import load_scene
+    from scene import load_scene
     from reference_fem.convergence import converge
     table = converge(load_scene(CANTILEVER, ["reference.divisions=[4,2,2]"]), levels=3, refine="x")
     assert all(row["converged"] for row in table["levels"])

@@ -10,7 +10,7 @@ pytestmark = [pytest.mark.solid, needs_dolfinx]
 
 
 def run(scene, *overrides):
-    from ancf.scene import load_scene
+    from scene import load_scene
     from reference_fem.run import run_scene
     return run_scene(load_scene(os.path.join(SCENES, scene), list(overrides)))
 
@@ -64,7 +64,7 @@ def test_initial_acceleration_solves_the_mass_system_with_the_supports_at_rest(s
     from dolfinx.fem import petsc as fem_petsc
     from mpi4py import MPI
 
-    from ancf.scene import load_scene
+    from scene import load_scene
     from reference_fem.dynamics import DynamicSolver
     from reference_fem.formulation import Discretization, compile_form
     from reference_fem.materials import Material

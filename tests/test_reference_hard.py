@@ -11,7 +11,7 @@ CANTILEVER = os.path.join(SCENES, "cantilever.toml")
 
 
 def run(*overrides):
-    from ancf.scene import load_scene
+    from scene import load_scene
     from reference_fem.run import run_scene
     return run_scene(load_scene(CANTILEVER, list(overrides)))
 

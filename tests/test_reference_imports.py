@@ -1,5 +1,5 @@
 """A reference must not reuse what it verifies: reference_fem imports nothing
-from ancf but the scene schema (ancf.scene)."""
+from ancf but the scene schema (scene)."""
 import ast
 import pathlib
 
@@ -20,12 +20,12 @@ def test_reference_imports_only_the_scene_schema_from_ancf():
     modules = sorted(PACKAGE.glob("*.py"))
     assert len(modules) >= 10
     offending = [(m.name, name) for m in modules for name in imported_modules(m)
-                 if (name == "ancf" or name.startswith("ancf.")) and name != "ancf.scene"]
+                 if (name == "ancf" or name.startswith("ancf.")) and name != "scene"]
     assert offending == []
 
 
 def test_the_import_check_sees_a_forbidden_import(tmp_path):
     bad = tmp_path / "bad.py"
-    bad.write_text("from ancf import beam\nimport ancf.statics\nfrom ancf.scene import load_scene\n")
+    bad.write_text("from ancf import beam\nimport ancf.statics\nfrom scene import load_scene\n")
     names = list(imported_modules(bad))
     assert "ancf.beam" in names and "ancf.statics" in names

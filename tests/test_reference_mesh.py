@@ -26,7 +26,7 @@ def test_structured_hexahedra_with_tags_and_grading():
 
 
 def test_tetrahedra_and_a_tetrahedral_run():
-    from ancf.scene import load_scene
+    from scene import load_scene
     from reference_fem.mesh import box_mesh
     from reference_fem.run import run_scene
     bm = box_mesh(1.0, 0.04, 0.04, (4, 1, 1), cell="tetrahedron")

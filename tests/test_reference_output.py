@@ -12,7 +12,7 @@ pytestmark = [pytest.mark.solid, needs_dolfinx]
 
 
 def test_static_run_writes_json_and_deformed_vtk(tmp_path):
-    from ancf.scene import load_scene
+    from scene import load_scene
     from reference_fem.run import run_scene
     scene = load_scene(os.path.join(SCENES, "cantilever.toml"),
                        ["reference.divisions=[4,1,1]", f'output.directory="{tmp_path}"', "output.vtk=true"])
@@ -38,7 +38,7 @@ def test_static_run_writes_json_and_deformed_vtk(tmp_path):
 
 
 def test_dynamic_run_writes_time_series_csv(tmp_path):
-    from ancf.scene import load_scene
+    from scene import load_scene
     from reference_fem.run import run_scene
     scene = load_scene(os.path.join(SCENES, "pendulum.toml"),
                        ["reference.divisions=[4,2,2]", "analysis.end_time=0.004", "analysis.output_step=0.002",

@@ -13,14 +13,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ancf.scene import load_scene
-from studies.definition import list_names, load_study, resolve_alias
-from studies.plan import expand
-from studies.plots import pareto_front
-from studies.reference import Reference
-from studies.reporting import Table, percent
-from studies.runner import report_function
-from studies.series import Run, difference
+from scene import load_scene
+from studies.runner.definition import list_names, load_study, resolve_alias
+from studies.runner.plan import expand
+from studies.reports.plots import pareto_front
+from studies.reports.reference import Reference
+from studies.reports.reporting import Table, percent
+from studies.runner.execution import report_function
+from studies.reports.series import Run, difference
 
 SCENES = Path(__file__).resolve().parents[1] / "studies" / "scenes"
 
@@ -83,7 +83,7 @@ def _solid_run(folder, name, divisions, step, offset, end=1.0, min_j=None):
 
 
 def test_solid_runs_finest_first_and_their_convergence_table(tmp_path):
-    from studies.series import solid_table, stored_solid_runs
+    from studies.reports.series import solid_table, stored_solid_runs
     _solid_run(tmp_path, "beam_a", [30, 2, 2], 1e-3, 0.0)
     _solid_run(tmp_path, "beam_b", [60, 2, 2], 1e-3, 0.002, min_j=[1.0, 0.9, 0.95])
     _solid_run(tmp_path, "beam_c", [60, 2, 2], 5e-4, 0.001, end=0.5)
@@ -112,7 +112,7 @@ def test_table_writes_markdown_and_csv(tmp_path):
 
 
 def test_stored_solid_runs_carry_their_mesh_grading_and_sequence(tmp_path):
-    from studies.reference import stored_runs
+    from studies.reports.reference import stored_runs
     folder = tmp_path / "neo-hookean"
     folder.mkdir()
     run = {"element": "q2-q1", "divisions": [24, 2, 2], "quadrature_degree": 4, "dofs": 3900, "converged": True,
@@ -125,8 +125,8 @@ def test_stored_solid_runs_carry_their_mesh_grading_and_sequence(tmp_path):
 
 
 def test_a_missing_reference_is_none_and_a_corrupt_one_is_a_one_line_error(tmp_path):
-    from studies.definition import StudyError
-    from studies.reference import from_file, stored_runs
+    from studies.runner.definition import StudyError
+    from studies.reports.reference import from_file, stored_runs
     assert from_file("neo-hookean", tmp_path / "absent.json") is None
     bad = tmp_path / "converged.json"
     bad.write_text('{"materials": {"neo-hookean": {"dx": {"value": "x"}}}}')
@@ -140,7 +140,7 @@ def test_a_missing_reference_is_none_and_a_corrupt_one_is_a_one_line_error(tmp_p
 
 
 def bad_input_report(results):
-    from studies.definition import StudyError
+    from studies.runner.definition import StudyError
     raise StudyError("results/reference/x.json: unreadable (JSONDecodeError: torn)")
 
 

@@ -1,6 +1,6 @@
 """The study runner in process: expansion, case ids, the store, running, the report API.
 
-The cases run the fake solver (studies/fake_solver.py), told by words in
+The cases run the fake solver (studies/runner/fake_solver.py), told by words in
 ``scene.description`` to sleep, raise, crash or not converge; each call
 leaves a marker file, so a test can count how often a case really ran.
 The command line, SIGKILL and MPI are in test_study_runner_cli.py.
@@ -16,13 +16,13 @@ from pathlib import Path
 
 import pytest
 
-from ancf.scene import load_scene, resolve_scene
-from studies import plan, solvers
-from studies.definition import SCENES, StudyError, load_study
-from studies.results import CaseResult, Failure
-from studies.runner import Options, run_study
-from studies.store import Store, write_json_atomic
-from studies.worker import classify, scene_toml
+from scene import load_scene, resolve_scene
+from studies.runner import plan, solvers
+from studies.runner.definition import SCENES, StudyError, load_study
+from studies.reports.results import CaseResult, Failure
+from studies.runner.execution import Options, run_study
+from studies.runner.store import Store, write_json_atomic
+from studies.runner.worker import classify, scene_toml
 
 NH = '{ label = "NH", "material.model" = "neo-hookean", "material.mu10" = 1e6 }'
 MR = ('{ label = "MR", "material.model" = "mooney-rivlin", "material.mu10" = 0.8e6, '
@@ -368,10 +368,10 @@ def test_a_case_whose_solver_code_changed_during_the_sweep_is_not_stored_as_a_re
     """The case id holds the code hash of planning time; a worker that finds other code
     (edited mid-sweep) records no result, with the reason, instead of storing the new
     code's result under the old id; like a crash, the case is retried on the next run."""
-    from studies.worker import run_task
+    from studies.runner.worker import run_task
     scene = load_scene(SCENES / "cantilever.toml", ["beam.elements=2"])
     current = solvers.code_hash(solvers.get("fake"))
-    task = {"case_id": "x", "name": "x", "solver": "fake", "run": "studies.fake_solver:run_scene",
+    task = {"case_id": "x", "name": "x", "solver": "fake", "run": "studies.runner.fake_solver:run_scene",
             "cli": None, "scene": scene}
     assert run_task({**task, "code_hash": current})["status"] == "converged"
     stale = run_task({**task, "code_hash": "0" * 16})

@@ -1,7 +1,7 @@
 """The study runner's command line: bad input, SIGKILL mid-case and resume, MPI.
 
 Every run is a real ``python -m studies`` process on the fake solver
-(studies/fake_solver.py), with study files and results in a temporary folder.
+(studies/runner/fake_solver.py), with study files and results in a temporary folder.
 """
 from __future__ import annotations
 

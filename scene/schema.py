@@ -1,4 +1,4 @@
-"""A small declarative schema for TOML documents (what :mod:`ancf.scene` is written in).
+"""A small declarative schema for TOML documents (what :mod:`scene` is written in).
 
 Leaves check and convert one value, tables hold named fields, lists of tables
 hold items of one table schema.  :func:`resolve` fills in defaults and checks

@@ -15,7 +15,7 @@ With ``STUDIES_FAKE_MARKERS=DIR`` in the environment each call first creates
 
 The result has the keys every solver returns, with values made from the
 scene so that a change of scene shows: ``tip_displacement = [-1e-3 * elements,
--1e-2 * layers, 0]``.  ``python -m studies.fake_solver run SCENE.toml --json``
+-1e-2 * layers, 0]``.  ``python -m studies.runner.fake_solver run SCENE.toml --json``
 is its command line (the one ``mpi_processes`` uses); under mpirun only rank
 0 prints.
 """
@@ -70,9 +70,9 @@ def run_scene(scene: dict) -> dict:
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if len(argv) != 3 or argv[0] != "run" or argv[2] != "--json":
-        print("usage: python -m studies.fake_solver run SCENE.toml --json", file=sys.stderr)
+        print("usage: python -m studies.runner.fake_solver run SCENE.toml --json", file=sys.stderr)
         return 2
-    from ancf.scene import load_scene
+    from scene import load_scene
     result = run_scene(load_scene(argv[1]))
     if os.environ.get("OMPI_COMM_WORLD_RANK", os.environ.get("PMI_RANK", "0")) == "0":
         print(json.dumps(result))

@@ -25,9 +25,9 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from studies.definition import StudyError
-from studies.provenance import REPOSITORY
-from studies.reporting import relative
+from studies.runner.definition import StudyError
+from scene.provenance import REPOSITORY
+from studies.reports.reporting import relative
 
 RESULTS = REPOSITORY / "results" / "reference"
 CONVERGED = RESULTS / "cantilever_converged.json"

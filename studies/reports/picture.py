@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from studies.provenance import REPOSITORY
+from scene.provenance import REPOSITORY
 
 VTK = REPOSITORY / "results" / "cantilever" / "vtk" / "cantilever.reference.pvd"
 SHOWN = {"sri-3": ("tab:blue", "ANCF sri, NoL 3"), "full-1": ("tab:red", "ANCF full, NoL 1")}

@@ -15,19 +15,19 @@
   locks (``continuity.png``, ``continuity.md``).
 * the solid tip versus the mesh for each element technology, with the
   change per level and the Richardson value, from the solid reference's
-  stored runs (:mod:`studies.solid_convergence`; ``solid.png``, ``solid.md``).
+  stored runs (:mod:`studies.reports.solid_convergence`; ``solid.png``, ``solid.md``).
 
-The reference is the converged NH tip of record (:func:`studies.reference.
+The reference is the converged NH tip of record (:func:`studies.reports.reference.
 from_file`); without it the tables have no error columns.
 """
 from __future__ import annotations
 
 import math
 
-from studies import plots
-from studies.reference import from_file
-from studies.reporting import Table, not_shown, outcome, provenance, stamp
-from studies.solid_convergence import solid_figure, solid_table
+from studies.reports import plots
+from studies.reports.reference import from_file
+from studies.reports.reporting import Table, not_shown, outcome, provenance, stamp
+from studies.reports.solid_convergence import solid_figure, solid_table
 
 FINEST = "96"
 

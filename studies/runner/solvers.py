@@ -19,7 +19,7 @@ import importlib.util
 from dataclasses import dataclass
 from pathlib import Path
 
-from studies.definition import StudyError
+from studies.runner.definition import StudyError
 
 
 @dataclass(frozen=True)
@@ -45,8 +45,8 @@ def register(name: str, run: str, code: tuple[str, ...] | str, cli: str | None =
 
 register("ancf", "ancf.run:run_scene", "ancf", cli="ancf")
 register("reference_fem", "reference_fem.run:run_scene", "reference_fem", cli="reference_fem")
-# Exercises the machinery (the tests); see studies/fake_solver.py.
-register("fake", "studies.fake_solver:run_scene", "studies.fake_solver", cli="studies.fake_solver")
+# Exercises the machinery (the tests); see studies/runner/fake_solver.py.
+register("fake", "studies.runner.fake_solver:run_scene", "studies.runner.fake_solver", cli="studies.runner.fake_solver")
 
 
 def get(name: str) -> Solver:

@@ -1,9 +1,9 @@
 """Benchmarks of the ANCF solver (issues 2 and 4), recorded in results/ancf/.
 
-    python -m studies.bench_ancf statics      # assembly, static solves, the 30 cantilever cases
-    python -m studies.bench_ancf penalty      # Newton iterations against k: mixed and penalty iteration
+    python -m benchmarks.bench_ancf statics      # assembly, static solves, the 30 cantilever cases
+    python -m benchmarks.bench_ancf penalty      # Newton iterations against k: mixed and penalty iteration
 
-(the dynamics benchmark is :mod:`studies.bench_dynamics`).
+(the dynamics benchmark is :mod:`benchmarks.bench_dynamics`).
 
 The machine is shared and noisy: every timing is the median of repeated runs,
 and the load average at the start is recorded with the results.
@@ -21,8 +21,8 @@ import numpy as np
 
 from ancf.model import StaticProblem, build_model
 from ancf.run import run_scene
-from ancf.scene import load_scene
-from studies.provenance import git_state, library_versions, machine, now
+from scene import load_scene
+from scene.provenance import git_state, library_versions, machine, now
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "studies" / "scenes"
@@ -98,7 +98,7 @@ def write(name, data, markdown):
 
 
 def statics():
-    prov = provenance("python -m studies.bench_ancf statics")
+    prov = provenance("python -m benchmarks.bench_ancf statics")
     assembly = assembly_times()
     headline = static_solves([("NH", t, n) for t in ("fbar-constant", "sri") for n in (1, 2, 3)], repeat=3)
     start = time.perf_counter()
@@ -126,7 +126,7 @@ def statics():
 
 
 def penalty():
-    prov = provenance("python -m studies.bench_ancf penalty")
+    prov = provenance("python -m benchmarks.bench_ancf penalty")
     rows = []
     for k in (1e7, 1e8, 1e9, 1e10, 1e11):
         for newton in ("mixed", "penalty"):

@@ -4,7 +4,7 @@ A study file says which solver runs which scene, with which fixed overrides,
 over which sweep axes, and what to tabulate (the format is written down in
 docs/studies.md).  This module only turns the file into checked, immutable
 values (:class:`Study`, :class:`Sweep`, :class:`Axis`); expanding them into
-cases is :mod:`studies.plan`.  Every problem is a :class:`StudyError` whose
+cases is :mod:`studies.runner.plan`.  Every problem is a :class:`StudyError` whose
 text is one line naming the file, the key and what is allowed.
 """
 from __future__ import annotations
@@ -16,8 +16,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-DEFINITIONS = Path(__file__).parent / "definitions"
-SCENES = Path(__file__).parent / "scenes"
+DEFINITIONS = Path(__file__).resolve().parents[1] / "definitions"
+SCENES = Path(__file__).resolve().parents[1] / "scenes"
 
 STUDY_KEYS = ("description", "alias", "solver", "scene", "set", "outputs", "report", "sweep")
 SWEEP_KEYS = ("name", "description", "solver", "scene", "set", "axes", "exclude", "when",

@@ -14,7 +14,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from studies.definition import StudyError
+from studies.runner.definition import StudyError
 
 RECORD_FORMAT = 1
 

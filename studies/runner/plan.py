@@ -15,9 +15,9 @@ import itertools
 import json
 from dataclasses import dataclass, field
 
-from ancf.scene import SceneError, read_toml, resolve_scene
-from studies import solvers
-from studies.definition import Study, StudyError, Sweep
+from scene import SceneError, read_toml, resolve_scene
+from studies.runner import solvers
+from studies.runner.definition import Study, StudyError, Sweep
 
 
 def canonical_json(value) -> str:

@@ -24,11 +24,11 @@ import io
 import math
 from pathlib import Path
 
-from studies import provenance as prov
-from studies.definition import DEFINITIONS, StudyError, load_study
-from studies.plan import expand
-from studies.results import StudyResults
-from studies.store import Store, write_text_atomic
+from scene import provenance as prov
+from studies.runner.definition import DEFINITIONS, StudyError, load_study
+from studies.runner.plan import expand
+from studies.reports.results import StudyResults
+from studies.runner.store import Store, write_text_atomic
 
 
 def number(value, digits: int = 5) -> str:

@@ -23,9 +23,9 @@ import copy
 import tomllib
 from pathlib import Path
 
-from .schema import (Leaf, SceneError, Table, TableList, apply_override as _apply, evaluate_expression,
+from scene.schema import (Leaf, SceneError, Table, TableList, apply_override as _apply, evaluate_expression,
                      is_number, parse_override, parse_value, resolve, schema_keys as _keys)
-from .schema import float_leaf as _f, int_leaf as _i
+from scene.schema import float_leaf as _f, int_leaf as _i
 
 TREATMENTS = ("full", "sri", "fbar-constant", "fbar-linear", "fbar-quadratic", "fbar-cubic")
 CONTINUITY = ("position", "slope", "slope-ends")

@@ -4,7 +4,7 @@ One table per sweep: a row per converged case, a column per axis and per
 output.  Cases without a value are listed under the table with their status
 and reason, never as rows.  Study-specific tables and figures are the
 ``report`` function's job; this one is what every study gets for free, and
-shows how a report uses :class:`studies.results.StudyResults`.
+shows how a report uses :class:`studies.reports.results.StudyResults`.
 """
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ import csv
 import io
 from pathlib import Path
 
-from studies.results import StudyResults
-from studies.store import write_text_atomic
+from studies.reports.results import StudyResults
+from studies.runner.store import write_text_atomic
 
 
 def _cell(case, key: str):

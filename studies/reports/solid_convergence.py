@@ -1,7 +1,7 @@
 """The solid's own mesh convergence on the cantilever: one sequence per element technology.
 
 Nothing here runs the solid.  The sequences are the stored runs of the solid
-reference's benchmark (``results/reference/cases/``, :func:`studies.reference.
+reference's benchmark (``results/reference/cases/``, :func:`studies.reports.reference.
 stored_runs`), grouped by element technology and refinement sequence:
 
 * ``graded``: refined by 2 in every direction and graded towards the clamp
@@ -22,16 +22,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from studies import plots
-from studies.reference import stored_runs
-from studies.reporting import Table
+from studies.reports import plots
+from studies.reports.reference import stored_runs
+from studies.reports.reporting import Table
 
 
 @dataclass
 class Sequence:
     name: str            # e.g. "q2-q1, graded"
     element: str
-    rows: list           # stored runs (studies.reference.stored_runs), coarse to fine
+    rows: list           # stored runs (studies.reports.reference.stored_runs), coarse to fine
 
 
 def sequences(model: str = "neo-hookean") -> list[Sequence]:

@@ -17,7 +17,7 @@ For each beam variant (1 layer; ``beam.layers=3``) of a scene (``--scene pendulu
 The machine is shared and noisy: medians of a few runs, and the ratio, mean
 more than the absolute seconds.  Usage::
 
-    .venv/bin/python -m studies.bench_dynamics [--scene pendulum] [--layers 1 3] [--end-time 1] [--repeats 3]
+    .venv/bin/python -m benchmarks.bench_dynamics [--scene pendulum] [--layers 1 3] [--end-time 1] [--repeats 3]
 
 It writes results/ancf/benchmark_dynamics.{json,md} (with provenance).  Generalized-alpha
 runs at the scene's ``analysis.rho_inf`` (0.5 in the scenes: it damps the unresolved
@@ -37,10 +37,10 @@ from ancf.dynamics import DynamicOptions, integrate_generalized_alpha
 from ancf.model import DynamicProblem, build_model
 from ancf.probes import position
 from ancf.radau import integrate_radau
-from ancf.scene import load_scene, tip_point
-from studies.bench_ancf import provenance
+from scene import load_scene, tip_point
+from benchmarks.bench_ancf import provenance
 
-SCENES = Path(__file__).parent / "scenes"
+SCENES = Path(__file__).resolve().parents[1] / "studies" / "scenes"
 OUT = Path(__file__).resolve().parents[1] / "results" / "ancf"
 INTEGRATORS = {"radau": integrate_radau, "generalized-alpha": integrate_generalized_alpha}
 LADDER = (1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6)      # the same for both integrators
@@ -119,7 +119,7 @@ def main(argv=None):
     parser.add_argument("--reference-rtol", type=float, default=1e-6)
     parser.add_argument("--integrators", nargs="+", default=list(INTEGRATORS), choices=list(INTEGRATORS))
     args = parser.parse_args(argv)
-    prov = provenance("python -m studies.bench_dynamics " + " ".join(sys.argv[1:] if argv is None else argv))
+    prov = provenance("python -m benchmarks.bench_dynamics " + " ".join(sys.argv[1:] if argv is None else argv))
     # the cases accumulate over runs: a case replaces the stored one of the same scene and
     # layers, and the tables are rewritten after every case (an interrupted run keeps its cases)
     store = OUT / "benchmark_dynamics.json"

@@ -10,7 +10,7 @@ reference_fem.benchmark dynamics studies/scenes/rubber_cantilever.toml
 ...``, stored in ``results/reference/dynamics/``): a whole second of this
 whipping motion takes the solid far longer than the ANCF runs, so this study
 does not repeat it.  The finest stored run that reached the end is the
-reference (:func:`studies.series.stored_solid_runs`); the others are drawn
+reference (:func:`studies.reports.series.stored_solid_runs`); the others are drawn
 dashed.  Without any stored solid run the figure shows ANCF alone and
 the table has no differences.  ``solid.md`` is the solid's own convergence:
 every stored run (meshes, time steps) against the reference run.
@@ -24,9 +24,9 @@ own error: the numbers behind the test's tolerance.
 """
 from __future__ import annotations
 
-from studies import plots
-from studies.reporting import Table, not_shown, provenance, stamp
-from studies.series import SOLID_TABLE_NOTE, difference, from_case, plot_runs, solid_table, stored_solid_runs
+from studies.reports import plots
+from studies.reports.reporting import Table, not_shown, provenance, stamp
+from studies.reports.series import SOLID_TABLE_NOTE, difference, from_case, plot_runs, solid_table, stored_solid_runs
 
 COMPONENTS = {"X": 0, "Y": 1}
 SPANS = (0.2, 0.5, 0.8)   # s: the differences up to these times as well (the whip starts after 0.6 s)

@@ -29,10 +29,10 @@ at A, is the coarse mesh.
 """
 from __future__ import annotations
 
-from studies import plots
-from studies.reference import model_of
-from studies.reporting import Table, not_shown, outcome, provenance, stamp
-from studies.series import (SOLID_TABLE_NOTE, difference, from_case, model_label, plot_runs, solid_table,
+from studies.reports import plots
+from studies.reports.reference import model_of
+from studies.reports.reporting import Table, not_shown, outcome, provenance, stamp
+from studies.reports.series import (SOLID_TABLE_NOTE, difference, from_case, model_label, plot_runs, solid_table,
                             stored_solid_runs)
 
 LINE_TIME = 0.2

@@ -24,12 +24,13 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from studies import launch, plan, provenance
-from studies.definition import Study, StudyError
-from studies.progress import Progress, summary
-from studies.results import StudyResults
-from studies.store import RECORD_FORMAT, Store
-from studies.tables import write_tables
+from scene import provenance
+from studies.runner import launch, plan
+from studies.runner.definition import Study, StudyError
+from studies.runner.progress import Progress, summary
+from studies.reports.results import StudyResults
+from studies.runner.store import RECORD_FORMAT, Store
+from studies.reports.tables import write_tables
 
 RESULTS = provenance.REPOSITORY / "results"
 RETRIED = ("crashed", "timeout")   # outcomes of the machine, not of the inputs

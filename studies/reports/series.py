@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from studies.provenance import REPOSITORY
-from studies.reporting import Table, relative
-from studies.reference import read_json
+from scene.provenance import REPOSITORY
+from studies.reports.reporting import Table, relative
+from studies.reports.reference import read_json
 
 DYNAMICS = REPOSITORY / "results" / "reference" / "dynamics"
 
@@ -155,7 +155,7 @@ def model_label(case) -> tuple[str, int]:
 
 def plot_runs(ax, ancf: list[Run], solids: list[Run], key: str, component: int | None = None):
     """ANCF runs coloured by treatment and dashed by NoL; the solid runs in black/grey."""
-    from studies import plots   # noqa: PLC0415 (matplotlib only for figures)
+    from studies.reports import plots   # noqa: PLC0415 (matplotlib only for figures)
     for run in ancf:
         treatment, layers = model_label(run.case)
         ax.plot(run.times(), run.values(key, component), linewidth=1.3, label=run.label,

@@ -5,7 +5,7 @@ ANCF tip displacement (X, Y) = r(L, 0, 0) - (L, 0, 0) at 48 elements per
 layer, its difference from the solid reference in per cent of that
 component, and the error |tip - reference| / |reference| in the (X, Y)
 plane, which is what the figures and the other studies use.  The reference
-and its uncertainty come from :mod:`studies.reference`; the table says which
+and its uncertainty come from :mod:`studies.reports.reference`; the table says which
 source it was.  A difference smaller than the reference's own uncertainty
 cannot be told from zero: the table marks it.
 
@@ -13,15 +13,15 @@ Written to ``results/cantilever/``: ``tip.md``/``.csv`` (the main table),
 ``solid.md``/``.csv`` (the study's own solid runs, each beside the solid
 reference's own run on the same mesh: the study reproduces the reference's
 levels), ``tip_error.png`` and the 3D picture ``deformed.png``
-(:mod:`studies.picture`).
+(:mod:`studies.reports.picture`).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from studies import picture, plots
-from studies.reference import from_file, model_of, stored_twin
-from studies.reporting import Table, not_shown, outcome, percent, provenance, stamp
+from studies.reports import picture, plots
+from studies.reports.reference import from_file, model_of, stored_twin
+from studies.reports.reporting import Table, not_shown, outcome, percent, provenance, stamp
 
 
 def _within(delta, reference, component) -> str:

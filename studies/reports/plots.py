@@ -62,7 +62,7 @@ def save(fig, path: Path, source: str = "", title: str | None = None) -> Path:
     """Write ``path`` (PNG) atomically and close the figure.
 
     ``source`` (the regenerating command, commit and date, see
-    :func:`studies.reporting.stamp`) goes into the PNG's text metadata, so the
+    :func:`studies.reports.reporting.stamp`) goes into the PNG's text metadata, so the
     file carries its own provenance."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

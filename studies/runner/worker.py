@@ -1,4 +1,4 @@
-"""One case in its own process: ``python -m studies.worker`` (started by studies.launch).
+"""One case in its own process: ``python -m studies.runner.worker`` (started by studies.runner.launch).
 
 It reads a task (JSON, see ``Case.task``) on stdin, runs the solver, and
 writes one JSON envelope ``{status, reason, result, ...}`` to stdout.  The
@@ -26,8 +26,9 @@ import time
 import traceback
 from pathlib import Path
 
-from studies import provenance, solvers
-from studies.definition import StudyError
+from scene import provenance
+from studies.runner import solvers
+from studies.runner.definition import StudyError
 
 STATUSES = ("converged", "not-converged", "failed", "crashed", "timeout")
 

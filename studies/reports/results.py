@@ -20,8 +20,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from studies.definition import Study, value_label
-from studies.plan import Case
+from studies.runner.definition import Study, value_label
+from studies.runner.plan import Case
 
 
 @dataclass(frozen=True)

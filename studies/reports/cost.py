@@ -12,7 +12,7 @@ including the form compilation or cache load).  A case id is a hash of the
 resolved scene and the solver code, so a configuration stored by two
 studies is counted once; a solid case of a study that repeats a stored run
 is left to the stored run.  Nothing is rerun: the other studies' records
-are read (:func:`studies.reporting.other_study`), so ``cost`` runs after
+are read (:func:`studies.reports.reporting.other_study`), so ``cost`` runs after
 them (``main`` orders it so).
 
 ``cost.md``/``.csv`` lists them sorted by wall time; ``pareto.png`` plots
@@ -25,10 +25,10 @@ construction.
 """
 from __future__ import annotations
 
-from studies import plots
-from studies.definition import StudyError
-from studies.reference import from_file, stored_runs, stored_twin
-from studies.reporting import Table, not_shown, other_study, provenance, stamp
+from studies.reports import plots
+from studies.runner.definition import StudyError
+from studies.reports.reference import from_file, stored_runs, stored_twin
+from studies.reports.reporting import Table, not_shown, other_study, provenance, stamp
 
 SOURCES = ("cantilever", "convergence")
 SOLID_MARKERS = {"q2-q1": "o", "q2-dpc1": "s", "s2-dpc1": "D", "q1-dg0": "^", "q1": "v"}

@@ -2,7 +2,7 @@
 
 ``run_case(task)`` is the function both executors submit: a thread of the
 local pool, or a worker rank of an ``MPIPoolExecutor``, starts
-``python -m studies.worker`` for the case, waits for it (with the case's
+``python -m studies.runner.worker`` for the case, waits for it (with the case's
 timeout), and returns its envelope.  A fresh process per case is what lets
 one crashing case (segfault, ``os._exit``, out of memory) fail alone while
 the sweep goes on.  The worker runs in a session of its own, so a timeout
@@ -69,7 +69,7 @@ def run_case(task: dict) -> dict:
                 "wall_time_s": time.perf_counter() - clock, "log_tail": log[-2000:]}
 
     try:
-        process = subprocess.Popen([sys.executable, "-m", "studies.worker"], stdin=subprocess.PIPE,
+        process = subprocess.Popen([sys.executable, "-m", "studies.runner.worker"], stdin=subprocess.PIPE,
                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                    env=env, start_new_session=True)
     except OSError as err:

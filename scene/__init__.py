@@ -1,0 +1,16 @@
+"""The scene: what a run of either solver is asked, shared by ``ancf``, ``reference_fem`` and ``studies``.
+
+Neither solver owns this package, and it holds no physics, so the solid
+reference can read the same scene files as ANCF without reusing anything it
+verifies.  :mod:`scene.schema` is the small declarative machinery,
+:mod:`scene.definition` the scene's keys (every default written once, there)
+and how a scene file is read, overridden and resolved; :mod:`scene.provenance`
+says where a result came from.
+"""
+from scene.definition import (CONTINUITY, INTEGRATORS, MATERIAL_MODELS, REFERENCE_ELEMENTS, TREATMENTS,
+                              SceneError, load_scene, parse_override, parse_value, read_toml, resolve_scene,
+                              schema_keys, tip_point)
+
+__all__ = ["SceneError", "load_scene", "resolve_scene", "read_toml", "parse_override",
+           "parse_value", "schema_keys", "tip_point", "TREATMENTS", "CONTINUITY",
+           "MATERIAL_MODELS", "INTEGRATORS", "REFERENCE_ELEMENTS"]
