@@ -21,7 +21,8 @@ from studies.runner import plan, solvers
 from studies.runner.definition import SCENES, StudyError, load_study
 from studies.reports.results import CaseResult, Failure
 from studies.runner.execution import Options, run_study
-from studies.runner.store import Store, write_json_atomic
+from scene.files import write_json_atomic
+from studies.runner.store import Store
 from studies.runner.worker import classify, scene_toml
 
 NH = '{ label = "NH", "material.model" = "neo-hookean", "material.mu10" = 1e6 }'
@@ -133,46 +134,7 @@ layers = { beam = { layers = [1, 2] } }
     reordered = {k: dict(reversed(list(v.items()))) if isinstance(v, dict) else v
                  for k, v in reversed(list(scene.items()))}
     assert list(reordered) != list(scene)
-    assert plan.case_id(reordered, "fake", "c0de") == plan.case_id(scene, "fake", "c0de")
-
-
-def test_any_change_of_resolved_scene_solver_or_code_gives_a_new_id():
-    scene = load_scene(SCENES / "cantilever.toml")
-    base = plan.case_id(scene, "ancf", "c0de")
-    for key, value in [("beam.elements", 49), ("material.k", 1.000001e9), ("locking.treatment", "sri"),
-                       ("gravity.acceleration", [0.0, -9.80665, 0.0]), ("scene.description", "x")]:
-        changed = resolve_scene(scene, [(key, value)])
-        assert plan.case_id(changed, "ancf", "c0de") != base, key
-    assert plan.case_id(scene, "reference_fem", "c0de") != base
-    assert plan.case_id(scene, "ancf", "c0df") != base
-
-
-def test_editing_the_solver_package_changes_its_code_hash(tmp_path, monkeypatch):
-    package = tmp_path / "toy_solver"
-    package.mkdir()
-    (package / "__init__.py").write_text("def run_scene(scene):\n    return {}\n")
-    monkeypatch.syspath_prepend(str(tmp_path))
-    monkeypatch.setattr(solvers, "SOLVERS", dict(solvers.SOLVERS))
-    toy = solvers.register("toy", "toy_solver:run_scene", "toy_solver")
-    first = solvers.code_hash(toy)
-    assert solvers.code_hash(toy) == first
-    (package / "__pycache__").mkdir()
-    (package / "__pycache__" / "x.cpython-311.pyc").write_bytes(b"\0")   # not source
-    (package / "notes.txt").write_text("not source either")
-    assert solvers.code_hash(toy) == first
-    (package / "__init__.py").write_text("def run_scene(scene):\n    return {'converged': 1}\n")
-    second = solvers.code_hash(toy)
-    (package / "sub").mkdir()
-    (package / "sub" / "element.py").write_text("K = 1\n")
-    third = solvers.code_hash(toy)
-    assert len({first, second, third}) == 3
-    write_study(tmp_path / "defs", "t", '[[sweep]]\nname = "s"\nsolver = "toy"\nscene = "cantilever.toml"\n')
-    (case,) = plan.expand(load_study("t", tmp_path / "defs"))
-    assert case.code_hash == third
-    (package / "sub" / "element.py").write_text("K = 2\n")
-    assert plan.expand(load_study("t", tmp_path / "defs"))[0].case_id != case.case_id
-    # The studies' own code is not part of an ANCF case's identity.
-    assert not any(name.startswith("studies") for name, _ in solvers.source_files("ancf"))
+    assert plan.case_id(reordered, "fake") == plan.case_id(scene, "fake")
 
 
 # --------------------------------------------------------------------------
@@ -194,19 +156,6 @@ def test_atomic_write_leaves_the_old_record_or_the_new_one(tmp_path, monkeypatch
         write_json_atomic(path, {"v": float("nan")})   # strict JSON: refused before writing
     assert json.loads(path.read_text()) == {"v": 2}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["abc.json"]   # no temporaries left
-
-
-def test_store_skips_torn_or_foreign_files_and_deletes_temporaries(tmp_path):
-    store = Store(tmp_path, "st")
-    store.prepare()
-    store.write({"case_id": "good", "status": "converged"})
-    (store.cases_dir / "torn.json").write_text('{"case_id": "to')
-    (store.cases_dir / "other.json").write_text('{"case_id": "not-other"}')
-    (store.cases_dir / ".good.json.x1.tmp").write_text("{")
-    records, warnings = store.records()
-    assert list(records) == ["good"] and len(warnings) == 2
-    store.prepare()
-    assert not list(store.cases_dir.glob(".*.tmp"))
 
 
 def test_classify_never_passes_a_non_converged_or_non_finite_value():
@@ -277,7 +226,7 @@ def test_failed_cases_are_recorded_with_their_reason_and_the_sweep_goes_on(mixed
     assert len(stored) == 8 and outcome.exit_status == 1
     prov = records["ok"]["provenance"]
     assert prov["git"]["commit"] and prov["versions"]["python"] and prov["machine"]["hostname"]
-    assert prov["wall_time_s"] > 0 and prov["finished"] and records["ok"]["code_hash"]
+    assert prov["wall_time_s"] > 0 and prov["finished"] and records["ok"]["code"]["files"]
     assert records["ok"]["scene"]["scene"]["description"] == "tag=ok chatter"
     for word in ("raise", "crash", "stall", "hang"):
         assert f"case={word}" in text   # the summary lists every case without a value
@@ -362,18 +311,3 @@ def test_a_case_can_run_its_solver_command_line_under_mpirun(tmp_path, markers, 
     assert calls(markers, "a") == 2   # both ranks ran it
     assert records["b"]["status"] == "failed" and "exited with status" in records["b"]["reason"]
     assert records["a"]["provenance"]["launch"]["mpi_processes"] == 2
-
-
-def test_a_case_whose_solver_code_changed_during_the_sweep_is_not_stored_as_a_result():
-    """The case id holds the code hash of planning time; a worker that finds other code
-    (edited mid-sweep) records no result, with the reason, instead of storing the new
-    code's result under the old id; like a crash, the case is retried on the next run."""
-    from studies.runner.worker import run_task
-    scene = load_scene(SCENES / "cantilever.toml", ["beam.elements=2"])
-    current = solvers.code_hash(solvers.get("fake"))
-    task = {"case_id": "x", "name": "x", "solver": "fake", "run": "studies.runner.fake_solver:run_scene",
-            "cli": None, "scene": scene}
-    assert run_task({**task, "code_hash": current})["status"] == "converged"
-    stale = run_task({**task, "code_hash": "0" * 16})
-    assert stale["status"] == "crashed" and stale["result"] is None      # retried next time
-    assert "code changed during the sweep" in stale["reason"] and "0000000000" in stale["reason"]

@@ -41,7 +41,7 @@ GOOD = fake_study({"a": ""})
 BAD_INPUT = [
     # (what, study file text or None, extra arguments, what the message must say)
     ("unknown study", None, ["nope"], "unknown study 'nope'; allowed: x"),
-    ("no study named", None, [], "name a study to run (or --list); allowed: x"),
+    ("no study named: main, which is not there", None, [], "unknown study 'main'; allowed: x"),
     ("malformed TOML", "description = [", ["x"], "malformed TOML"),
     ("unknown study key", GOOD.replace("description", "descriptin"), ["x"],
      "unknown key 'descriptin'; allowed: description, alias"),
@@ -70,6 +70,8 @@ BAD_INPUT = [
     ("negative timeout", GOOD, ["x", "--timeout", "-1"], "argument --timeout: must be > 0"),
     ("unknown executor", GOOD, ["x", "--executor", "slurm"], "invalid choice: 'slurm' (choose from 'local', 'mpi')"),
     ("unknown option", GOOD, ["x", "--frobnicate"], "unrecognized arguments: --frobnicate"),
+    ("verify nothing", GOOD, ["x", "--verify", "0"], "must be a positive count or 'all' (got 0)"),
+    ("verify tolerance", GOOD, ["x", "--verify", "1", "--verify-rtol", "-1"], "must be > 0 (got -1)"),
     ("mpi executor outside mpirun", GOOD, ["x", "--executor", "mpi"],
      "--executor mpi must run as `mpirun -n N python -m mpi4py.futures"),
     ("--only matches nothing", GOOD, ["x", "--only", "*zz*"], "no case matches; names look like 's/case=a'"),

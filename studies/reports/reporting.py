@@ -28,7 +28,8 @@ from scene import provenance as prov
 from studies.runner.definition import DEFINITIONS, StudyError, load_study
 from studies.runner.plan import expand
 from studies.reports.results import StudyResults
-from studies.runner.store import Store, write_text_atomic
+from scene.files import write_text_atomic
+from studies.runner.store import Store
 
 
 def number(value, digits: int = 5) -> str:

@@ -13,7 +13,7 @@ import io
 from pathlib import Path
 
 from studies.reports.results import StudyResults
-from studies.runner.store import write_text_atomic
+from scene.files import write_text_atomic
 
 
 def _cell(case, key: str):

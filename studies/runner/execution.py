@@ -8,15 +8,18 @@ worker ranks do the same (``--executor mpi``).  As each case finishes the
 master writes its record atomically, so a sweep killed at any moment keeps
 every finished case and redoes only the unfinished ones.
 
-A record is reused while its case id is in the study (same resolved scene,
-solver and solver code) unless its status says the machine, not the inputs,
-decided it (``crashed``, ``timeout``): those are retried.  ``--force`` redoes
-the selected cases anyway.
+A record is reused while its case id is in the study (the same solver on the
+same keys that it reads), the solver files it ran are unchanged (its code
+fingerprint) and its status does not say that the machine, not the inputs,
+decided it (``crashed``, ``timeout``: retried).  ``--force`` redoes the
+selected cases anyway; ``--verify N`` recomputes N of the reused ones and
+reports any drift from the stored numbers (:mod:`studies.runner.verify`).
 """
 from __future__ import annotations
 
 import importlib
 import os
+import random
 import sys
 import time
 import traceback
@@ -29,11 +32,11 @@ from studies.runner import launch, plan
 from studies.runner.definition import Study, StudyError
 from studies.runner.progress import Progress, summary
 from studies.reports.results import StudyResults
-from studies.runner.store import RECORD_FORMAT, Store
+from studies.runner import solvers, verify
+from studies.runner.store import RECORD_FORMAT, RETRIED, Store
 from studies.reports.tables import write_tables
 
 RESULTS = provenance.REPOSITORY / "results"
-RETRIED = ("crashed", "timeout")   # outcomes of the machine, not of the inputs
 
 
 @dataclass
@@ -47,6 +50,8 @@ class Options:
     prune: bool = False
     report: bool = True
     results: Path = RESULTS
+    verify: int | None = None        # recompute this many reused cases (0: all selected) and compare
+    verify_rtol: float = 1e-9
 
 
 @dataclass
@@ -57,6 +62,8 @@ class Outcome:
     selected: list = field(default_factory=list)
     ran: list = field(default_factory=list)        # records written by this run
     cached: list = field(default_factory=list)     # cases whose stored record was reused
+    why: dict = field(default_factory=dict)        # case id -> why it runs ("new", "code changed: ...")
+    drift: list = field(default_factory=list)      # (case, Drift) of --verify
     failures: list = field(default_factory=list)   # (case, record, run now?) without a value
     stale: list = field(default_factory=list)      # case ids stored but not in the study
     pruned: bool = False
@@ -67,11 +74,22 @@ class Outcome:
 
     @property
     def exit_status(self) -> int:
-        return 1 if self.failures or self.report_failed else 0
+        drifted = any(d.drifted for _, d in self.drift)
+        return 1 if self.failures or self.report_failed or drifted else 0
 
 
-def needs_run(record: dict | None, force: bool) -> bool:
-    return force or record is None or record.get("status") in RETRIED
+def why_run(case: plan.Case, record: dict | None, force: bool, hashes: dict) -> str:
+    """Why the case must run ('' if its stored record is reused); ``hashes`` caches file hashes."""
+    if force:
+        return "forced"
+    if record is None:
+        return "new"
+    if record["status"] in RETRIED:
+        return f"{record['status']} before"
+    changed = solvers.changed_files(solvers.get(case.solver), record["code"], hashes)
+    if changed:
+        return f"code changed: {', '.join(changed[:3])}{', ...' if len(changed) > 3 else ''}"
+    return ""
 
 
 def report_function(spec: str):
@@ -92,7 +110,8 @@ def make_record(case: plan.Case, envelope: dict, run: dict) -> dict:
     """A case's stored record: what ran, what came out, and where it came from."""
     return {
         "format": RECORD_FORMAT, "study": case.study, "case_id": case.case_id, "name": case.name,
-        "sweep": case.sweep, "labels": case.labels, "solver": case.solver, "code_hash": case.code_hash,
+        "sweep": case.sweep, "labels": case.labels, "solver": case.solver,
+        "code": envelope.get("code") or solvers.fingerprint(solvers.all_sources(solvers.get(case.solver))),
         "scene": case.scene, "status": envelope["status"], "reason": envelope["reason"],
         "result": envelope.get("result"),
         "provenance": {
@@ -168,8 +187,10 @@ def dry_run_lines(outcome: Outcome, to_run: list, store: Store) -> list[str]:
     lines = [f"study {outcome.study}: {len(outcome.cases)} cases, {len(to_run)} to run, "
              f"{len(outcome.cached)} cached, {len(outcome.stale)} stale records (results in {store.cases_dir})"]
     run_ids = {c.case_id for c in to_run}
-    lines += [f"  {'run' if c.case_id in run_ids else 'cached':>6}  {c.case_id}  {c.name}"
-              for c in outcome.selected]
+    for c in outcome.selected:
+        why = outcome.why.get(c.case_id, "")
+        lines.append(f"  {'run' if c.case_id in run_ids else 'cached':>6}  {c.case_id}  {c.name}"
+                     + (f"  ({why})" if why and c.case_id in run_ids else ""))
     return lines
 
 
@@ -187,12 +208,45 @@ def plan_run(study: Study, options: Options) -> tuple[Outcome, Store, dict, list
     records, outcome.warnings = store.records()
     # Two labellings of one resolved scene are one case: run it once.
     unique = {c.case_id: c for c in reversed(outcome.selected)}
-    to_run = [c for c in outcome.selected if unique[c.case_id] is c
-              and needs_run(records.get(c.case_id), options.force)]
+    hashes = {}
+    for c in outcome.selected:
+        if unique[c.case_id] is c:
+            why = why_run(c, records.get(c.case_id), options.force, hashes)
+            if why:
+                outcome.why[c.case_id] = why
+    to_run = [c for c in outcome.selected if c.case_id in outcome.why and unique[c.case_id] is c]
     run_ids = {c.case_id for c in to_run}
     outcome.cached = [c for c in outcome.selected if c.case_id not in run_ids]
     outcome.stale = sorted(set(records) - {c.case_id for c in outcome.cases})
     return outcome, store, records, to_run
+
+
+def verify_cached(outcome: Outcome, records: dict, options: Options, out) -> Outcome:
+    """Recompute a sample of the reused cases (``options.verify`` of them, 0: all) and compare;
+    nothing is written."""
+    clock = time.perf_counter()
+    unique = list({c.case_id: c for c in outcome.cached}.values())
+    count = len(unique) if not options.verify else min(options.verify, len(unique))
+    sample = sorted(random.sample(unique, count), key=unique.index)
+    print(f"study {outcome.study}: verifying {count} of {len(unique)} reused cases "
+          f"(relative tolerance {options.verify_rtol:g})", file=out)
+    progress = Progress(outcome.study, count)
+    try:
+        for case, envelope in _execute(sample, options, progress):
+            stored = records[case.case_id]
+            drift = verify.compare(stored.get("result"), envelope.get("result"), options.verify_rtol,
+                                   stored["status"], envelope["status"])
+            outcome.drift.append((case, drift))
+            progress.finished(case.name, "drift" if drift.drifted else "verified",
+                              envelope.get("wall_time_s") or 0.0)
+    finally:
+        progress.close()
+    lines = [drift.line(case.name) for case, drift in outcome.drift]
+    drifted = sum(d.drifted for _, d in outcome.drift)
+    lines.append(f"{count - drifted} of {count} verified, {drifted} drifted; "
+                 f"wall time {time.perf_counter() - clock:.1f} s; nothing written")
+    print("\n".join(lines), file=out)
+    return outcome
 
 
 def run_study(study: Study, options: Options, out=None) -> Outcome:
@@ -204,6 +258,8 @@ def run_study(study: Study, options: Options, out=None) -> Outcome:
     if options.dry_run:
         print("\n".join(dry_run_lines(outcome, to_run, store)), file=out)
         return outcome
+    if options.verify is not None:
+        return verify_cached(outcome, records, options, out)
 
     store.prepare()
     if options.prune:

@@ -1,21 +1,35 @@
 """Expanding a study into cases, and what identifies a case.
 
 A case is one run: a solver on one fully resolved scene.  Its id is a hash of
-the canonical JSON of (resolved scene, solver name, the solver's code hash),
-so it changes exactly when the run's inputs change: not when a label is
-renamed, an override is spelled differently (``1e6`` or ``1000000``), keys
-are reordered, or the studies' own code is edited.  How a case is launched
-(``mpi_processes``, a timeout) is not part of the id either: it must not
-change the answer.
+the canonical JSON of the solver's name and the part of the resolved scene
+that this solver reads for this kind of analysis
+(:func:`scene.definition.identity_view`): so it changes exactly when an input
+of the run changes, and not when a label is renamed, an override is spelled
+differently (``1e6`` or ``1000000``), keys are reordered, a key that only the
+other solver reads changes (``reference.*`` for ANCF), or the studies' own
+code is edited.  How a case is launched (``mpi_processes``, a timeout) is not
+part of the id either: it must not change the answer.
+
+The code is the other half of a result's identity; it is not in the id
+because it is known exactly only after the run (the solver's files that the
+case's process imported, :mod:`studies.runner.solvers`).  Each record carries
+that fingerprint, and a stored record is reused only while those files are
+unchanged.
 """
 from __future__ import annotations
 
 import hashlib
+import importlib
 import itertools
 import json
 from dataclasses import dataclass, field
 
 from scene import SceneError, read_toml, resolve_scene
+try:
+    from scene.definition import identity_view
+except ImportError:   # TEMPORARY until scene.definition has it
+    def identity_view(scene, solver):
+        return scene
 from studies.runner import solvers
 from studies.runner.definition import Study, StudyError, Sweep
 
@@ -25,8 +39,11 @@ def canonical_json(value) -> str:
     return json.dumps(value, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
 
 
-def case_id(scene: dict, solver: str, code_hash: str) -> str:
-    text = canonical_json({"scene": scene, "solver": solver, "code": code_hash})
+def case_id(scene: dict, solver: str) -> str:
+    """The id of ``solver`` run on the resolved ``scene``: what that solver reads of it, hashed."""
+    # A solver the schema does not know (the tests' fake) is taken to read everything.
+    view = identity_view(scene, solver) if solver in ("ancf", "reference_fem") else scene
+    text = canonical_json({"scene": view, "solver": solver})
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -38,7 +55,6 @@ class Case:
     labels: dict = field(hash=False)
     solver: str
     scene: dict = field(hash=False)
-    code_hash: str
     case_id: str
     launch: dict = field(hash=False)
 
@@ -46,7 +62,7 @@ class Case:
         """What a worker process needs to run the case (plain JSON)."""
         solver = solvers.get(self.solver)
         return {"case_id": self.case_id, "name": self.name, "solver": solver.name,
-                "run": solver.run, "cli": solver.cli, "scene": self.scene, "code_hash": self.code_hash,
+                "run": solver.run, "cli": solver.cli, "code": list(solver.code), "scene": self.scene,
                 **self.launch}
 
 
@@ -54,12 +70,24 @@ def matches(matcher: dict, labels: dict) -> bool:
     return all(labels[axis] in wanted for axis, wanted in matcher.items())
 
 
-def _sweep_cases(study: Study, sweep: Sweep, code_hash: str) -> list[Case]:
+def _checker(solver: solvers.Solver):
+    """The solver's cheap check of a resolved scene (``check = "module:function"``), or None."""
+    if not solver.check:
+        return None
+    module, _, function = solver.check.partition(":")
+    check = getattr(importlib.import_module(module), function, None)
+    if not callable(check):
+        raise StudyError(f"solver {solver.name!r}: its check {solver.check!r} is not a function")
+    return check
+
+
+def _sweep_cases(study: Study, sweep: Sweep) -> list[Case]:
     where = f"study {study.name!r}, sweep {sweep.name!r}"
     try:
         raw = read_toml(sweep.scene)
     except SceneError as err:
         raise StudyError(f"{where}: {err}") from None
+    check = _checker(solvers.get(sweep.solver))
     cases = []
     for combo in itertools.product(*(axis.values for axis in sweep.axes)):
         labels = {axis.name: label for axis, (label, _) in zip(sweep.axes, combo)}
@@ -74,27 +102,27 @@ def _sweep_cases(study: Study, sweep: Sweep, code_hash: str) -> list[Case]:
         name = "/".join([sweep.name] + [f"{axis}={label}" for axis, label in labels.items()])
         try:
             scene = resolve_scene(raw, overrides, name=sweep.scene.stem)
+            if check is not None:
+                check(scene)
         except SceneError as err:
             raise StudyError(f"{where}, case {name}: {err}") from None
-        cases.append(Case(study.name, sweep.name, name, labels, sweep.solver, scene, code_hash,
-                          case_id(scene, sweep.solver, code_hash), sweep.launch))
+        cases.append(Case(study.name, sweep.name, name, labels, sweep.solver, scene,
+                          case_id(scene, sweep.solver), sweep.launch))
     return cases
 
 
 def expand(study: Study) -> list[Case]:
     """Every case of the study, in declaration order (sweeps, then axes as nested loops)."""
-    hashes = {}
     cases = []
     for sweep in study.sweeps:
-        if sweep.solver not in hashes:
-            try:
-                hashes[sweep.solver] = solvers.code_hash(solvers.get(sweep.solver))
-            except StudyError as err:
-                raise StudyError(f"study {study.name!r}, sweep {sweep.name!r}: {err}") from None
-        if sweep.launch["mpi_processes"] and not solvers.get(sweep.solver).cli:
+        try:
+            solver = solvers.get(sweep.solver)
+        except StudyError as err:
+            raise StudyError(f"study {study.name!r}, sweep {sweep.name!r}: {err}") from None
+        if sweep.launch["mpi_processes"] and not solver.cli:
             raise StudyError(f"study {study.name!r}, sweep {sweep.name!r}: solver {sweep.solver!r} has "
                              "no command line to run under mpirun; remove mpi_processes")
-        cases += _sweep_cases(study, sweep, hashes[sweep.solver])
+        cases += _sweep_cases(study, sweep)
     return cases
 
 

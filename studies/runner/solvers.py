@@ -1,13 +1,23 @@
-"""The solvers a study case may name, and the code version that identifies each.
+"""The solvers a study case may name, and the code that identifies a result of each.
 
 A solver is known by name (``solver = "ancf"`` in a study file).  The registry
 holds, for each name, only strings: which function runs a resolved scene in
 process (``"module:function"``, imported lazily in the case's own process so
-the runner never imports dolfinx), which packages' sources are "the code that
-matters" (their hash is part of every case id, so editing the solver reruns
-its cases and editing the studies' plotting code does not), and which module
-has a command line ``python -m CLI run SCENE --json`` for cases that run
-under ``mpirun``.
+the runner never imports dolfinx), which packages hold the solver's code,
+which module has a command line ``python -m CLI run SCENE --json`` for cases
+that run under ``mpirun``, and optionally a cheap ``check`` of a resolved
+scene that the planner calls, so that a combination the solver refuses is
+bad input before anything runs.
+
+*The code a result depends on* is the set of the solver's source files that
+its process actually imported for that case, recorded by the worker with a
+hash of each file (:func:`loaded_sources`, :func:`fingerprint`).  A stored
+result stays valid while those files are unchanged (:func:`changed_files`):
+editing a module the case never loaded (the other integrator, the VTK
+writer of a run without VTK, the command line's printing, a benchmark, the
+other solver) reruns nothing, editing one it loaded reruns it.  A case run
+through the command line under ``mpirun`` records every source file of the
+solver's packages, since its ranks' imports are not visible here.
 
 Register another solver with :func:`register` (tests register nothing: the
 built-in ``fake`` solver sleeps, fails and crashes on demand).
@@ -16,6 +26,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,27 +37,31 @@ from studies.runner.definition import StudyError
 class Solver:
     name: str
     run: str                # "module:function"; function(scene: dict) -> dict
-    code: tuple[str, ...]   # modules or packages whose *.py sources are hashed
+    code: tuple[str, ...]   # packages or modules whose *.py sources can decide its results
     cli: str | None = None  # `python -m CLI run SCENE --json` prints one JSON object
+    check: str | None = None  # "module:function"; function(scene) raises SceneError if the solver refuses it
 
 
 SOLVERS: dict[str, Solver] = {}
 
 
-def register(name: str, run: str, code: tuple[str, ...] | str, cli: str | None = None) -> Solver:
-    """Add (or replace) a solver; ``code`` names the modules whose sources identify it."""
-    module, sep, function = run.partition(":")
-    if not (module and sep and function):
-        raise ValueError(f"solver {name!r}: run must look like 'module:function' (got {run!r})")
-    solver = Solver(name, run, (code,) if isinstance(code, str) else tuple(code), cli)
+def register(name: str, run: str, code: tuple[str, ...] | str, cli: str | None = None,
+             check: str | None = None) -> Solver:
+    """Add (or replace) a solver; ``code`` names the packages whose sources identify its results."""
+    for spec in filter(None, (run, check)):
+        module, sep, function = spec.partition(":")
+        if not (module and sep and function):
+            raise ValueError(f"solver {name!r}: {spec!r} must look like 'module:function'")
+    solver = Solver(name, run, (code,) if isinstance(code, str) else tuple(code), cli, check)
     SOLVERS[name] = solver
     return solver
 
 
-register("ancf", "ancf.run:run_scene", "ancf", cli="ancf")
+register("ancf", "ancf.run:run_scene", "ancf", cli="ancf", check="ancf.run:check_scene")
 register("reference_fem", "reference_fem.run:run_scene", "reference_fem", cli="reference_fem")
 # Exercises the machinery (the tests); see studies/runner/fake_solver.py.
-register("fake", "studies.runner.fake_solver:run_scene", "studies.runner.fake_solver", cli="studies.runner.fake_solver")
+register("fake", "studies.runner.fake_solver:run_scene", "studies.runner.fake_solver",
+         cli="studies.runner.fake_solver")
 
 
 def get(name: str) -> Solver:
@@ -56,29 +71,68 @@ def get(name: str) -> Solver:
         raise StudyError(f"unknown solver {name!r}; allowed: {', '.join(sorted(SOLVERS))}") from None
 
 
-def source_files(module: str) -> list[tuple[str, Path]]:
-    """``(name, path)`` of every ``*.py`` file of a module or package, without importing it."""
+def _roots(module: str) -> tuple[list[Path], bool]:
+    """``(locations, is_package)`` of a module or package, without importing it."""
     try:
         spec = importlib.util.find_spec(module)
     except (ImportError, ValueError):
         spec = None
     if spec is None or (spec.origin is None and not spec.submodule_search_locations):
-        raise StudyError(f"cannot find the code of {module!r} (needed for the case ids)")
-    if spec.submodule_search_locations:          # a package: all of its sources
-        files = []
-        for location in spec.submodule_search_locations:
-            root = Path(location)
-            files += [(f"{module}/{p.relative_to(root).as_posix()}", p) for p in root.rglob("*.py")]
-        return sorted(files)
-    return [(f"{module}.py", Path(spec.origin))]
+        raise StudyError(f"cannot find the code of {module!r} (needed for the case records)")
+    if spec.submodule_search_locations:
+        return [Path(p).resolve() for p in spec.submodule_search_locations], True
+    return [Path(spec.origin).resolve()], False
 
 
-def code_hash(solver: Solver) -> str:
-    """sha256 over the solver's entry point and its source files (names and bytes, sorted)."""
-    digest = hashlib.sha256(f"run={solver.run}\n".encode())
-    for module in solver.code:
-        for name, path in source_files(module):
-            content = path.read_bytes()
-            digest.update(f"{name}\0{len(content)}\0".encode())
-            digest.update(content)
-    return digest.hexdigest()[:16]
+def source_files(module: str) -> list[tuple[str, Path]]:
+    """``(name, path)`` of every ``*.py`` file of a module or package (names like ``ancf/beam.py``)."""
+    locations, package = _roots(module)
+    if not package:
+        return [(f"{module.replace('.', '/')}.py", locations[0])]
+    prefix = module.replace(".", "/")
+    return sorted((f"{prefix}/{p.relative_to(root).as_posix()}", p)
+                  for root in locations for p in root.rglob("*.py"))
+
+
+def all_sources(solver: Solver) -> dict[str, Path]:
+    return {name: path for module in solver.code for name, path in source_files(module)}
+
+
+def loaded_sources(solver: Solver) -> dict[str, Path]:
+    """The solver's source files that this process has imported (``sys.modules``)."""
+    known = {path: name for name, path in all_sources(solver).items()}
+    loaded = {}
+    for module in list(sys.modules.values()):
+        origin = getattr(module, "__file__", None)
+        if origin and (path := Path(origin).resolve()) in known:
+            loaded[known[path]] = path
+    return dict(sorted(loaded.items()))
+
+
+def file_hash(path: Path) -> str | None:
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+    except OSError:
+        return None
+
+
+def fingerprint(files: dict[str, Path]) -> dict:
+    """``{"files": {name: sha256[:16]}, "hash": ...}``: what a record stores of the code it ran."""
+    hashes = {name: file_hash(path) for name, path in sorted(files.items())}
+    digest = hashlib.sha256("".join(f"{n}\0{h}\n" for n, h in hashes.items()).encode()).hexdigest()[:16]
+    return {"files": hashes, "hash": digest}
+
+
+def changed_files(solver: Solver, code: dict, cache: dict | None = None) -> list[str]:
+    """The files of a stored fingerprint that differ now (or are gone); [] if the code is the same.
+
+    ``cache`` (name -> hash) spares rehashing a file for every record of a plan."""
+    cache = {} if cache is None else cache
+    current = all_sources(solver)
+    changed = []
+    for name, stored in (code.get("files") or {}).items():
+        if name not in cache:
+            cache[name] = file_hash(current[name]) if name in current else None
+        if cache[name] is None or cache[name] != stored:
+            changed.append(name)
+    return changed

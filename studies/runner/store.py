@@ -1,47 +1,30 @@
 """The result store: ``results/<study>/cases/<case id>.json``, one record per case.
 
-Records are written atomically: the text goes to a temporary file in the
-same folder, is fsynced, and replaces the record with ``os.replace`` (atomic
-on POSIX), and the folder is fsynced so the rename itself survives a crash.
-A process killed at any moment therefore leaves either the old record or the
-new one, never a torn file; what it can leave is a hidden ``.*.tmp`` file,
-which the next run deletes.  Only one process (the sweep's master) writes.
+Records are written atomically (:func:`scene.files.write_json_atomic`: a
+temporary file, fsync, rename, fsync of the folder), so a process killed at
+any moment leaves the old record or the new one, never a torn file; what it
+can leave is a hidden ``.*.tmp`` file, which the next run deletes.  Only one
+process (the sweep's master) writes.
+
+A record is checked against its schema when it is read (:func:`problem`):
+its status from the known set, its code fingerprint, and for a converged
+case a result whose numbers are finite and whose tip displacement is three
+numbers.  An invalid record is reported in one line and its case is redone;
+it is never trusted, and never a traceback.
 """
 from __future__ import annotations
 
 import json
+import math
 import os
-import tempfile
 from pathlib import Path
 
+from scene.files import write_json_atomic
 from studies.runner.definition import StudyError
 
-RECORD_FORMAT = 1
-
-
-def write_text_atomic(path: Path, text: str) -> None:
-    """Replace ``path`` by ``text`` so that a reader sees the old file or the new one, whole."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    dir_fd = os.open(path.parent, os.O_RDONLY)
-    try:
-        os.fsync(dir_fd)
-    finally:
-        os.close(dir_fd)
-
-
-def write_json_atomic(path: Path, value) -> None:
-    # Serialise first: a value that cannot be written must not touch the file.
-    write_text_atomic(path, json.dumps(value, indent=1, sort_keys=True, allow_nan=False) + "\n")
+RECORD_FORMAT = 2
+STATUSES = ("converged", "not-converged", "failed", "crashed", "timeout")
+RETRIED = ("crashed", "timeout")   # outcomes of the machine, not of the inputs
 
 
 def check_writable(folder: Path) -> None:
@@ -56,6 +39,56 @@ def check_writable(folder: Path) -> None:
         raise StudyError(f"cannot write results to {folder}: {probe} is not a folder")
     if not os.access(probe, os.W_OK | os.X_OK) or (folder.exists() and not os.access(folder, os.R_OK)):
         raise StudyError(f"cannot write results to {folder}: {probe} is not writable")
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _nonfinite(value, path="result"):
+    """The dotted path of the first NaN or infinity in ``value`` (json.loads accepts them), or None."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return path
+    items = value.items() if isinstance(value, dict) else enumerate(value) if isinstance(value, list) else ()
+    for key, item in items:
+        found = _nonfinite(item, f"{path}.{key}")
+        if found:
+            return found
+    return None
+
+
+def problem(record, case_id: str) -> str:
+    """Why ``record`` is not a usable record of ``case_id`` ('' if it is)."""
+    if not isinstance(record, dict):
+        return f"not a JSON object but a {type(record).__name__}"
+    if record.get("case_id") != case_id:
+        return f"its case_id is {record.get('case_id')!r}, not the file's name"
+    if record.get("format") != RECORD_FORMAT:
+        return f"record format {record.get('format')!r}, this runner writes {RECORD_FORMAT}"
+    status = record.get("status")
+    if status not in STATUSES:
+        return f"status {status!r} is not one of {', '.join(STATUSES)}"
+    for key, kind in (("reason", str), ("name", str), ("solver", str), ("scene", dict), ("provenance", dict)):
+        if not isinstance(record.get(key), kind):
+            return f"{key} is not a {kind.__name__}"
+    code = record.get("code")
+    if not (isinstance(code, dict) and isinstance(code.get("files"), dict) and code["files"]):
+        return "it has no fingerprint of the code that produced it"
+    result = record.get("result")
+    if status != "converged":
+        return "" if result is None or isinstance(result, dict) else "result is neither null nor an object"
+    if not isinstance(result, dict) or result.get("converged") is not True:
+        return "status converged without a result that says converged: true"
+    bad = _nonfinite(result)
+    if bad:
+        return f"{bad} is not a finite number"
+    tip = result.get("tip_displacement")
+    if not (isinstance(tip, list) and len(tip) == 3 and all(_is_number(x) for x in tip)):
+        return "result.tip_displacement is not three numbers"
+    wall = record["provenance"].get("wall_time_s")
+    if wall is not None and not (_is_number(wall) and wall >= 0):
+        return "provenance.wall_time_s is not a non-negative number"
+    return ""
 
 
 class Store:
@@ -81,7 +114,7 @@ class Store:
             tmp.unlink(missing_ok=True)
 
     def records(self) -> tuple[dict[str, dict], list[str]]:
-        """``(records by case id, warnings)``; an unreadable record is a warning, and is redone."""
+        """``(valid records by case id, warnings)``; an invalid record is a warning, and is redone."""
         records, warnings = {}, []
         if not self.cases_dir.is_dir():
             return records, warnings
@@ -91,8 +124,9 @@ class Store:
             except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
                 warnings.append(f"{path}: unreadable ({err.__class__.__name__}); the case will be redone")
                 continue
-            if not isinstance(record, dict) or record.get("case_id") != path.stem:
-                warnings.append(f"{path}: not a record of case {path.stem}; ignored")
+            why = problem(record, path.stem)
+            if why:
+                warnings.append(f"{path}: invalid record ({why}); the case will be redone")
                 continue
             records[path.stem] = record
         return records, warnings

@@ -15,7 +15,6 @@ import copy
 import ctypes
 import importlib
 import json
-import math
 import os
 import re
 import signal
@@ -27,10 +26,9 @@ import traceback
 from pathlib import Path
 
 from scene import provenance
+from scene.files import finite
 from studies.runner import solvers
-from studies.runner.definition import StudyError
 
-STATUSES = ("converged", "not-converged", "failed", "crashed", "timeout")
 
 
 class CaseFailed(Exception):
@@ -55,32 +53,15 @@ def die_with_parent() -> None:
 # --------------------------------------------------------------------------
 # Judging what a solver returned.
 
-def _json_ready(value, nonfinite: list):
-    """Plain JSON types (numpy arrays and scalars become lists and numbers).
-
-    A NaN or inf becomes null, and is noted in ``nonfinite``: strict JSON, and
-    never a number that looks like a value.
-    """
-    if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):
-        value = value.tolist()
-    if isinstance(value, dict):
-        return {str(k): _json_ready(v, nonfinite) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_ready(v, nonfinite) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        nonfinite.append(value)
-        return None
-    if value is None or isinstance(value, (bool, int, float, str)):
-        return value
-    raise CaseFailed(f"the result holds a {type(value).__name__}, which is not JSON")
-
-
 def classify(result) -> tuple[str, str, dict | None]:
     """``(status, reason, JSON-ready result)`` of what a solver returned."""
     if not isinstance(result, dict):
         return "failed", f"the solver returned a {type(result).__name__}, not a dict", None
     nonfinite = []
-    clean = _json_ready(result, nonfinite)
+    try:
+        clean = finite(result, nonfinite)
+    except TypeError as err:
+        raise CaseFailed(f"the result is not JSON: {err}") from None
     converged = clean.get("converged")
     if not isinstance(converged, bool):
         return "failed", "the result has no 'converged': true/false", clean
@@ -176,25 +157,32 @@ def run_command(task: dict):
     return _last_json_object(done.stdout)
 
 
-def code_changed(task: dict) -> str:
-    """Why the solver's code is not the one the case id was computed from ('' if it is):
-    edited during the sweep, the record would carry the old id with the new code's result."""
-    planned = task.get("code_hash")
-    if planned is None:
-        return ""
-    try:
-        found = solvers.code_hash(solvers.get(task["solver"]))
-    except StudyError:           # a solver registered only in the planning process (tests)
-        return ""
-    if found == planned:
-        return ""
-    return (f"the {task['solver']} code changed during the sweep (planned {planned[:12]}, now "
-            f"{found[:12]}): rerun the study")
+def _solver(task: dict) -> solvers.Solver:
+    """The task's solver as the planner saw it (a solver registered only there, in tests, too)."""
+    return solvers.Solver(task["solver"], task["run"], tuple(task["code"]), task.get("cli"))
+
+
+def code_of_run(solver: solvers.Solver, before: dict, command_line: bool) -> tuple[dict, str]:
+    """``(fingerprint of the code the case ran, why it is unusable or '')``.
+
+    In process: the solver's files this process imported; through the command
+    line (its ranks are other processes): all of the solver's files.  A file
+    whose bytes differ from ``before`` (hashed before the solve) was edited
+    while the case ran: its result belongs to neither version."""
+    files = solvers.all_sources(solver) if command_line else solvers.loaded_sources(solver)
+    code = solvers.fingerprint(files)
+    edited = [name for name, sha in code["files"].items() if before["files"].get(name) != sha]
+    if edited:
+        return code, (f"the {solver.name} code changed while the case ran ({', '.join(edited[:3])}"
+                      f"{', ...' if len(edited) > 3 else ''}): rerun the study")
+    return code, ""
 
 
 def run_task(task: dict) -> dict:
     """Run a task here and now; the envelope always comes back, whatever the solver does."""
     started, clock, trace = provenance.now(), time.perf_counter(), None
+    solver = _solver(task)
+    before = solvers.fingerprint(solvers.all_sources(solver))
     try:
         raw = run_command(task) if task.get("mpi_processes") else run_in_process(task)
         status, reason, result = classify(raw)
@@ -204,10 +192,10 @@ def run_task(task: dict) -> dict:
         trace = traceback.format_exc()
         sys.stderr.write(trace)
         status, reason, result = "failed", one_line(f"{type(err).__name__}: {err}"), None
-    changed = code_changed(task)
+    code, changed = code_of_run(solver, before, bool(task.get("mpi_processes")))
     if changed:                  # retried on the next run, like a crash: not about the inputs
         status, reason, result = "crashed", changed, None
-    return {"status": status, "reason": reason, "result": result, "traceback": trace,
+    return {"status": status, "reason": reason, "result": result, "traceback": trace, "code": code,
             "started": started, "finished": provenance.now(),
             "wall_time_s": time.perf_counter() - clock,
             "versions": provenance.library_versions(), "machine": provenance.machine()}
