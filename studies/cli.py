@@ -124,6 +124,9 @@ def _main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted; finished cases are stored, a rerun does the rest", file=sys.stderr)
         return 130
+    except BrokenPipeError:    # `... --dry-run | head`: the reader left, nothing to say
+        sys.stderr.close()
+        return 0
     except Terminated:
         print(f"{PROG}: terminated (SIGTERM); finished cases are stored, a rerun does the rest",
               file=sys.stderr)

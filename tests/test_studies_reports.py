@@ -43,9 +43,9 @@ def test_every_study_expands_and_has_its_report(name):
     assert study.report and callable(report_function(study.report))
 
 
-def test_main_runs_every_study_and_cost_after_its_sources():
+def test_main_runs_every_study_but_the_solid_reference_and_cost_after_its_sources():
     names = resolve_alias("main")
-    assert set(names) == {n for n in list_names() if n != "main"}
+    assert set(names) == {n for n in list_names() if n not in ("main", "reference")}
     assert names.index("cantilever") < names.index("cost") and names.index("convergence") < names.index("cost")
 
 
@@ -72,33 +72,54 @@ def test_time_series_difference_on_the_common_span():
     assert d["max"] == pytest.approx(0.1) and d["rms"] == pytest.approx(0.1)
 
 
-def _solid_run(folder, name, divisions, step, offset, end=1.0, min_j=None):
+def reference_records(root: Path, results: dict) -> None:
+    """Records of the study ``reference`` under ``root``: case name -> (status, result)."""
+    from scene.files import write_json_atomic
+    from studies.runner import solvers
+    from studies.runner.execution import make_record
+    from studies.runner.store import Store
+    cases = {c.name: c for c in expand(load_study("reference"))}
+    store = Store(root, "reference")
+    store.prepare()
+    code = solvers.fingerprint(solvers.all_sources(solvers.get("reference_fem")))
+    for name, (status, result) in results.items():
+        envelope = {"status": status, "reason": "" if status == "converged" else "stopped", "result": result,
+                    "code": code, "wall_time_s": 1.0}
+        write_json_atomic(store.path(cases[name].case_id), make_record(cases[name], envelope, {}))
+
+
+def _dynamic(divisions, step, offset, end=1.0, min_j=None):
     t = np.linspace(0.0, end, int(round(end / 0.1)) + 1)
     tip = [[offset * s, -offset * s, 0.0] for s in t]
     series = {"t": t.tolist(), "tip_displacement": tip, **({"min_J": min_j} if min_j else {})}
     result = {"material": "neo-hookean", "element": "q2-q1", "divisions": divisions, "dofs": 100 * divisions[0],
-              "converged": end == 1.0, "time_series": series, "wall_time_s": 1.0,
+              "converged": end == 1.0, "time_series": series, "wall_time_s": 1.0, "tip_displacement": tip[-1],
               "statistics": {"steps": 10, "rejected_steps": 0, "newton_iterations": 20, "max_step": step}}
-    (folder / f"{name}.reference.json").write_text(json.dumps(result))
+    return ("converged" if end == 1.0 else "not-converged"), result
 
 
 def test_solid_runs_finest_first_and_their_convergence_table(tmp_path):
+    from studies.reports.reference import reference_study
     from studies.reports.series import solid_table, stored_solid_runs
-    _solid_run(tmp_path, "beam_a", [30, 2, 2], 1e-3, 0.0)
-    _solid_run(tmp_path, "beam_b", [60, 2, 2], 1e-3, 0.002, min_j=[1.0, 0.9, 0.95])
-    _solid_run(tmp_path, "beam_c", [60, 2, 2], 5e-4, 0.001, end=0.5)
-    _solid_run(tmp_path, "beam_d", [60, 2, 2], 0.0010000000000000009, 0.002)   # the same step as b
-    _solid_run(tmp_path, "beam_e", [60, 4, 4], 1e-3, 0.003, end=0.5)          # finest, but stopped
-    runs = stored_solid_runs("beam", "neo-hookean", tmp_path)
-    # complete runs first, then the finest mesh, the smallest step, the file name
-    assert [r.source.split("beam_")[1][0] for r in runs] == ["b", "d", "a", "e", "c"]
+    reference_records(tmp_path, {
+        "pendulum/run=NH 20x2x2 2ms line": _dynamic([20, 2, 2], 2e-3, 0.0),
+        "pendulum/run=NH 40x2x2 2ms line": _dynamic([40, 2, 2], 2e-3, 0.002, min_j=[1.0, 0.9, 0.95]),
+        "pendulum/run=NH 20x2x2 1ms line": _dynamic([20, 2, 2], 1e-3, 0.001, end=0.5),
+        "pendulum/run=NH 20x2x2 2ms point": _dynamic([20, 2, 2], 0.0020000000000000009, 0.002),  # = 2 ms
+        "pendulum/run=MR 20x2x2 2ms line": _dynamic([20, 2, 2], 2e-3, 0.005),      # another material
+    })
+    reference_study.cache_clear()
+    runs = stored_solid_runs("pendulum", "neo-hookean", tmp_path)
+    # complete runs first, then the finest mesh, the smallest step, the declaration order
+    assert [r.label.split("run=NH ")[1].split(")")[0] for r in runs] == [
+        "40x2x2 2ms line", "20x2x2 2ms line", "20x2x2 2ms point", "20x2x2 1ms line"]
     assert "stopped at t = 0.50 s" in runs[-1].label and "stopped" not in runs[0].label
     table = solid_table(runs, (0.2,), "T")
-    first, _, third, _, fifth = table.rows
+    first, second, _, fourth = table.rows
     assert first[-2:] == ["reference", "reference"] and first[7] == 0.9   # min det F over the run
-    # tip offsets 2 mm/s (b), 0 (a), 1 mm/s (c): at 0.2 s, and at the end of the common span (1 s, 0.5 s)
-    assert third[-2:] == ["0.4, 0.4", "2.0, 2.0"] and third[7] is None
-    assert fifth[-2:] == ["0.2, 0.2", "0.5, 0.5"]
+    # tip offsets 2 mm/s (40x2x2), 0 (20x2x2 line), 1 mm/s (stopped): at 0.2 s, and over the common span
+    assert second[-2:] == ["0.4, 0.4", "2.0, 2.0"] and second[7] is None
+    assert fourth[-2:] == ["0.2, 0.2", "0.5, 0.5"]
 
 
 def test_table_writes_markdown_and_csv(tmp_path):
@@ -112,31 +133,31 @@ def test_table_writes_markdown_and_csv(tmp_path):
 
 
 def test_stored_solid_runs_carry_their_mesh_grading_and_sequence(tmp_path):
-    from studies.reports.reference import stored_runs
-    folder = tmp_path / "neo-hookean"
-    folder.mkdir()
-    run = {"element": "q2-q1", "divisions": [24, 2, 2], "quadrature_degree": 4, "dofs": 3900, "converged": True,
-           "tip_displacement": [-0.82895, -0.94099, 0.0], "newton_iterations": 62, "wall_time_s": 32.5}
-    (folder / "q2-q1_24x2x2_q4_g1.1000.json").write_text(json.dumps(run))
-    (folder / "q2-q1_24x2x2_q4.json").write_text(json.dumps({**run, "converged": False}))
+    from studies.reports.reference import reference_study, stored_runs, stored_twin
+    run = {"dofs": 3900, "converged": True, "tip_displacement": [-0.82895, -0.94099, 0.0],
+           "newton_iterations": 62, "wall_time_s": 32.5}
+    reference_records(tmp_path, {
+        "graded/material=NH/element=q2-q1/mesh=24x2x2": ("converged", run),
+        "uniform/material=NH/element=q2-q1/mesh=24x2x2": ("not-converged", {**run, "converged": False}),
+    })
+    reference_study.cache_clear()
     graded, uniform = sorted(stored_runs("neo-hookean", tmp_path), key=lambda r: r["sequence"])
     assert graded["mesh"] == "24x2x2 g1.1" and graded["sequence"] == "graded" and graded["tip"] == (-0.82895, -0.94099)
     assert uniform["sequence"] == "uniform" and not uniform["converged"] and uniform["tip"] is None
+    assert stored_runs("mooney-rivlin", tmp_path) == []
+    scene = load_scene(SCENES / "cantilever.toml", ["reference.divisions=[24,2,2]", "reference.grading=1.1"])
+    assert stored_twin(scene, tmp_path)["case_id"] == graded["case_id"]
 
 
 def test_a_missing_reference_is_none_and_a_corrupt_one_is_a_one_line_error(tmp_path):
     from studies.runner.definition import StudyError
-    from studies.reports.reference import from_file, stored_runs
+    from studies.reports.reference import from_file
     assert from_file("neo-hookean", tmp_path / "absent.json") is None
     bad = tmp_path / "converged.json"
     bad.write_text('{"materials": {"neo-hookean": {"dx": {"value": "x"}}}}')
     with pytest.raises(StudyError, match="converged.json") as err:
         from_file("neo-hookean", bad)
     assert "\n" not in str(err.value)
-    (tmp_path / "neo-hookean").mkdir()
-    (tmp_path / "neo-hookean" / "run.json").write_text("{ torn")
-    with pytest.raises(StudyError, match="run.json: unreadable"):
-        stored_runs("neo-hookean", tmp_path)
 
 
 def bad_input_report(results):

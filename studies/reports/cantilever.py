@@ -71,7 +71,7 @@ def tip_table(results, refs) -> tuple[Table, list]:
 def reference_notes(refs) -> list[str]:
     if not refs:
         return ["No solid reference: `results/reference/cantilever_converged.json` is missing or unreadable "
-                "(`python -m reference_fem.benchmark combine` writes it)."]
+                "(`python -m studies reference` writes it from the solid's records)."]
     lines = ["Solid reference (dX, dY, error: ANCF minus reference, per cent of the reference):", ""]
     for material, ref in refs.items():
         lines.append(f"- {material}: X = {ref.value[0]:.5f} +- {ref.uncertainty[0]:.1e} m, "

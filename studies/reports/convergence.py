@@ -190,8 +190,8 @@ def report(results):
     written += t.write(out / "continuity", notes=ref_note + not_shown(results, "continuity"),
                        footer=provenance(results, cases))
     written += solid_table(reference).write(out / "solid", notes=ref_note + [
-        "Read from the solid reference's stored runs (`results/reference/cases/neo-hookean/`, "
-        "`python -m reference_fem.benchmark cantilever neo-hookean`); this study runs no solid case."],
+        "Read from the records of the study `reference` (`results/reference/cases/`, "
+        "`python -m studies reference`); this study runs no solid case."],
         footer=provenance(results))
     for name, make in (("elements", elements_figure), ("bases", bases_figure), ("layers", layers_figure),
                        ("continuity", continuity_figure)):

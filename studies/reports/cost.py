@@ -3,13 +3,13 @@
 Every NH cantilever configuration that the studies have stored -- this
 study's own sweep (many layers, few elements), the 48-element cases of
 ``cantilever`` and every case of ``convergence`` -- and every stored run of
-the solid reference (``results/reference/cases/neo-hookean/``: q2-q1,
+the solid reference (the records of the study ``reference``: q2-q1,
 q2-dpc1, s2-dpc1, q1-dg0 on uniform, graded and along-X meshes up to
 [80,2,2] and [48,4,4]) is one point: its tip error against the converged
 solid reference (|r - r_ref| / |r_ref| in the X-Y plane), its DOFs and its
 wall time (the solve as measured in the case's own process; for the solid
 including the form compilation or cache load).  A case id is a hash of the
-resolved scene and the solver code, so a configuration stored by two
+solver and the scene keys it reads, so a configuration stored by two
 studies is counted once; a solid case of a study that repeats a stored run
 is left to the stored run.  Nothing is rerun: the other studies' records
 are read (:func:`studies.reports.reporting.other_study`), so ``cost`` runs after
@@ -24,6 +24,8 @@ are marked ("behind the reference"), since their error against it is small by
 construction.
 """
 from __future__ import annotations
+
+from matplotlib.lines import Line2D
 
 from studies.reports import plots
 from studies.runner.definition import StudyError
@@ -65,22 +67,24 @@ def _point(case, study: str, reference) -> dict:
 
 def _stored_point(row: dict, reference) -> dict:
     """One stored run of the solid reference (results/reference/cases/)."""
-    return {"study": "results/reference", "case": row["path"].rsplit("/", 1)[-1],
+    return {"study": "reference", "case": row["case_id"],
             "error": reference.error(row["tip"]), "time": row["wall_time_s"], "dofs": row["dofs"],
             "label": f"solid {row['element']} {row['mesh']}" + (f" q{row['quadrature']}" if row["quadrature"] != 4 else ""),
             "kind": f"solid {row['element']}",
             "in_reference": row["sequence"] == "graded" and row["element"] in ("q2-q1", "q2-dpc1")}
 
 
-def points(results, reference) -> list[dict]:
+def points(results, reference) -> tuple[list[dict], list[dict]]:
+    """``(rows that can be drawn, sorted by time, rows without a wall time or an error)``."""
     rows = [_point(case, study, reference) for case, study in configurations(results)]
     rows += [_stored_point(row, reference) for row in stored_runs("neo-hookean") if row["converged"]]
+    unusable = [r for r in rows if r["time"] is None or r["error"] is None]
     rows = [r for r in rows if r["time"] is not None and r["error"] is not None]
     rows.sort(key=lambda r: r["time"])
     front = set(plots.pareto_front([(r["time"], r["error"]) for r in rows]))
     for n, row in enumerate(rows):
         row["pareto"] = n in front
-    return rows
+    return rows, unusable
 
 
 def table(rows) -> Table:
@@ -97,7 +101,8 @@ FLOOR = 1e-3   # per cent: errors below are drawn here (log axis)
 
 
 def figure(rows, reference):
-    fig, (ax,) = plots.figure(1, 1, width=9.5, height=6.8)
+    """Error against wall time, the Pareto front numbered; the legend and the numbers' key beside the axes."""
+    fig, (ax,) = plots.figure(1, 1, width=12.0, height=6.8)
     seen = set()
     for r in rows:
         if r["kind"].startswith("ANCF"):
@@ -110,11 +115,11 @@ def figure(rows, reference):
     front = [r for r in rows if r["pareto"]]
     ax.step([r["time"] for r in front], [max(r["error"], FLOOR) for r in front], where="post",
             color="tab:red", linewidth=1.5, label="Pareto front")
-    for r in front:
-        if r["error"] > 10.0:   # the locked `full` beams: labelled by the legend, not one by one
-            continue
-        ax.annotate(r["label"], (r["time"], max(r["error"], FLOOR)), fontsize=6, xytext=(4, 4),
-                    textcoords="offset points")
+    for n, r in enumerate(front, 1):
+        # Numbers, not names (names overlapped), below-left of the point: no configuration is both
+        # faster and more accurate than a point of the front, so that corner holds no data.
+        ax.annotate(str(n), (r["time"], max(r["error"], FLOOR)), fontsize=7, xytext=(-3, -3),
+                    textcoords="offset points", ha="right", va="top", color="tab:red")
     ax.axhline(max(reference.relative_uncertainty, FLOOR), color="gray", linestyle="--",
                label="reference uncertainty")
     for layers in sorted({r["layers"] for r in rows if "layers" in r}):
@@ -124,7 +129,12 @@ def figure(rows, reference):
     ax.set_yscale("log")
     plots.decorate(ax, "wall time of the solve (s)", "tip error |r - r_ref| / |r_ref| (%)",
                    "Cantilever under self-weight (NH): accuracy against time", legend=False)
-    ax.legend(fontsize=7, ncol=2)
+    handles, labels = ax.get_legend_handles_labels()
+    blank = Line2D([], [], linestyle="none")   # a key line without a symbol
+    key = [f"{n}: {r['label']} ({r['error']:.2g} %, {r['time']:.2g} s)" if r["time"] < 100 else
+           f"{n}: {r['label']} ({r['error']:.2g} %, {r['time']:.0f} s)" for n, r in enumerate(front, 1)]
+    plots.legend_beside(ax, handles=handles + [blank] + [blank] * len(key),
+                        labels=labels + ["Pareto front, by number:"] + key)
     return fig
 
 
@@ -134,13 +144,16 @@ def report(results):
     if reference is None:
         raise StudyError("no converged solid reference (results/reference/cantilever_converged.json "
                            "is missing or unreadable); nothing to measure the error against")
-    rows = points(results, reference)
+    rows, unusable = points(results, reference)
     notes = [f"Reference: X = {reference.value[0]:.5f}, Y = {reference.value[1]:.5f} m, uncertainty "
              f"{reference.relative_uncertainty:.3f} % of |r_ref|; source: {reference.source}.",
-             "Rows of study `results/reference` are the solid reference's own runs (benchmark, one core "
-             "each); the others are case records of the studies named.",
+             "Rows of study `reference` are the solid reference's own runs (one core each); the others "
+             "are case records of the studies named.",
              "Wall times were measured on a shared 2-core machine with other jobs running: compare "
              "orders of magnitude, not per cent.", ""] + not_shown(results)
+    if unusable:   # never dropped silently
+        notes += ["Converged configurations without a wall time or an error (not in the table):", ""]
+        notes += [f"- `{r['label']}` (study {r['study']}, case {r['case']})" for r in unusable] + [""]
     cases = [case for case, _ in configurations(results)]
     written = table(rows).write(out / "cost", notes=notes, footer=provenance(results, cases))
     written.append(plots.save(figure(rows, reference), out / "pareto.png", stamp(results)))

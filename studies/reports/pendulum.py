@@ -13,7 +13,7 @@ whose penalty acts on a mean or centre-line J only, shows the volume change
 across its thickness that it cannot avoid; ``full`` keeps J = 1 everywhere
 and locks instead.
 
-The solid is the solid reference's own runs in ``results/reference/dynamics/``
+The solid is the solid reference's own runs (the records of the study ``reference``, sweep ``pendulum``)
 (the finest that reaches 1 s is the reference: NH q2-q1 [40, 2, 2], MR
 [20, 2, 2], fixed 2 ms steps, the line X = 0, Y = 0 pinned along Z and moved
 with the base; a point-pin run and a 1 ms run are the checks, drawn dashed
@@ -100,7 +100,8 @@ def panels(results, materials, draw, ylabel, xlabel="t (s)"):
     for ax, material in zip(axes, materials):
         ancf, solids = runs(results, material)
         draw(ax, ancf, solids)
-        plots.decorate(ax, xlabel, ylabel, f"Pendulum, {material}")
+        plots.decorate(ax, xlabel, ylabel, f"Pendulum, {material}", legend=False)
+    plots.figure_legend(fig, axes)   # the materials' panels share the ANCF models: one legend, below them
     return fig
 
 
@@ -122,7 +123,9 @@ def refined_figure(results, material):
                                 linestyle=dash, label=run.label + suffix)
             if solids and key == "tip":
                 ax.plot(solids[0].times(), solids[0].values(key, component), label=solids[0].label, **plots.SOLID)
-            plots.decorate(ax, "t (s)", ylabel, f"Pendulum, {material}, NoL {nol}: 4 and 16 elements")
+            plots.decorate(ax, "t (s)", ylabel, f"Pendulum, {material}, NoL {nol}: 4 and 16 elements",
+                           legend=False)
+    plots.figure_legend(fig, axes)
     return fig
 
 

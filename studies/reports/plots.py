@@ -6,7 +6,15 @@ count its line style, so a reader learns the legend once::
 
     fig, axes = figure(1, 2)
     axes[0].plot(t, y, **style("fbar-constant", layers=3), label=label("fbar-constant", 3))
+    decorate(axes[0], "t (s)", "tip Y (m)", "Pendulum", legend=False)
+    figure_legend(fig, axes)
     save(fig, results.output_dir / "tip_y.png")
+
+**Legends never cover data** (issue 14 item 11): a legend is drawn outside
+the axes, either to the right of its panel (:func:`decorate`,
+:func:`legend_beside`) or once below all panels when the panels draw the
+same curves (:func:`figure_legend`).  The figures use matplotlib's
+constrained layout, which makes room for both.
 """
 from __future__ import annotations
 
@@ -24,10 +32,20 @@ COLOURS = {"full": "tab:red", "sri": "tab:blue", "fbar-constant": "tab:green",
 DASHES = {1: ":", 2: "--", 3: "-", 4: "-.", 5: (0, (5, 1, 1, 1))}
 MARKERS = {1: "v", 2: "s", 3: "o", 4: "D", 5: "^"}
 SOLID = {"color": "black", "linestyle": "-", "linewidth": 2.2, "alpha": 0.45}
+# The solid's other stored runs beside its reference: grey, told apart by their dashes.
+SOLID_OTHERS = ({"color": "gray", "linestyle": "--", "linewidth": 1.0},
+                {"color": "gray", "linestyle": "-.", "linewidth": 1.0},
+                {"color": "gray", "linestyle": (0, (1, 1.5)), "linewidth": 1.2},
+                {"color": "gray", "linestyle": (0, (6, 2, 1, 2, 1, 2)), "linewidth": 1.0})
+LEGEND_FONTSIZE = 7
 
 
 def figure(rows: int = 1, cols: int = 1, width: float = 6.4, height: float = 4.2, **kw):
-    """``(fig, flat list of axes)`` with a grid on every axis."""
+    """``(fig, flat list of axes)`` with a grid on every axis, in constrained layout.
+
+    Constrained layout (not ``tight_layout``) because it makes room for the
+    legends outside the axes, beside a panel or below the figure."""
+    kw.setdefault("layout", "constrained")
     fig, axes = plt.subplots(rows, cols, figsize=(width * cols, height * rows), squeeze=False, **kw)
     flat = list(axes.ravel())
     for ax in flat:
@@ -45,13 +63,43 @@ def style(treatment: str, layers: int | str | None = None, marker: bool = False)
     return kw
 
 
-def decorate(ax, xlabel: str, ylabel: str, title: str, legend: bool = True, fontsize: int = 7) -> None:
-    """Axis labels (with units), title and legend of one panel."""
+def solid_style(n: int) -> dict:
+    """Line keywords of the solid's ``n``-th stored run (0: the reference)."""
+    return SOLID if n == 0 else SOLID_OTHERS[(n - 1) % len(SOLID_OTHERS)]
+
+
+def decorate(ax, xlabel: str, ylabel: str, title: str, legend: bool = True,
+             fontsize: int = LEGEND_FONTSIZE) -> None:
+    """Axis labels (with units), title and, with ``legend``, the panel's legend beside it."""
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     if legend:
-        ax.legend(fontsize=fontsize)
+        legend_beside(ax, fontsize=fontsize)
+
+
+def legend_beside(ax, fontsize: int = LEGEND_FONTSIZE, **kw):
+    """The panel's legend to the right of its axes, top-aligned: outside every curve."""
+    if not ax.get_legend_handles_labels()[1]:
+        return None
+    return ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+                     fontsize=fontsize, **kw)
+
+
+def figure_legend(fig, axes, ncol: int = 2, fontsize: int = LEGEND_FONTSIZE):
+    """One legend below all panels, for panels that draw the same curves.
+
+    Entries are collected over ``axes`` in order, one per label (a label
+    keeps the look of its first curve: the studies give one run one look in
+    every panel), so a curve drawn in only one panel is listed too."""
+    entries: dict = {}
+    for ax in axes:
+        for handle, text in zip(*ax.get_legend_handles_labels()):
+            entries.setdefault(text, handle)
+    if not entries:
+        return None
+    return fig.legend(list(entries.values()), list(entries), loc="outside lower center",
+                      ncol=min(ncol, len(entries)), fontsize=fontsize)
 
 
 def label(treatment: str, layers=None) -> str:
@@ -68,7 +116,6 @@ def save(fig, path: Path, source: str = "", title: str | None = None) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
     tmp = path.with_name(f".{path.name}.tmp.png")
     fig.savefig(tmp, dpi=110, metadata={"Source": source, "Software": f"matplotlib {matplotlib.__version__}"})
     plt.close(fig)

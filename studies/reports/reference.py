@@ -1,38 +1,47 @@
-"""The converged solid reference of the cantilever tip, and the solid's stored runs behind it.
+"""The solid reference: its study's records, the converged cantilever tip of record, its cost.
 
-The solid reference is owned by ``reference_fem`` (docs/reference_fem.md):
+The solid runs are the records of the study ``reference``
+(studies/definitions/reference.toml, results/reference/cases/): the graded,
+uniform, along-X, quadrature and technology sweeps of the cantilever, and the
+pendulum's and the rubber cantilever's dynamic runs.  Other studies read them
+through :func:`stored_runs` / :func:`stored_twin` (the cantilever) and
+:func:`studies.reports.series.stored_solid_runs` (the dynamic runs); nothing
+here reruns them.
 
-* ``results/reference/cantilever_converged.json`` holds the converged tip
-  of record per material (``python -m reference_fem.benchmark combine``):
-  q2-q1 on meshes refined by 2 in every direction and graded towards the
-  clamp, Richardson extrapolation; the uncertainty is the larger of the grid
-  convergence index and the distance to the q2-dpc1 extrapolation.
-* ``results/reference/cases/<material>/*.json`` holds every solid run made
-  for it (``python -m reference_fem.benchmark cantilever MATERIAL``): the
-  graded and uniform sequences of q2-q1 and q2-dpc1 up to [48, 4, 4], the
-  serendipity s2-dpc1, the mean-dilatation q1-dg0, refinement along X only
-  and other quadrature degrees, each with its DOFs and wall time.
+The study's report (:func:`report`) writes
 
-The studies read both and never rerun the big solid meshes.  A missing file
-means "no reference": the tables then say so instead of inventing one.  A
-file that is there but cannot be read is bad input: :class:`StudyError`
-with one line naming the file, which the runner prints as such.
+* ``results/reference/cantilever_converged.json``, the converged tip of
+  record per material: q2-q1 on meshes refined by 2 in every direction and
+  graded towards the clamp, Richardson extrapolation; the uncertainty is the
+  larger of the grid convergence index and the distance to the q2-dpc1
+  extrapolation on the same meshes (a second technology);
+* ``results/reference/cantilever.md``, those values and the cost of every
+  solid run (DOFs, load or time steps, Newton iterations, JIT and solve
+  times), the solid's row of "what accuracy costs in time".
+
+A missing file or study means "no reference": the tables then say so instead
+of inventing one.  A file that is there but cannot be read is bad input:
+:class:`StudyError` with one line naming the file.
 """
 from __future__ import annotations
 
+import functools
 import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from scene.files import write_json_atomic, write_text_atomic
+from scene.provenance import REPOSITORY, now
 from studies.runner.definition import StudyError
-from scene.provenance import REPOSITORY
-from studies.reports.reporting import relative
+from studies.reports.reporting import Table, provenance, relative, stored_study
 
-RESULTS = REPOSITORY / "results" / "reference"
-CONVERGED = RESULTS / "cantilever_converged.json"
-CASES = RESULTS / "cases"
+RESULTS = REPOSITORY / "results"
+CONVERGED = RESULTS / "reference" / "cantilever_converged.json"
 MODELS = {"NH": "neo-hookean", "MR": "mooney-rivlin"}
+STATIC_SWEEPS = ("graded", "uniform", "along_x", "quadrature", "technology")
+# Levels of the graded sequence, coarse to fine, refined by 2 in every direction.
+GRADED_LEVELS = ("12x1x1", "24x2x2", "48x4x4")
 
 
 @dataclass(frozen=True)
@@ -99,59 +108,163 @@ def model_of(results, sweep: str, material: str) -> str:
     return MODELS.get(material, material)
 
 
-def _sequence(divisions: list, grading: float, quadrature: int) -> str:
-    """Which refinement sequence of the reference benchmark a stored run belongs to."""
-    if quadrature != 4:
-        return f"quadrature degree {quadrature}"
-    if grading != 1.0:
-        return "graded"
-    if divisions in ([12, 1, 1], [24, 2, 2], [48, 4, 4]):
-        return "uniform"
-    if divisions[1:] == [2, 2]:
-        return "along X, 2x2 section"
-    return "other"
+# --------------------------------------------------------------------------
+# The study's records, as the other reports read them.
+
+@functools.lru_cache(maxsize=4)
+def reference_study(root: Path = RESULTS):
+    """The stored records of the study ``reference`` under ``root`` (a StudyResults), or None."""
+    return stored_study("reference", Path(root))
 
 
-def stored_runs(model: str, folder: Path = CASES) -> list[dict]:
-    """Every stored solid run of material ``model``, one dict each, coarse to fine.
+def _sequence(sweep: str, scene: dict) -> str:
+    """The refinement sequence of a cantilever run, named as in the solid convergence tables."""
+    ref = scene["reference"]
+    return {"graded": "graded", "uniform": "uniform", "along_x": "along X, 2x2 section",
+            "technology": "uniform"}.get(sweep, f"quadrature degree {ref['quadrature_degree']}"
+                                          if ref["quadrature_degree"] != 4 else "uniform")
+
+
+def _row(entry, sweep: str) -> dict:
+    ref, result = entry.scene["reference"], getattr(entry, "result", None) or getattr(entry, "diagnostics", None) or {}
+    converged = hasattr(entry, "result")
+    tip = result.get("tip_displacement") if converged else None
+    mesh = "x".join(map(str, ref["divisions"])) + (f" g{ref['grading']:.3g}" if ref["grading"] != 1.0 else "")
+    return {"element": ref["element"], "divisions": list(ref["divisions"]), "grading": float(ref["grading"]),
+            "quadrature": ref["quadrature_degree"], "mesh": mesh, "sequence": _sequence(sweep, entry.scene),
+            "converged": converged and tip is not None, "tip": tuple(tip[:2]) if tip else None,
+            "dofs": result.get("dofs"), "newton_iterations": result.get("newton_iterations"),
+            "load_steps": result.get("load_steps"), "statistics": result.get("statistics") or {},
+            "timings": result.get("timings") or {},
+            "wall_time_s": result.get("wall_time_s"), "message": result.get("message", getattr(entry, "reason", "")),
+            "date": (entry.provenance or {}).get("finished", "?"), "case_id": entry.case_id,
+            "path": f"results/reference/cases/{entry.case_id}.json"}
+
+
+def stored_runs(model: str, root: Path = RESULTS) -> list[dict]:
+    """Every stored cantilever run of the solid of material ``model``, one dict each, coarse to fine.
 
     Keys: ``element``, ``divisions``, ``grading``, ``quadrature``, ``mesh``
     (label, e.g. ``24x2x2 g1.1``), ``sequence`` (``graded``, ``uniform``,
     ``along X, 2x2 section``, ``quadrature degree N``), ``converged``,
     ``tip`` ((X, Y) or None), ``dofs``, ``newton_iterations``, ``wall_time_s``,
-    ``date``, ``path``.  The grading is read from the record or, for the first
-    graded runs that were stored without it, from the file name (``_g1.1000``).
-    """
-    rows = []
-    for path in sorted(Path(folder, model).glob("*.json")):
-        run = read_json(path)
-        try:
-            divisions = [int(n) for n in run["divisions"]]
-            element = str(run["element"])
-        except (KeyError, TypeError, ValueError) as err:
-            raise StudyError(f"{relative(path)}: not a stored solid run (no element/divisions: "
-                             f"{err.__class__.__name__}: {err})") from None
-        grading = run.get("grading")
-        if grading is None:
-            grading = float(path.stem.rsplit("_g", 1)[1]) if "_g" in path.stem else 1.0
-        quadrature = int(run.get("quadrature_degree") or 4)
-        tip = run.get("tip_displacement")
-        mesh = "x".join(map(str, divisions)) + (f" g{grading:.3g}" if grading != 1.0 else "")
-        rows.append({"element": element, "divisions": divisions, "grading": float(grading),
-                     "quadrature": quadrature, "mesh": mesh, "sequence": _sequence(divisions, grading, quadrature),
-                     "converged": bool(run.get("converged")) and tip is not None,
-                     "tip": tuple(tip[:2]) if run.get("converged") and tip else None,
-                     "dofs": run.get("dofs"), "newton_iterations": run.get("newton_iterations"),
-                     "wall_time_s": run.get("wall_time_s"), "message": run.get("message", ""),
-                     "date": (run.get("provenance") or {}).get("date", "?"), "path": relative(path)})
-    return sorted(rows, key=lambda r: (r["element"], r["sequence"], math.prod(r["divisions"])))
+    ``date``, ``case_id``, ``path`` (its record).  A case stored by two sweeps
+    (the uniform [24,2,2] q2-q1 is also the quadrature sweep's degree 4) is one run."""
+    study = reference_study(Path(root))
+    if study is None:
+        return []
+    rows = {}
+    for sweep in STATIC_SWEEPS:
+        for entry in study.converged(sweep) + study.failures(sweep):
+            if entry.scene["material"]["model"] == model:
+                rows.setdefault(entry.case_id, _row(entry, sweep))
+    return sorted(rows.values(), key=lambda r: (r["element"], r["sequence"], math.prod(r["divisions"])))
 
 
-def stored_twin(scene: dict) -> dict | None:
+def stored_twin(scene: dict, root: Path = RESULTS) -> dict | None:
     """The stored solid run of the same material, element, mesh, grading and quadrature."""
     ref = scene["reference"]
-    for row in stored_runs(scene["material"]["model"]):
+    for row in stored_runs(scene["material"]["model"], root):
         if (row["element"] == ref["element"] and row["divisions"] == list(ref["divisions"])
                 and abs(row["grading"] - ref["grading"]) < 1e-3 and row["quadrature"] == ref["quadrature_degree"]):
             return row
     return None
+
+
+# --------------------------------------------------------------------------
+# The report of the study `reference`: the converged tip of record and the cost of every run.
+
+METHOD = ("q2-q1 on meshes refined by 2 in every direction and graded towards the clamp ([12,1,1] grading "
+          "1.21, [24,2,2] 1.1, [48,4,4] 1.1^0.5), Richardson extrapolation; uncertainty = max(GCI with "
+          "safety factor 1.25, |q2-q1 - q2-dpc1 extrapolations|)")
+
+
+def _levels(results, sweep: str, material: str, element: str) -> list:
+    """The converged tips of one sequence, coarse to fine (a level not computed is left out)."""
+    found = [results.one(sweep, material=material, element=element, mesh=mesh) for mesh in GRADED_LEVELS]
+    return [case for case in found if case is not None]
+
+
+def converged_tip(results) -> dict:
+    """The content of cantilever_converged.json, from the graded and uniform sequences."""
+    from reference_fem.convergence import richardson   # noqa: PLC0415 (the solver's own estimator)
+    out = {"quantity": "tip displacement r(L,0,0) - (L,0,0) of the cantilever under self-weight "
+                       "(SPEC 6 scene 2), m", "method": METHOD, "materials": {}}
+    for material in results.labels("graded", "material"):
+        model = model_of(results, "graded", material)
+        graded = {e: _levels(results, "graded", material, e) for e in ("q2-q1", "q2-dpc1")}
+        uniform = {e: _levels(results, "uniform", material, e) for e in ("q2-q1", "q2-dpc1")}
+        if not graded["q2-q1"]:
+            continue
+        entry = {}
+        for i, component in enumerate(("dx", "dy")):
+            tips = {e: [c.result["tip_displacement"][i] for c in cases] for e, cases in graded.items()}
+            main, check = richardson(tips["q2-q1"], 2), richardson(tips["q2-dpc1"], 2)
+            spread = abs(main["value"] - check["value"]) if check["value"] is not None else 0.0
+            entry[component] = {
+                "value": main["value"], "uncertainty": max(main["uncertainty"] or 0.0, spread),
+                "q2-q1": main, "q2-dpc1": check, "finest_q2-q1": tips["q2-q1"][-1],
+                "uniform_meshes": {e: richardson([c.result["tip_displacement"][i] for c in cases], 2)
+                                   for e, cases in uniform.items()}}
+        entry["levels"] = {name: {e: [{"mesh": c.labels["mesh"], "case": c.case_id, "dofs": c.result["dofs"],
+                                       "tip_displacement": c.result["tip_displacement"]} for c in cases]
+                                  for e, cases in sequences.items()}
+                           for name, sequences in (("graded", graded), ("uniform", uniform))}
+        out["materials"][model] = entry
+    return out
+
+
+def _cost_table(results) -> Table:
+    """Every cantilever run of the solid: what it cost and what it gave."""
+    table = Table(["material", "element", "divisions", "grading", "q", "DOFs", "load steps (rejected)",
+                   "Newton", "JIT (s)", "solve (s)", "wall (s)", "tip dx (m)", "tip dy (m)", "case"],
+                  title="Every cantilever run (JIT = spaces, forms, expressions incl. compilation or cache load)")
+    for model in MODELS.values():
+        for row in stored_runs(model, results.output_dir.parent):
+            stats, timings = row["statistics"], row["timings"]
+            tip = row["tip"] or (None, None)
+            table.add([model, row["element"], row["divisions"], row["grading"], row["quadrature"], row["dofs"],
+                       f"{row['load_steps']} ({stats.get('rejected_steps', '-')})", row["newton_iterations"],
+                       timings.get("jit_s"), timings.get("solve_s"), row["wall_time_s"], tip[0], tip[1],
+                       row["case_id"]])
+    return table
+
+
+def _dynamic_table(results) -> Table:
+    table = Table(["run", "DOFs", "steps (rejected)", "Newton", "wall (s)", "end reached (s)", "status", "case"],
+                  title="Every dynamic run")
+    for sweep in ("pendulum", "rubber"):
+        for entry in results.converged(sweep) + results.failures(sweep):
+            result = getattr(entry, "result", None) or getattr(entry, "diagnostics", None) or {}
+            stats = result.get("statistics") or {}
+            table.add([entry.name, result.get("dofs"), f"{stats.get('steps')} ({stats.get('rejected_steps')})",
+                       stats.get("newton_iterations"), result.get("wall_time_s"), stats.get("end_time_reached"),
+                       "converged" if hasattr(entry, "result") else f"{entry.status}: {entry.reason}",
+                       entry.case_id])
+    return table
+
+
+def report(results) -> list[Path]:
+    """``cantilever_converged.json`` and ``cantilever.md`` (values, and the cost of every run)."""
+    reference_study.cache_clear()          # this study's records may be new
+    converged = converged_tip(results)
+    footer = provenance(results, results.converged())
+    converged["provenance"] = {"date": now(), "written_by": "python -m studies reference",
+                               "cases": sorted(c.case_id for c in results.converged())}
+    folder = results.output_dir
+    folder.mkdir(parents=True, exist_ok=True)
+    written = [write_json_atomic(folder / "cantilever_converged.json", converged, sort_keys=False)]
+    lines = ["# Solid reference: cantilever under self-weight (SPEC 6 scene 2)", "",
+             f"Method: {METHOD}. Tip = r(L,0,0) - (L,0,0).", "",
+             "| material | tip dx (m) | tip dy (m) | observed order dx, dy | finest graded q2-q1 [48,4,4] dx, dy |",
+             "|---|---|---|---|---|"]
+    for model, e in converged["materials"].items():
+        order = ", ".join(f"{e[c]['q2-q1']['order']:.2f}" if e[c]["q2-q1"]["order"] else "-" for c in ("dx", "dy"))
+        lines.append(f"| {model} | {e['dx']['value']:.5f} +- {e['dx']['uncertainty']:.1e} | "
+                     f"{e['dy']['value']:.5f} +- {e['dy']['uncertainty']:.1e} | {order} | "
+                     f"{e['dx']['finest_q2-q1']:.5f}, {e['dy']['finest_q2-q1']:.5f} |")
+    for table in (_cost_table(results), _dynamic_table(results)):
+        lines += ["", f"## {table.title}", "", *table.markdown()]
+    lines += ["", *footer]
+    written.append(write_text_atomic(folder / "cantilever.md", "\n".join(lines) + "\n"))
+    return written

@@ -141,17 +141,24 @@ def provenance(results: StudyResults, cases=()) -> list[str]:
 
 
 def other_study(results: StudyResults, name: str, definitions: Path = DEFINITIONS) -> StudyResults | None:
-    """The stored results of study ``name`` beside this one (None if it is not declared).
+    """The stored results of study ``name`` beside this one (None if it is not declared)."""
+    return stored_study(name, results.output_dir.parent, definitions)
 
-    Only records whose case id is in that study's current plan count, exactly as
-    for the study itself: a record made with other code or another scene is stale.
+
+def stored_study(name: str, root: Path, definitions: Path = DEFINITIONS) -> StudyResults | None:
+    """The stored results of study ``name`` under ``root`` (None if it is not declared).
+
+    Only valid records whose case id is in that study's current plan count,
+    exactly as for the study itself: a record of another scene is stale.  (A
+    record whose solver code has changed since is still read: another study
+    reads the evidence as stored, and ``--verify`` is how to check it.)
     """
     try:
         study = load_study(name, definitions)
     except StudyError:
         return None
-    records, _ = Store(results.output_dir.parent, name).records()
-    return StudyResults(study, expand(study), records, results.output_dir.parent / name)
+    records, _ = Store(root, name).records()
+    return StudyResults(study, expand(study), records, Path(root) / name)
 
 
 def relative(path: Path) -> str:

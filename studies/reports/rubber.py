@@ -5,11 +5,10 @@ and ``fbar-constant``, beside the solid (``tip.png``), and the maximum and RMS
 differences from the solid over the time both cover (``differences.md`` /
 ``.csv``, in metres and in per cent of the length L).
 
-The solid runs are the solid reference's own (``python -m
-reference_fem.benchmark dynamics studies/scenes/rubber_cantilever.toml
-...``, stored in ``results/reference/dynamics/``): a whole second of this
-whipping motion takes the solid far longer than the ANCF runs, so this study
-does not repeat it.  The finest stored run that reached the end is the
+The solid runs are the records of the study ``reference`` (its sweep
+``rubber``, results/reference/cases/): a whole second of this whipping
+motion takes the solid far longer than the ANCF runs, so this study does not
+repeat it.  The finest stored run that reached the end is the
 reference (:func:`studies.reports.series.stored_solid_runs`); the others are drawn
 dashed.  Without any stored solid run the figure shows ANCF alone and
 the table has no differences.  ``solid.md`` is the solid's own convergence:
@@ -85,7 +84,9 @@ def figure(ancf, solids):
     fig, axes = plots.figure(1, 2, width=6.6, height=4.8)
     for ax, (name, i) in zip(axes, COMPONENTS.items()):
         plot_runs(ax, ancf, solids, "tip_displacement", i)
-        plots.decorate(ax, "t (s)", f"tip displacement {name} (m)", f"Rubber cantilever: tip {name}(t)")
+        plots.decorate(ax, "t (s)", f"tip displacement {name} (m)", f"Rubber cantilever: tip {name}(t)",
+                       legend=False)
+    plots.figure_legend(fig, axes)   # both panels draw the same runs: one legend, below them
     return fig
 
 
@@ -96,7 +97,7 @@ def report(results):
     notes = [f"Solid reference: {solids[0].label}, from {solids[0].source}. The differences are taken over "
              f"the interval both runs cover, 0-{solids[0].times()[-1]:.2f} s{stopped}, on the "
              "ANCF output times with the solid interpolated." if solids else
-             "No stored solid run yet (results/reference/dynamics/rubber_cantilever_*.reference.json)."]
+             "No stored solid run yet (the study reference, sweep rubber)."]
     written = table(ancf, solids).write(out / "differences", notes=notes + [""] + not_shown(results, "ancf"),
                                         footer=provenance(results, [r.case for r in ancf]))
     written.append(plots.save(figure(ancf, solids), out / "tip.png", stamp(results)))

@@ -3,8 +3,8 @@
 Both solvers report a dynamic run the same way: ``time_series`` holds ``t``,
 ``tip_displacement`` ([x, y, z] per output time) and one entry per probe,
 ``lines[name]`` holds ``s``, ``times`` and ``values`` (one list per time).
-A :class:`Run` wraps either a study case or a stored solid result file, so
-the reports treat them alike.
+A :class:`Run` wraps a study case (an ANCF run, or a solid run of the study
+``reference``), so the reports treat them alike.
 
 Differences between two runs are taken on the times of the first run inside
 the time span both cover, the second run linearly interpolated (both write
@@ -18,11 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from scene.provenance import REPOSITORY
-from studies.reports.reporting import Table, relative
-from studies.reports.reference import read_json
-
-DYNAMICS = REPOSITORY / "results" / "reference" / "dynamics"
+from studies.reports.reporting import Table
+from studies.reports.reference import RESULTS, reference_study
 
 
 @dataclass(frozen=True)
@@ -76,27 +73,29 @@ def _describe(result: dict) -> str:
     return f"solid {result.get('element', '?')} {divisions}" + (f", dt {step:.0e} s" if step else "")
 
 
-def stored_solid_runs(scene: str, model: str, folder: Path = DYNAMICS) -> list[Run]:
-    """Solid results ``{scene}_*.reference.json`` of material ``model`` in ``folder``.
+def stored_solid_runs(scene: str, model: str, root: Path = RESULTS) -> list[Run]:
+    """The solid's dynamic runs of scene ``scene`` (``pendulum``, ``rubber_cantilever``) and
+    material ``model``: the records of the study ``reference`` under ``root``.
 
-    These are the solid reference's own dynamic runs (``python -m
-    reference_fem.benchmark dynamics``): the runs that reached the end first,
-    then the finest mesh and, on one mesh, the smallest time step (ties in
-    file-name order: ``..._line`` before ``..._point``, the pendulum's
-    reference pin first).  The first is the reference.  A run that
-    stopped early (``converged: false``) still holds the time series of
+    The runs that reached the end first, then the finest mesh and, on one
+    mesh, the smallest time step (ties in the study's declaration order: the
+    pendulum's line pin before its point pin).  The first is the reference.
+    A run that stopped early (not converged) still holds the time series of
     every step that converged; it is kept, and its label says where it
     stopped, so a comparison covers only that span."""
+    study = reference_study(Path(root))
     runs = []
-    for path in sorted(Path(folder).glob(f"{scene}_*.reference.json")):
-        result = read_json(path)
-        series = result.get("time_series") or {}
-        if result.get("material", model) != model or len(series.get("t", ())) < 2:
+    for entry in (study.converged() + study.failures()) if study else ():
+        if entry.scene["scene"]["name"] != scene or entry.scene["material"]["model"] != model:
             continue
-        label = f"{_describe(result)} ({path.name.removesuffix('.reference.json')})"
+        result = getattr(entry, "result", None) or getattr(entry, "diagnostics", None) or {}
+        series = result.get("time_series") or {}
+        if len(series.get("t", ())) < 2:
+            continue
+        label = f"{_describe(result)} ({entry.name})"
         if not result.get("converged"):     # a run that stopped keeps the steps that converged
             label += f", stopped at t = {series['t'][-1]:.2f} s"
-        runs.append(Run(label, result, f"`{relative(path)}`"))
+        runs.append(Run(label, result, f"`results/reference/cases/{entry.case_id}.json`"))
     return sorted(runs, key=lambda r: (not r.result.get("converged"), -_cells(r), _step(r)))
 
 
@@ -110,7 +109,7 @@ def _step(run: Run) -> float:
 
 
 SOLID_TABLE_NOTE = (
-    "The stored solid runs (results/reference/dynamics/): the runs that reached the end first, then the finest "
+    "The stored solid runs (the study reference, results/reference/cases/): the runs that reached the end first, then the finest "
     "mesh, on one mesh the smaller step; the first is the reference. Between two meshes at one step: the "
     "coarser mesh's error; between two steps on one mesh: the time integration's; line pin against point pin: "
     "the joint model's (docs/reference_fem.md). min det F: over every quadrature point and output time (runs "
@@ -154,12 +153,11 @@ def model_label(case) -> tuple[str, int]:
 
 
 def plot_runs(ax, ancf: list[Run], solids: list[Run], key: str, component: int | None = None):
-    """ANCF runs coloured by treatment and dashed by NoL; the solid runs in black/grey."""
+    """ANCF runs coloured by treatment and dashed by NoL; the solid runs in black/grey, each its own dashes."""
     from studies.reports import plots   # noqa: PLC0415 (matplotlib only for figures)
     for run in ancf:
         treatment, layers = model_label(run.case)
         ax.plot(run.times(), run.values(key, component), linewidth=1.3, label=run.label,
                 **plots.style(treatment, layers))
     for n, run in enumerate(solids):
-        kw = plots.SOLID if n == 0 else {"color": "gray", "linestyle": "--", "linewidth": 1.0}
-        ax.plot(run.times(), run.values(key, component), label=run.label, **kw)
+        ax.plot(run.times(), run.values(key, component), label=run.label, **plots.solid_style(n))

@@ -101,5 +101,7 @@ def solid_figure(reference, model: str = "neo-hookean"):
             ax.axhspan(v - u, v + u, color="gray", alpha=0.3, label="converged reference +- uncertainty")
             ax.axhline(v, color="gray", linewidth=0.8)
         ax.set_xscale("log")
-        plots.decorate(ax, "DOFs", f"tip displacement {name} (m)", f"Solid ({model}): tip {name} against the mesh")
+        plots.decorate(ax, "DOFs", f"tip displacement {name} (m)", f"Solid ({model}): tip {name} against the mesh",
+                       legend=False)
+    plots.figure_legend(fig, axes, ncol=3)   # X and Y panels draw the same sequences
     return fig

@@ -16,11 +16,17 @@ from studies.reports.results import StudyResults
 from scene.files import write_text_atomic
 
 
+MISSING = "n/a"
+
+
 def _cell(case, key: str):
+    """The output ``key`` of a case; MISSING (listed under the table) if its result has none."""
     try:
         value = case.value(key)
     except (KeyError, IndexError, TypeError, ValueError):
-        return ""
+        return MISSING
+    if isinstance(value, (dict, list)):
+        return MISSING
     return f"{value:.6g}" if isinstance(value, float) else value
 
 
@@ -49,6 +55,11 @@ def write_tables(results: StudyResults, outputs: list[str]) -> list[Path]:
             md += [f"- `{f.name}`: {f.status}: {f.reason}" for f in failures]
             md += [f"- `{name}`: not run yet" for name in missing]
             md.append("")
+        absent = [(row[0:len(axes)], key) for row in rows for key, cell in zip(outputs, row[len(axes):])
+                  if cell == MISSING]
+        if absent:
+            md += [f"`{MISSING}`: the converged result has no such output:", ""]
+            md += [f"- {', '.join(map(str, labels))}: `{key}`" for labels, key in absent] + [""]
         text = io.StringIO()
         writer = csv.writer(text, lineterminator="\n")
         writer.writerow(header)
