@@ -8,12 +8,11 @@ shows how a report uses :class:`studies.reports.results.StudyResults`.
 """
 from __future__ import annotations
 
-import csv
-import io
 from pathlib import Path
 
-from studies.reports.results import StudyResults
 from scene.files import write_text_atomic
+from studies.reports.reporting import Table
+from studies.reports.results import StudyResults
 
 
 MISSING = "n/a"
@@ -30,11 +29,6 @@ def _cell(case, key: str):
     return f"{value:.6g}" if isinstance(value, float) else value
 
 
-def _markdown(header: list[str], rows: list[list]) -> list[str]:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    return lines + ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-
-
 def write_tables(results: StudyResults, outputs: list[str]) -> list[Path]:
     """``results/<study>/table.md`` and ``table_<sweep>.csv``; returns the paths written."""
     if not outputs:
@@ -47,7 +41,10 @@ def write_tables(results: StudyResults, outputs: list[str]) -> list[Path]:
         header = axes + list(outputs)
         rows = [[case.labels[a] for a in axes] + [_cell(case, key) for key in outputs]
                 for case in results.converged(sweep)]
-        md += [f"## {sweep}", ""] + _markdown(header, rows) + [""]
+        table = Table(header)
+        for row in rows:
+            table.add(row)
+        md += [f"## {sweep}", ""] + table.markdown() + [""]
         failures = results.failures(sweep)
         missing = results.missing(sweep)
         if failures or missing:
@@ -60,12 +57,8 @@ def write_tables(results: StudyResults, outputs: list[str]) -> list[Path]:
         if absent:
             md += [f"`{MISSING}`: the converged result has no such output:", ""]
             md += [f"- {', '.join(map(str, labels))}: `{key}`" for labels, key in absent] + [""]
-        text = io.StringIO()
-        writer = csv.writer(text, lineterminator="\n")
-        writer.writerow(header)
-        writer.writerows(rows)
         path = results.output_dir / f"table_{sweep}.csv"
-        write_text_atomic(path, text.getvalue())
+        write_text_atomic(path, table.csv())
         written.append(path)
     path = results.output_dir / "table.md"
     write_text_atomic(path, "\n".join(md))
