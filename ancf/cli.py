@@ -1,46 +1,32 @@
-"""Command line: ``ancf run SCENE.toml [--set KEY=VALUE ...] [--json]``.
+"""Command line: ``ancf run SCENE.toml [--set KEY=VALUE ...] [--json] [--progress]`` and ``ancf keys``.
 
-Exit status: 0 converged, 1 ran but did not converge, 2 bad input (a one-line
-message on stderr naming the key; nothing is written).
+Exit status (:data:`scene.cli.EXIT_STATUS`): 0 converged, 1 ran but did not
+converge or was inadmissible (the result says why), 2 bad input (one line on
+stderr naming the key; nothing is written).  With ``output.directory`` set,
+the result goes to ``DIRECTORY/NAME.json`` (NAME = ``scene.name``, by default
+the scene file's name) and, with ``output.vtk``, the deformed beam to
+``DIRECTORY/NAME.pvd`` and ``DIRECTORY/NAME_NNNN.vtu``; nothing else is written.
 """
 from __future__ import annotations
 
-import argparse
-import json
-import os
 import sys
 import tempfile
 from pathlib import Path
 
-from .constraints import ConstraintError
-from scene import SceneError, load_scene, schema_keys
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):            # one line, exit status 2
-        self.exit(2, f"{self.prog}: error: {message}\n")
+from scene import SceneError, describe_keys, load_scene
+from scene.cli import EXIT_STATUS, ArgumentParser, UsageError, add_scene_arguments, wants_progress
+from scene.files import json_text, write_json_atomic
 
 
 def _parser():
-    parser = _Parser(prog="ancf", description="ANCF beam solver (see README.md)")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    run = sub.add_parser("run", help="run a scene file")
-    run.add_argument("scene", help="scene TOML file")
-    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                     help="override a scene value by its dotted key (TOML literal or bare word)")
-    run.add_argument("--json", action="store_true", help="print the result as one JSON object")
-    sub.add_parser("keys", help="list every key a scene may set")
+    parser = ArgumentParser(prog="ancf", description="ANCF beam solver (see README.md)", epilog=EXIT_STATUS)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
+    run = sub.add_parser("run", help="run a scene file", epilog=EXIT_STATUS,
+                         description="Solve a scene; print a summary (or --json), and with output.directory "
+                                     "write NAME.json there (and NAME.pvd + NAME_NNNN.vtu with output.vtk).")
+    add_scene_arguments(run)
+    sub.add_parser("keys", help="list every key an ANCF scene may set: type, default, unit, meaning")
     return parser
-
-
-def write_json_atomic(path: Path, data) -> None:
-    """Write through a temporary file in the same folder, then rename."""
-    with tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=f".{path.name}.",
-                                     suffix=".tmp", delete=False) as tmp:
-        json.dump(data, tmp, indent=1)
-        tmp.flush()
-        os.fsync(tmp.fileno())
-    os.replace(tmp.name, path)
 
 
 def output_directory(scene) -> Path | None:
@@ -81,22 +67,32 @@ def _summary(result) -> str:
 
 
 def main(argv=None) -> int:
-    args = _parser().parse_args(argv)
-    if args.command == "keys":
-        print("\n".join(schema_keys()))
-        return 0
-    from .run import run_scene                       # noqa: PLC0415 (keep `ancf keys` light)
     try:
-        scene = load_scene(args.scene, args.set)
+        args = _parser().parse_args(argv)
+    except UsageError as err:
+        print(f"ancf: error: {err}", file=sys.stderr)
+        return 2
+    if args.command == "keys":
+        print(describe_keys("ancf"))
+        return 0
+    from .constraints import ConstraintError        # noqa: PLC0415 (keep `ancf keys` light)
+    from .run import check_scene, run_scene          # noqa: PLC0415
+    try:
+        scene = load_scene(args.scene, args.overrides)
+        check_scene(scene)
         folder = output_directory(scene)
-        result = run_scene(scene)
+        result = run_scene(scene, progress=wants_progress(args))
     except (SceneError, ConstraintError) as err:
         print(f"ancf: error: {err}", file=sys.stderr)
         return 2
+    except MemoryError:
+        print("ancf: error: out of memory during the run (try fewer beam.elements or quadrature points)",
+              file=sys.stderr)
+        return 1
     if folder is not None:
         folder.mkdir(parents=True, exist_ok=True)
         write_json_atomic(folder / f"{scene['scene']['name']}.json", result)
-    print(json.dumps(result) if args.json else _summary(result))
+    print(json_text(result, indent=None, sort_keys=False) if args.json else _summary(result))
     return 0 if result["converged"] else 1
 
 

@@ -115,7 +115,7 @@ def _interfaces(beam: LayeredBeam):
                 yield b, b + 1, (0.0, wl / 2), (0.0, -wl / 2)
 
 
-def layer_ties(constraints: Constraints, beam: LayeredBeam, continuity="position", label="ties"):
+def layer_ties(constraints: Constraints, beam: LayeredBeam, continuity: str, label="ties"):
     """Tie adjacent layers at the stations of their common interface (SPEC section 4).
 
     ``position``: r_lower = r_upper at every station.  ``slope``: also r_x, the

@@ -11,9 +11,14 @@ are used.  Two are offered, with one interface (:class:`DynamicOptions` in,
 * :func:`ancf.radau.integrate_radau`: Radau IIA of order 5 with error control.
 
 A step in which any integration point reaches J <= 0 (or that produces a
-non-finite value, or whose Newton iteration fails) is rejected and retried
-with a smaller step; below ``min_step`` the integration stops with a clear
-message, and the trajectory holds only what was computed before.
+non-finite value: force, Newton correction, state or error estimate; or whose
+Newton iteration fails) is rejected and retried with a smaller step; below
+``min_step`` the integration stops with a clear message, and the trajectory
+holds only what was computed before.  An initial state that is inadmissible
+or not finite stops the run before its first step, in the same way.
+
+Both integrators take ``monitor(t, newton=iterations so far)``, called after
+every accepted step (a progress bar).
 """
 from __future__ import annotations
 
@@ -28,17 +33,31 @@ from .linear import SparseSolver
 
 @dataclass(frozen=True)
 class DynamicOptions:
-    end_time: float = 1.0
-    time_step: float = 1e-3          # initial step (the step, when not adaptive)
-    adaptive: bool = True
-    rtol: float = 1e-4               # local error tolerances on q (weighted RMS norm)
-    atol: float = 1e-6
-    rho_inf: float = 0.9             # generalized-alpha spectral radius at infinity
+    """The scene's dynamics keys (``[analysis]``; their defaults are the schema's,
+    scene/definition.py) and the integrators' limits that no scene sets."""
+
+    end_time: float
+    time_step: float                 # initial step (the step, when not adaptive)
+    adaptive: bool
+    rtol: float                      # local error tolerances on q (weighted RMS norm)
+    atol: float
+    rho_inf: float                   # generalized-alpha spectral radius at infinity
     output_times: tuple = ()         # where the trajectory is reported (end_time if empty)
     min_step: float = 1e-9
     max_step: float = np.inf
     max_steps: int = 1_000_000
     max_iterations: int = 8          # Newton iterations per step before the step is cut
+
+    @classmethod
+    def from_scene(cls, scene: dict, extra_times=()) -> "DynamicOptions":
+        """The options of a resolved scene: output every ``analysis.output_step`` from 0 to
+        ``end_time`` (always included), and at ``extra_times`` (the lines' times)."""
+        a = scene["analysis"]
+        end, step = a["end_time"], a["output_step"]
+        grid = np.arange(0.0, end + 0.5 * step, step)
+        times = np.unique(np.concatenate([np.clip(grid, 0.0, end), [end], np.asarray(extra_times, float)]))
+        return cls(end_time=end, time_step=a["time_step"], adaptive=a["adaptive"], rtol=a["rtol"],
+                   atol=a["atol"], rho_inf=a["rho_inf"], output_times=tuple(times))
 
 
 @dataclass
@@ -113,11 +132,29 @@ class _Recorder:
 
 
 def initial_acceleration(problem, q0, t0=0.0):
+    """a0 = -M^-1 F(q0, t0); raises InadmissibleState where it is not finite."""
     solve = SparseSolver(symmetric=True).factor(problem.mass)
-    return solve(-problem.force(q0, t0))
+    a = solve(-problem.force(q0, t0))
+    if not np.all(np.isfinite(a)):
+        raise InadmissibleState("the initial acceleration is not finite")
+    return a
 
 
-def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions = DynamicOptions()) -> Trajectory:
+def initial_state_problem(q0, v0) -> str:
+    """Why (q0, v0) cannot start a run, or '' (see :func:`stopped_at_start`)."""
+    if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(v0))):
+        return "the initial state is not finite"
+    return ""
+
+
+def stopped_at_start(q0, v0, reason, start) -> Trajectory:
+    """The trajectory of a run that cannot start: the initial state, not converged."""
+    return _Recorder(np.array([0.0]), q0, v0).trajectory(
+        converged=False, message=f"the initial state is inadmissible: {reason}", final_time=0.0,
+        wall_time_s=time.perf_counter() - start)
+
+
+def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions, monitor=None) -> Trajectory:
     """Chung-Hulbert generalized-alpha for M a + F(q, t) = 0 (see the module docstring).
 
     Balance at the intermediate instants (alpha_m, alpha_f from rho_inf):
@@ -137,10 +174,13 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions = Dynam
     M = problem.mass
     solver = SparseSolver(getattr(problem, "ordering", None), symmetric=True)
     q, v = np.array(q0, float), np.array(v0, float)
+    reason = initial_state_problem(q, v)
     try:
-        a = initial_acceleration(problem, q, 0.0)
+        a = None if reason else initial_acceleration(problem, q, 0.0)
     except InadmissibleState as err:
-        raise ValueError(f"the initial state is inadmissible: {err}") from None
+        reason = str(err)
+    if reason:
+        return stopped_at_start(q, v, reason, start)
     recorder = _Recorder(output_grid(options), q, v)
     stats = dict(steps=0, rejected_steps=0, newton_iterations=0, factorizations=0)
     t, h = 0.0, min(options.time_step, options.end_time)
@@ -158,6 +198,8 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions = Dynam
             stats["factorizations"] += iterations
             error = h**2 * (beta - 1.0 / 6.0) * (a1 - a)
             err = error_norm(error, problem.magnitude(q1), options) if options.adaptive else 0.0
+            if not np.isfinite(err):
+                raise StepFailed("non-finite error estimate")
         except StepFailed as failure:
             err, reason = np.inf, str(failure)
         if err <= 1.0:
@@ -168,6 +210,8 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions = Dynam
             sizes.append(h)
             h = (h * min(2.0, 0.9 * max(err, 1e-10) ** (-1.0 / 3.0)) if options.adaptive
                  else options.time_step)
+            if monitor is not None:
+                monitor(t, newton=stats["newton_iterations"])
             continue
         stats["rejected_steps"] += 1
         h *= 0.5 if np.isinf(err) else max(0.2, 0.9 * err ** (-1.0 / 3.0))
@@ -208,6 +252,8 @@ def _alpha_step(problem, solver, q0, v0, a0, t0, h, am, af, gamma, beta, M, opti
             dq = solver.factor((1 - am) / (beta * h * h) * M + (1 - af) * K)(-R)
         except RuntimeError as err:
             raise StepFailed(f"singular iteration matrix ({err})") from None
+        if not np.all(np.isfinite(dq)):                # a non-finite state is rejected like J <= 0
+            raise StepFailed("non-finite Newton correction")
         q1 = q1 + dq
         if constraint is not None:
             pressure = constraint.pressure(problem.element_increments((1 - af) * dq))

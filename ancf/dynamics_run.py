@@ -5,20 +5,12 @@ import time
 
 import numpy as np
 
+from scene import tip_point
+
 from .dynamics import DynamicOptions, integrate_generalized_alpha
 from .model import DynamicProblem, build_model
 from .probes import line_points, probe
-from .run import _finish, jacobian_statistics
-from scene import tip_point
-
-
-def dynamic_options(analysis: dict, extra_times=()) -> DynamicOptions:
-    end, step = analysis["end_time"], analysis["output_step"]
-    grid = np.arange(0.0, end + 0.5 * step, step)
-    times = np.unique(np.concatenate([np.clip(grid, 0.0, end), [end], np.asarray(extra_times, float)]))
-    return DynamicOptions(end_time=end, time_step=analysis["time_step"], adaptive=analysis["adaptive"],
-                          rtol=analysis["rtol"], atol=analysis["atol"], rho_inf=analysis["rho_inf"],
-                          output_times=tuple(times))
+from .report import complete, jacobian_statistics, monitored, write_vtk
 
 
 def integrator(name: str):
@@ -28,16 +20,20 @@ def integrator(name: str):
     return integrate_generalized_alpha
 
 
-def run_dynamic(scene: dict) -> dict:
+def run_dynamic(scene: dict, bar) -> dict:
+    """Integrate ``scene`` (``analysis.type = dynamic``) and report it; ``bar`` shows the simulated time."""
     start = time.perf_counter()
     model = build_model(scene, dynamic=True)
     problem = DynamicProblem(model)
     analysis = scene["analysis"]
     line_times = [t for line in scene["lines"] for t in (line["times"] or [analysis["end_time"]])]
-    options = dynamic_options(analysis, line_times)
+    options = DynamicOptions.from_scene(scene, line_times)
     setup = time.perf_counter() - start
     q0 = model.initial_free_coordinates()
-    trajectory = integrator(analysis["integrator"])(problem, q0, np.zeros_like(q0), options)
+    try:
+        trajectory = monitored(integrator(analysis["integrator"]), bar)(problem, q0, np.zeros_like(q0), options)
+    except ArithmeticError as err:          # a state the integrator refuses (J <= 0, not finite)
+        return _not_solved(model, scene, start, setup, f"inadmissible: {err}")
 
     beam, tip = model.beam, tip_point(scene)
     series = {"t": trajectory.t.tolist(), "tip_displacement": [], "energy": [], "J_min": [], "J_max": []}
@@ -59,7 +55,7 @@ def run_dynamic(scene: dict) -> dict:
         lines[line["name"]] = {"s": s.tolist(), "times": [], "values": []}
         for t in line["times"] or [analysis["end_time"]]:
             e = states.get(round(float(t), 12))
-            if e is not None:
+            if e is not None:                  # None: the integration stopped before t
                 lines[line["name"]]["times"].append(t)
                 lines[line["name"]]["values"].append([probe(beam, e, p, line["quantity"]) for p in points])
     result = {
@@ -72,4 +68,15 @@ def run_dynamic(scene: dict) -> dict:
         "lines": lines, "time_series": series,
         "timings": {"setup_s": setup, "solve_s": trajectory.wall_time_s},
     }
-    return _finish(result, model, scene, start)
+    if scene["output"]["vtk"] and scene["output"]["directory"]:
+        result["files"] = write_vtk(scene, model, list(zip(trajectory.t, trajectory.q)))
+    return complete(result, model, scene, start)
+
+
+def _not_solved(model, scene, start, setup, message) -> dict:
+    """The result of an integration that raised: its counters are unknown (None)."""
+    result = {"converged": False, "message": message, "integrator": scene["analysis"]["integrator"],
+              "final_time": None, "tip_displacement": None, "newton_iterations": None, "steps": None,
+              "rejected_steps": None, "factorizations": None, "probes": {}, "lines": {},
+              "time_series": None, "timings": {"setup_s": setup, "solve_s": time.perf_counter() - start - setup}}
+    return complete(result, model, scene, start)

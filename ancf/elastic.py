@@ -22,47 +22,44 @@ import numpy as np
 from .beam import LayeredBeam
 from .admissible import check_admissible
 from .assembly import SparseAssembler
-from .invariants import J, Kinematics, PointSet
+from .invariants import Kinematics, PointSet
 from .materials import MooneyRivlin, Penalty, SaintVenantKirchhoff
 from .quadrature import box_rule
-from .volumetric import (FBAR_DEGREE, ProjectedPenalty, ReducedPenalty, VolumetricConstraint,
-                         default_penalty_points)
+from .volumetric import volumetric_treatment
 
 
 @dataclass(frozen=True)
 class Quadrature:
-    """Gauss points per element (the defaults are justified in :mod:`ancf.quadrature`)."""
+    """Gauss points per element (the scene's ``[quadrature]``; why these orders:
+    :mod:`ancf.quadrature`)."""
 
-    axial: int = 5
-    cross: int = 3
-    penalty: int = 0      # 0: the exact rule of the treatment
+    axial: int
+    cross: int
+    penalty: int          # 0: the exact rule of the treatment
+
+    @classmethod
+    def from_scene(cls, scene: dict) -> "Quadrature":
+        """The rule of a resolved scene (:func:`scene.load_scene`)."""
+        quad = scene["quadrature"]
+        return cls(quad["axial"], quad["cross"], quad["penalty"])
 
 
 class ElasticEnergy:
     """U(e) of a layered beam for one material and one volumetric treatment."""
 
-    def __init__(self, beam: LayeredBeam, deviatoric, penalty: Penalty | None,
-                 treatment: str = "full", quadrature: Quadrature = Quadrature()):
-        if isinstance(deviatoric, SaintVenantKirchhoff) and (penalty is not None or treatment != "full"):
+    def __init__(self, beam: LayeredBeam, deviatoric, penalty: Penalty | None, treatment: str,
+                 quadrature: Quadrature):
+        if isinstance(deviatoric, SaintVenantKirchhoff) and penalty is not None:
             raise ValueError("St. Venant-Kirchhoff has no separate penalty: use treatment 'full'")
-        if treatment != "full" and penalty is None:
-            raise ValueError(f"treatment {treatment!r} needs a penalty")
-        self.beam, self.treatment = beam, treatment
+        self.beam = beam
         l, area = beam.element_length, beam.layer_height * beam.layer_width
         points, weights = box_rule(quadrature.axial, quadrature.cross, l, beam.layer_height,
                                    beam.layer_width)
         self.volume = PointSet.at(points, weights, l)
         self.need_I2 = deviatoric.uses_I2
-        self.volume_energies = [deviatoric] + ([penalty] if treatment == "full" and penalty else [])
-        self.reduced = self.projected = None
-        n_line = quadrature.penalty or (default_penalty_points(treatment) if treatment != "full" else 0)
-        if treatment == "sri":
-            self.reduced = ReducedPenalty(penalty, l, area, n_line)
-        elif treatment in FBAR_DEGREE:
-            degree = FBAR_DEGREE[treatment]
-            if quadrature.axial < degree + 1:
-                raise ValueError(f"{treatment} needs at least {degree + 1} axial points")
-            self.projected = ProjectedPenalty(penalty, degree, l, area, self.volume, points[:, 0], n_line)
+        self.volumetric = volumetric_treatment(treatment, penalty, l, area, self.volume, points[:, 0],
+                                               quadrature.penalty)
+        self.volume_energies = (deviatoric,) + self.volumetric.volume_energies
         self.assembler = SparseAssembler(beam.element_first_coordinate, 24, beam.n_coordinates)
 
     def element_terms(self, u, order=2, pressure=None):
@@ -86,28 +83,17 @@ class ElasticEnergy:
             if order >= 2:
                 W_xx = W_xx + parts[2] * w[:, None, None]
         U = float(np.sum(W * w))
-        W_x_tangent, constraint = W_x, None
-        if order >= 2 and pressure is not None:
-            W_x_tangent = np.array(W_x)
-        if order >= 2 and self.treatment == "full" and len(self.volume_energies) == 2:
-            k = self.volume_energies[1].k
-            constraint = VolumetricConstraint(k, kin.x.dJ, kin.b[..., -1, :])
-            if pressure is not None:
-                W_x_tangent[..., J] += (pressure - k * kin.x.dJ) * w
-        coupling = None
-        if self.projected is not None:
-            U_p, coupling, constraint = self.projected.evaluate(kin, W_x, W_xx, order, W_x_tangent, pressure)
-            U += U_p
+        # with a carried pressure the tangent's first-derivative weights are not the force's
+        W_x_tangent = np.array(W_x) if order >= 2 and pressure is not None else W_x
+        U_v, Q_v, K_v, constraint = self.volumetric.evaluate(E, kin, W_x, W_xx, W_x_tangent, order,
+                                                             pressure)
+        U += U_v
         Q = kin.force(W_x) if order >= 1 else None
+        if Q_v is not None:
+            Q = Q + Q_v
         K = kin.tangent(W_x_tangent, W_xx) if order >= 2 else None
-        if coupling is not None:
-            K += coupling
-        if self.reduced is not None:
-            U_r, Q_r, K_r, constraint_r = self.reduced.evaluate(E, order, pressure)
-            U += U_r
-            Q = Q + Q_r if order >= 1 else None
-            K = K + K_r if order >= 2 else None
-            constraint = constraint_r
+        if K_v is not None:
+            K = K + K_v
         return U, Q, K, constraint
 
     def energy(self, u) -> float:
@@ -119,8 +105,7 @@ class ElasticEnergy:
 
     def evaluate(self, u):
         """(U, Q_s, K) with K the sparse tangent d2U/de2, at the displacement u = e - e_ref."""
-        U, Q, K, _ = self.element_terms(u, 2)
-        return U, self.beam.scatter(Q), self.assembler.assemble(K)
+        return self.evaluate_mixed(u)[:3]
 
     def evaluate_mixed(self, u, pressure=None):
         """(U, Q_s, K_p, constraint): K_p the tangent with the carried ``pressure`` in its

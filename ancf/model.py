@@ -61,12 +61,12 @@ def build_model(scene: dict, dynamic: bool | None = None) -> Model:
     """The model of a resolved scene (:func:`scene.load_scene`)."""
     if dynamic is None:
         dynamic = scene["analysis"]["type"] == "dynamic"
-    b, m, quad = scene["beam"], scene["material"], scene["quadrature"]
+    b, m = scene["beam"], scene["material"]
     beam = LayeredBeam(b["length"], b["height"], b["width"], b["elements"], b["layers"], b["layers_z"])
     terms = tuple((int(ij[0]), int(ij[1]), mu) for ij, mu in sorted(m["terms"].items()))
     deviatoric, penalty = material_energies(m["model"], m["mu10"], m["mu01"], m["k"], terms)
     elastic = ElasticEnergy(beam, deviatoric, penalty, scene["locking"]["treatment"],
-                            Quadrature(quad["axial"], quad["cross"], quad["penalty"]))
+                            Quadrature.from_scene(scene))
     effects = ["elasticity"]
     constraints = Constraints()
     if scene["supports"]["clamp"]:
@@ -99,6 +99,13 @@ class _ReducedProblem:
 
     model: Model
 
+    def _elastic_terms(self, q, t, pressure):
+        """(Q_s, T^T K_p T, constraint) at q, t: the elastic force (a coordinate vector),
+        the reduced tangent with the carried ``pressure`` in its curvature term, and the
+        penalty's constraint (:meth:`ancf.elastic.ElasticEnergy.evaluate_mixed`)."""
+        _, Q, K, constraint = self.model.elastic.evaluate_mixed(self.model.displacements(q, t), pressure)
+        return Q, self.model.null_space.reduce_matrix(K), constraint
+
     def element_increments(self, dq):
         """The element coordinate increments (n_el, 24) of a change dq of q (the
         carried pressure's update, :class:`ancf.volumetric.VolumetricConstraint`)."""
@@ -125,20 +132,15 @@ class StaticProblem(_ReducedProblem):
             return np.inf
 
     def residual_and_tangent(self, q, lam):
-        """r = T^T (Q_s - lambda Q_e) and T^T K T."""
-        u = self.model.displacements(q, self.t)
-        _, Q, K = self.model.elastic.evaluate(u)
-        ns = self.model.null_space
-        return ns.reduce(Q - lam * self.external), ns.reduce_matrix(K)
+        """r = T^T (Q_s - lambda Q_e) and T^T K T: :meth:`linearize` without a pressure."""
+        return self.linearize(q, lam)[:2]
 
     def linearize(self, q, lam, pressure=None):
         """(r, T^T K_p T, constraint): the residual, the tangent with the carried
         ``pressure`` in its curvature term, and the penalty's constraint
         (:meth:`ancf.elastic.ElasticEnergy.evaluate_mixed`)."""
-        u = self.model.displacements(q, self.t)
-        _, Q, K, constraint = self.model.elastic.evaluate_mixed(u, pressure)
-        ns = self.model.null_space
-        return ns.reduce(Q - lam * self.external), ns.reduce_matrix(K), constraint
+        Q, K, constraint = self._elastic_terms(q, self.t, pressure)
+        return self.model.null_space.reduce(Q - lam * self.external), K, constraint
 
     def displacement_scale(self, q) -> float:
         """max |q| + h: what a Newton correction is measured against."""
@@ -184,18 +186,14 @@ class DynamicProblem(_ReducedProblem):
         return self.model.null_space.reduce(self.model.elastic.force(u)) - self._load(t)
 
     def force_and_stiffness(self, q, t):
-        u = self.model.displacements(q, t)
-        _, Q, K = self.model.elastic.evaluate(u)
-        ns = self.model.null_space
-        return ns.reduce(Q) - self._load(t), ns.reduce_matrix(K)
+        """F and T^T K T: :meth:`linearize` without a pressure (what Radau IIA needs)."""
+        return self.linearize(q, t)[:2]
 
     def linearize(self, q, t, pressure=None):
         """(F, T^T K_p T, constraint) with the carried ``pressure`` in the tangent's
         curvature term (see :meth:`StaticProblem.linearize`)."""
-        u = self.model.displacements(q, t)
-        _, Q, K, constraint = self.model.elastic.evaluate_mixed(u, pressure)
-        ns = self.model.null_space
-        return ns.reduce(Q) - self._load(t), ns.reduce_matrix(K), constraint
+        Q, K, constraint = self._elastic_terms(q, t, pressure)
+        return self.model.null_space.reduce(Q) - self._load(t), K, constraint
 
     def velocities(self, v, t):
         """e' = u' = T v + u_p'(t)."""

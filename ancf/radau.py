@@ -87,7 +87,8 @@ diverges or does not converge, a factorization is singular, or a value is not
 finite, is rejected and retried with h/2 (RADAU5's "unexpected step
 rejection"); the state after a step must itself be admissible before the step
 is accepted.  Below ``options.min_step`` the integration stops with
-``converged = False`` and a message saying where and why.
+``converged = False`` and a message saying where and why; so does an initial
+state that is inadmissible or not finite, before the first step.
 
 Dense output.  The trajectory at ``output_grid(options)`` comes from the
 collocation polynomials (q and v) of each accepted step: degree 3 through
@@ -105,61 +106,12 @@ import time
 
 import numpy as np
 
-from .dynamics import DynamicOptions, StepFailed, Trajectory, _Recorder, output_grid
+from .dynamics import (DynamicOptions, StepFailed, Trajectory, _Recorder, initial_state_problem, output_grid,
+                       stopped_at_start)
 from .admissible import InadmissibleState
 from .linear import SparseSolver
 
-# --------------------------------------------------------------------------
-# Coefficients.  Everything is derived from A and c here rather than copied,
-# so the tests can check the properties the algorithm relies on.
-
-_S6 = np.sqrt(6.0)
-C = np.array([(4.0 - _S6) / 10.0, (4.0 + _S6) / 10.0, 1.0])
-A = np.array([[(88 - 7 * _S6) / 360, (296 - 169 * _S6) / 1800, (-2 + 3 * _S6) / 225],
-              [(296 + 169 * _S6) / 1800, (88 + 7 * _S6) / 360, (-2 - 3 * _S6) / 225],
-              [(16 - _S6) / 36, (16 + _S6) / 36, 1.0 / 9.0]])
-
-
-def _transformation(a):
-    """gamma, alpha, beta and T with T^-1 a^-1 T = [[gamma,0,0],[0,alpha,-beta],[0,beta,alpha]]."""
-    lam, vec = np.linalg.eig(np.linalg.inv(a))
-    real, pair = int(np.argmin(np.abs(lam.imag))), int(np.argmax(lam.imag))
-    w = vec[:, pair]                 # eigenvector of alpha + i beta: w = T_2 - i T_3
-    T = np.column_stack([vec[:, real].real, w.real, -w.imag])
-    return lam[real].real, lam[pair].real, lam[pair].imag, T
-
-
-GAMMA, ALPHA, BETA, T = _transformation(A)
-TI = np.linalg.inv(T)
-LAMBDA = np.array([[GAMMA, 0.0, 0.0], [0.0, ALPHA, -BETA], [0.0, BETA, ALPHA]])
-
-
-def _embedded_weights():
-    """e with y^ - y1 = gamma0 h f(y0) + sum e_i Z_i for the order-3 embedded formula.
-
-    b^ (with b^_0 = gamma0 on f(y0)) satisfies sum b^_i c_i^(k-1) = 1/k - gamma0 [k = 1],
-    k = 1, 2, 3; since h f(Y_i) = (A^-1 Z)_i, e = (b^ - b)^T A^-1.
-    """
-    gamma0 = 1.0 / GAMMA
-    b_hat = np.linalg.solve(np.vander(C, 3, increasing=True).T, [1.0 - gamma0, 0.5, 1.0 / 3.0])
-    return (b_hat - A[2]) @ np.linalg.inv(A)
-
-
-E = _embedded_weights()
-_NODES = np.concatenate([[0.0], C])
-
-
-def collocation_weights(s):
-    """w (len(s), 3) with u(t0 + s h) = y0 + w @ Z: the collocation polynomial
-    through (0, y0), (c_i, y0 + Z_i), evaluated at the step fractions s."""
-    s = np.atleast_1d(np.asarray(s, float))
-    w = np.ones((s.size, 3))
-    for j in range(3):
-        for k, node in enumerate(_NODES):
-            if k != j + 1:
-                w[:, j] *= (s - node) / (C[j] - node)
-    return w
-
+from .radau_tableau import ALPHA, BETA, C, E, GAMMA, LAMBDA, TI, T, collocation_weights
 
 THET = 0.001               # recompute the Jacobian when the Newton rate exceeded this
 QUOT1, QUOT2 = 1.0, 1.2    # keep h and the factorizations when h_new/h is in this range
@@ -294,15 +246,22 @@ class _Radau:
         g = real[0]
         BeZ = g * np.stack([E @ Z[:, 0], self.mass_times(E @ Z[:, 1])])   # B sum e_i Z_i / (gamma0 h)
         err = np.stack(self.solve(real, *(f0 + BeZ)))
-        size = max(self.norm(err, sc), 1e-10)
+        size = self.finite_norm(err, sc)
         if size >= 1.0 and refine:
             try:
                 f1 = self.rhs(y[0] + err[0], y[1] + err[1], t)
             except NewtonFailed:
                 return size             # the first estimate already rejects the step
             err = np.stack(self.solve(real, *(f1 + BeZ)))
-            size = max(self.norm(err, sc), 1e-10)
-        return size if np.isfinite(size) else np.inf
+            size = self.finite_norm(err, sc)
+        return size
+
+    def finite_norm(self, err, sc):
+        """max(|err|, 1e-10); a non-finite estimate rejects the step (NewtonFailed)."""
+        size = self.norm(err, sc)
+        if not np.isfinite(size):
+            raise NewtonFailed("non-finite error estimate")
+        return max(size, 1e-10)
 
 
 class _DenseRecorder(_Recorder):
@@ -346,8 +305,8 @@ class _StepSize:
         return h_new
 
 
-def integrate_radau(problem, q0, v0, options: DynamicOptions = DynamicOptions(),
-                    velocity_scale: float = 1e-3) -> Trajectory:
+def integrate_radau(problem, q0, v0, options: DynamicOptions, velocity_scale: float = 1e-3,
+                    monitor=None) -> Trajectory:
     """Radau IIA (order 5) for ``problem`` (see the module docstring for the method).
 
     ``velocity_scale`` (s): velocity errors are weighted like the position
@@ -357,10 +316,13 @@ def integrate_radau(problem, q0, v0, options: DynamicOptions = DynamicOptions(),
     start = time.perf_counter()
     radau, control = _Radau(problem, options, velocity_scale), _StepSize(options.max_iterations)
     y = np.stack([np.array(q0, float), np.array(v0, float)])
+    reason = initial_state_problem(y[0], y[1])
     try:
-        f0 = np.stack([y[1], -radau.jacobian(y[0], 0.0)])
+        f0 = None if reason else np.stack([y[1], -radau.jacobian(y[0], 0.0)])
     except (InadmissibleState, NewtonFailed) as err:
-        raise ValueError(f"the initial state is inadmissible: {err}") from None
+        reason = str(err)
+    if reason:
+        return stopped_at_start(y[0], y[1], reason, start)
     recorder = _DenseRecorder(output_grid(options), y[0], y[1])
     end, adaptive = options.end_time, options.adaptive
     t, h = 0.0, min(options.time_step, end, options.max_step)
@@ -402,6 +364,8 @@ def integrate_radau(problem, q0, v0, options: DynamicOptions = DynamicOptions(),
             sizes.append(h)
             previous, first, reject, fresh = (Z, h), False, False, new_jacobian
             t, y, f0 = t + h, y1, f1
+            if monitor is not None:
+                monitor(t, newton=radau.counts["newton_iterations"])
             if not adaptive:
                 h_new = options.time_step
             if t + h_new / QUOT1 >= end:
@@ -423,7 +387,11 @@ def integrate_radau(problem, q0, v0, options: DynamicOptions = DynamicOptions(),
                                   f"at t = {t:.6g} s: {reason}"), False
             break
         if not fresh:    # the Jacobian may be what failed: recompute it at (t, y)
-            radau.jacobian(y[0], t)
+            try:
+                radau.jacobian(y[0], t)
+            except (InadmissibleState, NewtonFailed) as fail:
+                message, converged = f"no Jacobian at the accepted state t = {t:.6g} s: {fail}", False
+                break
             fresh = True
     trajectory = recorder.trajectory(
         converged=converged, message=message, final_time=t, steps=len(sizes), rejected_steps=rejected,

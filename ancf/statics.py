@@ -27,6 +27,9 @@ kept for comparison, with a backtracking (Armijo) line search on Pi.
 Both use a secant predictor from the two previous converged load levels and
 adaptive increments: a step that fails (divergence, J <= 0, NaN, too many
 iterations) is cut back and retried, an easy step lets the next one grow.
+A load, tolerance or start that is not finite (forces of 1e160 N, whose norm
+overflows, or a density of 1e300) ends the solve before its first step, not
+converged, with the reason: the force criterion below would be infinite.
 
 Convergence of a step, with tol = ``tolerance`` and the displacement scale
 s = max|u| + h (h the beam height): the residual force is small,
@@ -51,14 +54,25 @@ from .linear import SparseSolver
 
 @dataclass(frozen=True)
 class StaticOptions:
-    load_steps: int = 10            # initial increment 1 / load_steps
-    max_load_steps: int = 2000      # attempted increments, accepted or not
-    min_increment: float = 1e-7
-    tolerance: float = 1e-8
-    max_iterations: int = 25
-    armijo: float = 1e-4
+    """The scene's statics keys (``[analysis]``; their defaults are the schema's,
+    scene/definition.py) and two constants of the line search that no scene sets."""
+
+    load_steps: int                 # initial increment 1 / load_steps
+    max_load_steps: int             # attempted increments, accepted or not
+    min_increment: float
+    tolerance: float
+    max_iterations: int
+    carry_pressure: bool            # the mixed (pressure-carrying) Newton iteration
+    armijo: float = 1e-4            # sufficient-decrease constant of the penalty iteration
     min_step_length: float = 1.0 / 64
-    carry_pressure: bool = True     # the mixed (pressure-carrying) Newton iteration
+
+    @classmethod
+    def from_scene(cls, scene: dict) -> "StaticOptions":
+        """The options of a resolved scene (:func:`scene.load_scene`)."""
+        a = scene["analysis"]
+        return cls(load_steps=a["load_steps"], max_load_steps=a["max_load_steps"],
+                   min_increment=a["min_increment"], tolerance=a["tolerance"],
+                   max_iterations=a["max_iterations"], carry_pressure=a["newton"] == "mixed")
 
 
 @dataclass
@@ -79,11 +93,21 @@ class _StepFailed(Exception):
     pass
 
 
-def solve_static(problem, q0, options: StaticOptions = StaticOptions()) -> StaticResult:
-    """Load-stepped Newton solve of ``problem`` (see :class:`ancf.model.StaticProblem`)."""
+def solve_static(problem, q0, options: StaticOptions, monitor=None) -> StaticResult:
+    """Load-stepped Newton solve of ``problem`` (see :class:`ancf.model.StaticProblem`).
+
+    ``monitor(load_factor, newton=iterations so far)``, if given, is called after every
+    accepted load increment (a progress bar).  A load, tolerance or start that is not
+    finite ends the solve at once, not converged, with the reason (SPEC 8: the force
+    criterion tol |lambda T^T Q_e| must be a number).
+    """
     start = time.perf_counter()
     result = StaticResult(q=np.array(q0, float), converged=False, message="", load_factor=0.0)
-    load_norm = np.linalg.norm(problem.load)
+    load_norm = float(np.linalg.norm(problem.load))
+    result.message = _inadmissible_input(problem.load, load_norm, options.tolerance, result.q)
+    if result.message:
+        result.wall_time_s = time.perf_counter() - start
+        return result
     increment = 1.0 / options.load_steps
     previous = None                                   # (lambda, q) before the current one
     pressure = None                                   # the penalty's pressure at result.q
@@ -114,11 +138,26 @@ def solve_static(problem, q0, options: StaticOptions = StaticOptions()) -> Stati
         result.line_search_cuts += cuts
         result.history.append({"load_factor": lam, "residuals": norms})
         increment = min(increment * _growth(len(norms) - 1), 1.0)
+        if monitor is not None:
+            monitor(lam, newton=result.newton_iterations)
     else:
         result.converged = True
         result.message = "converged"
     result.wall_time_s = time.perf_counter() - start
     return result
+
+
+def _inadmissible_input(load, load_norm, tolerance, q) -> str:
+    """Why a solve cannot start ('' if it can): non-finite loads, tolerance or state."""
+    if not np.all(np.isfinite(load)):
+        return "the load vector T^T Q_e is not finite"
+    if not np.isfinite(load_norm):
+        return "the load's norm |T^T Q_e| overflows: the forces or the density are too large"
+    if not np.isfinite(tolerance * load_norm):
+        return f"the force tolerance {tolerance:g} x |T^T Q_e| = {load_norm:.3g} N is not finite"
+    if not np.all(np.isfinite(q)):
+        return "the initial state is not finite"
+    return ""
 
 
 def _growth(iterations: int) -> float:
@@ -192,7 +231,7 @@ def _evaluate(problem, q, lam, pressure, admissible=True):
         if not admissible:
             raise
         raise _StepFailed(str(err)) from None
-    if not np.all(np.isfinite(r)):
+    if not np.isfinite(np.linalg.norm(r)):            # a NaN, an inf, or |r| overflowing
         raise _StepFailed("non-finite residual")
     return r, K, constraint
 

@@ -24,6 +24,13 @@ u(theta) = k/2 (theta^3 - 1)^2:
 joins the deviatoric part in :mod:`ancf.elastic`; the last term couples every
 volume point of the element, which is what an exact F-bar tangent must do.  The projection is local to each element of each
 layer, so Jbar is discontinuous across elements and layers.
+
+:func:`volumetric_treatment` is the one place that reads a treatment's name
+(``locking.treatment``).  Every treatment object offers what the element sum
+of :mod:`ancf.elastic` calls, so that sum has no branch on the name:
+``volume_energies`` (point energies integrated with the deviatoric one: the
+penalty itself for ``full``), ``weights`` (the c_p of U_p = k/2 sum_p c_p g_p^2)
+and ``evaluate`` (its share of U, Q, K and the constraint).
 """
 from __future__ import annotations
 
@@ -31,12 +38,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from scene import SceneError
+
 from .admissible import check_admissible
 from .invariants import J, Kinematics, PointSet
 from .quadrature import line_rule
 
-#: polynomial degree of each F-bar projection basis
+#: polynomial degree of each F-bar projection basis: the only map from names to degrees
 FBAR_DEGREE = {"fbar-constant": 0, "fbar-linear": 1, "fbar-quadratic": 2, "fbar-cubic": 3}
+#: the treatments of SPEC 3 (``scene.TREATMENTS``, the schema's choices, lists the same)
+TREATMENTS = ("full", "sri") + tuple(FBAR_DEGREE)
 
 
 def projection_basis(degree: int, xi, l):
@@ -54,9 +65,35 @@ def projection_basis(degree: int, xi, l):
     raise ValueError(f"no F-bar basis of degree {degree}")
 
 
-def default_penalty_points(treatment: str) -> int:
-    """Points of the exact line rule (see :mod:`ancf.quadrature`)."""
-    return 5 if treatment == "sri" else 3 * FBAR_DEGREE[treatment] + 1
+def check_quadrature(treatment: str, axial: int) -> None:
+    """An F-bar basis of degree d needs d + 1 axial points: with fewer its Gram matrix
+    int_V S~^T S~ dV is singular.  Raises :class:`scene.SceneError` on ``quadrature.axial``."""
+    degree = FBAR_DEGREE.get(treatment)
+    if degree is not None and axial < degree + 1:
+        raise SceneError("quadrature.axial", f"{treatment} needs at least {degree + 1} axial points")
+
+
+def volumetric_treatment(treatment: str, penalty, l, area, volume: PointSet, volume_x, line_points=0):
+    """The object that adds the penalty U_p of ``treatment`` to the element sum (SPEC 3).
+
+    ``volume`` holds the element's volume points (``volume_x`` their x), ``line_points``
+    is the size of the centre-line rule of sri and F-bar, 0 for the exact rule: 5 for sri
+    (J is of degree 4 on the centre line), 3 d + 1 for an F-bar basis of degree d
+    (:mod:`ancf.quadrature`).  ``penalty`` None (St. Venant-Kirchhoff) allows ``full`` only.
+    """
+    if treatment not in TREATMENTS:
+        raise ValueError(f"unknown locking treatment {treatment!r}; allowed: {', '.join(TREATMENTS)}")
+    if penalty is None:
+        if treatment != "full":
+            raise ValueError(f"treatment {treatment!r} needs a penalty")
+        return NoPenalty()
+    if treatment == "full":
+        return FullPenalty(penalty, volume)
+    if treatment == "sri":
+        return ReducedPenalty(penalty, l, area, line_points or 5)
+    degree = FBAR_DEGREE[treatment]
+    check_quadrature(treatment, np.unique(volume_x).size)    # distinct x = the axial Gauss points
+    return ProjectedPenalty(penalty, degree, l, area, volume, volume_x, line_points or 3 * degree + 1)
 
 
 @dataclass(frozen=True)
@@ -88,35 +125,65 @@ def curvature_multiplier(penalty_k, g, pressure):
     return penalty_k * g if pressure is None else pressure
 
 
+class NoPenalty:
+    """No volumetric penalty (St. Venant-Kirchhoff has its own bulk term)."""
+
+    volume_energies = ()
+    weights = None
+
+    def evaluate(self, E, kin, W_x, W_xx, W_x_tangent, order, pressure=None):
+        return 0.0, None, None, None
+
+
+class FullPenalty:
+    """``full``: U_p integrated at the volume points, like the deviatoric energy."""
+
+    def __init__(self, penalty, volume: PointSet):
+        self.volume_energies, self.k, self.weights = (penalty,), penalty.k, volume.w
+
+    def evaluate(self, E, kin, W_x, W_xx, W_x_tangent, order, pressure=None):
+        """Nothing to add to U and Q (the penalty is one of the volume energies); at order
+        2 the constraint g = J - 1, and a carried ``pressure`` replaces k (J - 1) in the
+        tangent's first-derivative weights ``W_x_tangent``."""
+        if order < 2:
+            return 0.0, None, None, None
+        if pressure is not None:
+            W_x_tangent[..., J] += (pressure - self.k * kin.x.dJ) * self.weights
+        return 0.0, None, None, VolumetricConstraint(self.k, kin.x.dJ, kin.b[..., -1, :])
+
+
 class ReducedPenalty:
     """``sri``: the penalty on the centre line, A int_0^l U_p(J(x, 0, 0)) dx."""
 
     def __init__(self, penalty, l, area, n_points):
         points, weights = line_rule(n_points, l)
         self.points = PointSet.at(points, area * weights, l)
-        self.penalty = penalty
+        self.penalty, self.weights = penalty, self.points.w
 
-    def evaluate(self, E, order, pressure=None):
+    volume_energies = ()
+
+    def evaluate(self, E, kin, W_x, W_xx, W_x_tangent, order, pressure=None):
         """U, element forces (n, 24), tangents (n, 24, 24) of the line integral and the
-        :class:`VolumetricConstraint` (order 2); ``pressure`` (n, p) replaces k (J - 1)
-        in the tangent's curvature term."""
-        kin = Kinematics(E, self.points, need_I2=False, only_J=True)
-        check_admissible(kin.J, "J on the centre line")
-        U_p, dU, d2U = self.penalty.of_excess(kin.x.dJ, order)
+        :class:`VolumetricConstraint` (order 2), from the element coordinates E alone (the
+        volume terms are not touched); ``pressure`` (n, p) replaces k (J - 1) in the
+        tangent's curvature term."""
+        line = Kinematics(E, self.points, need_I2=False, only_J=True)      # not the volume's kin
+        check_admissible(line.J, "J on the centre line")
+        U_p, dU, d2U = self.penalty.of_excess(line.x.dJ, order)
         w = self.points.w
         U = float(np.sum(U_p * w))
         if order == 0:
             return U, None, None, None
-        W_x = np.zeros(kin.J.shape + (3,))
-        W_x[..., J] = dU * w
-        Q = kin.force(W_x)
+        line_x = np.zeros(line.J.shape + (3,))
+        line_x[..., J] = dU * w
+        Q = line.force(line_x)
         if order == 1:
             return U, Q, None, None
-        W_xx = np.zeros(kin.J.shape + (3, 3))
-        W_xx[..., J, J] = d2U * w
-        W_x[..., J] = curvature_multiplier(self.penalty.k, kin.x.dJ, pressure) * w
-        constraint = VolumetricConstraint(self.penalty.k, kin.x.dJ, kin.b[..., 0, :])
-        return U, Q, kin.tangent(W_x, W_xx), constraint
+        line_xx = np.zeros(line.J.shape + (3, 3))
+        line_xx[..., J, J] = d2U * w
+        line_x[..., J] = curvature_multiplier(self.penalty.k, line.x.dJ, pressure) * w
+        constraint = VolumetricConstraint(self.penalty.k, line.x.dJ, line.b[..., 0, :])
+        return U, Q, line.tangent(line_x, line_xx), constraint
 
 
 class ProjectedPenalty:
@@ -128,16 +195,18 @@ class ProjectedPenalty:
         projection = np.linalg.solve(gram, basis_volume.T * volume.w)              # (nb, q)
         line_x, line_w = line_rule(n_points, l)
         self.R = projection_basis(degree, line_x[:, 0] / l, l) @ projection        # (p, q)
-        self.c = area * line_w
+        self.c = self.weights = area * line_w
         self.k = penalty.k
 
-    def evaluate(self, kin: Kinematics, W_x, W_xx, order, W_x_tangent=None, pressure=None):
+    volume_energies = ()
+
+    def evaluate(self, E, kin: Kinematics, W_x, W_xx, W_x_tangent, order, pressure=None):
         """Add the penalty's per-point J derivatives to W_x, W_xx (weights included);
-        return U, the coupling tangent sum_p c_p u'' beta_p beta_p^T (or None) and the
-        :class:`VolumetricConstraint` g = Jbar - 1 (order 2).
+        return U, no force of its own (None), the coupling tangent sum_p c_p u'' beta_p
+        beta_p^T and the :class:`VolumetricConstraint` g = Jbar - 1 (both at order 2).
 
         For the tangent, ``W_x_tangent`` receives the first derivatives with the carried
-        ``pressure`` (n, p) in place of k (Jbar - 1) (by default it is W_x itself)."""
+        ``pressure`` (n, p) in place of k (Jbar - 1) (when it is W_x itself, nothing more)."""
         # theta - 1 = R (phi - 1) (the bases reproduce constants), without cancellation
         phi_excess = np.expm1(np.log1p(kin.x.dJ) / 3.0)
         theta_excess = phi_excess @ self.R.T
@@ -146,20 +215,20 @@ class ProjectedPenalty:
         theta3_excess = theta_excess * (3.0 + theta_excess * (3.0 + theta_excess))   # theta^3 - 1
         U = 0.5 * self.k * float(np.sum(theta3_excess**2 * self.c))
         if order == 0:
-            return U, None, None
+            return U, None, None, None
         g = (3.0 * self.k * theta**2 * theta3_excess * self.c) @ self.R                   # dU/dphi_q
         dphi = phi / (3.0 * kin.J)
         W_x[..., J] += g * dphi
         if order == 1:
-            return U, None, None
+            return U, None, None, None
         # U = sum_p c_p psi(theta_p^3 - 1): its Hessian is sum_p c_p [m_p d2(theta^3) +
         # k d(theta^3) d(theta^3)^T], m_p = k (theta_p^3 - 1) or the carried pressure
         m = curvature_multiplier(self.k, theta3_excess, pressure)
         g_tangent = (3.0 * theta**2 * m * self.c) @ self.R
-        if W_x_tangent is not None and W_x_tangent is not W_x:
+        if W_x_tangent is not W_x:
             W_x_tangent[..., J] += g_tangent * dphi
         W_xx[..., J, J] += g_tangent * (-2.0 * phi / (9.0 * kin.J**2))
         beta = (self.R[None] * dphi[:, None, :]) @ kin.b[..., -1, :]                     # (n, p, 24)
         d2u = (9.0 * self.k * theta**4 + 6.0 * theta * m) * self.c
         constraint = VolumetricConstraint(self.k, theta3_excess, 3.0 * theta[..., None]**2 * beta)
-        return U, np.swapaxes(beta * d2u[..., None], 1, 2) @ beta, constraint
+        return U, None, np.swapaxes(beta * d2u[..., None], 1, 2) @ beta, constraint

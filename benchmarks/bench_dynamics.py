@@ -29,6 +29,7 @@ import argparse
 import json
 import statistics
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -49,6 +50,7 @@ LADDER = (1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6)      # the same 
 class Case:
     def __init__(self, scene_name: str, layers: int, end_time: float):
         scene = load_scene(SCENES / f"{scene_name}.toml", [f"beam.layers={layers}", f"analysis.end_time={end_time}"])
+        self.scene = scene
         self.rho_inf = scene["analysis"]["rho_inf"]
         self.model = build_model(scene, dynamic=True)
         self.problem = DynamicProblem(self.model)
@@ -57,8 +59,8 @@ class Case:
         self.times = tuple(np.arange(0.0, end_time + 1e-9, scene["analysis"]["output_step"]))
 
     def run(self, name: str, rtol: float):
-        options = DynamicOptions(end_time=self.end_time, rtol=rtol, atol=rtol, time_step=1e-4,
-                                 rho_inf=self.rho_inf, output_times=self.times)
+        options = replace(DynamicOptions.from_scene(self.scene), adaptive=True, rtol=rtol, atol=rtol,
+                          time_step=1e-4, output_times=self.times)
         trajectory = INTEGRATORS[name](self.problem, self.q0, np.zeros_like(self.q0), options)
         if not trajectory.converged:
             return trajectory, None

@@ -14,17 +14,29 @@ filled in, every ``--set KEY=VALUE`` override applied, and every point
 expression such as ``at = ["L", "h/2", 0]`` evaluated to floats with
 ``L, h, w`` the beam's length, height and width.
 
+``--set loads.N.KEY=...`` with N one past the last entry appends an entry
+(of loads, joints, probes or lines); a larger N is an error.  ``scene.name``
+names the result files and must be a plain file name; probe and line names
+must not shadow a field of either solver's result (:data:`RESERVED_NAMES`).
+
+Every key is tagged with the solvers that read it and the analyses in which
+they do; :func:`identity_view` is the scene as one solver sees it (the study
+runner's case identity) and :func:`describe_keys` the `keys` command's table.
+
 Any problem raises :class:`SceneError`, whose text is one line naming the key
-and what is allowed.
+and what is allowed.  The ANCF-specific checks that need ANCF's own rules
+(F-bar quadrature, sizes) are :func:`ancf.run.check_scene`'s.
 """
 from __future__ import annotations
 
 import copy
+import re
 import tomllib
 from pathlib import Path
 
-from scene.schema import (Leaf, SceneError, Table, TableList, apply_override as _apply, evaluate_expression,
-                     is_number, parse_override, parse_value, resolve, schema_keys as _keys)
+from scene.schema import (Leaf, SceneError, Table, TableList, apply_override as _apply, describe,
+                          evaluate_expression, is_number, kind_text, parse_override, parse_value, resolve,
+                          restrict, schema_keys as _keys)
 from scene.schema import float_leaf as _f, int_leaf as _i
 
 TREATMENTS = ("full", "sri", "fbar-constant", "fbar-linear", "fbar-quadratic", "fbar-cubic")
@@ -34,100 +46,137 @@ INTEGRATORS = ("generalized-alpha", "radau")
 REFERENCE_ELEMENTS = ("q2-q1", "q2-dpc1", "s2-dpc1", "q1-dg0", "q1", "q2")
 
 
+ANALYSIS_TYPES = ("static", "dynamic")
+SOLVERS = ("ancf", "reference_fem")
+
+# Who reads a key (:func:`identity_view`).  A tag is a claim that the solver's
+# result cannot depend on any key outside its view; tests/test_scene_identity.py
+# runs both solvers on a recording scene and checks every key they read is in.
+_BOTH, _ANCF, _SOLID, _NOBODY = frozenset(SOLVERS), frozenset({"ancf"}), frozenset({"reference_fem"}), frozenset()
+_STATIC, _DYNAMIC = frozenset({"static"}), frozenset({"dynamic"})
+
+
 SCHEMA = Table({
     "scene": Table({
-        "name": Leaf("str", ""),
-        "description": Leaf("str", ""),
+        "name": Leaf("str", "", doc="names the result files (default: the scene file's name); "
+                                    "letters, digits, . _ + - only"),
+        "description": Leaf("str", "", doc="free text for the reader of the file", readers=_NOBODY),
     }),
     "beam": Table({
-        "length": _f(above=0.0, doc="L, m"),
-        "height": _f(above=0.0, doc="h (Y), m"),
-        "width": _f(above=0.0, doc="w (Z), m"),
-        "elements": _i(low=1, doc="elements along the length in each layer"),
-        "layers": _i(1, low=1, doc="NoL: layers across the height (Y)"),
-        "layers_z": _i(1, low=1, doc="layers across the width (Z): a layer grid"),
-        "continuity": Leaf("str", "position", choices=CONTINUITY),
+        "length": _f(above=0.0, unit="m", doc="L: the beam's length along X"),
+        "height": _f(above=0.0, unit="m", doc="h: the cross-section's height (Y)"),
+        "width": _f(above=0.0, unit="m", doc="w: the cross-section's width (Z)"),
+        "elements": _i(low=1, doc="ANCF elements along the length in each layer", readers=_ANCF),
+        "layers": _i(1, low=1, doc="NoL: ANCF layers across the height (Y)", readers=_ANCF),
+        "layers_z": _i(1, low=1, doc="ANCF layers across the width (Z): a layer grid", readers=_ANCF),
+        "continuity": Leaf("str", "position", choices=CONTINUITY, readers=_ANCF,
+                           doc="what neighbouring layers share: position, position and slope, or "
+                               "slope at the ends only (SPEC section 4)"),
     }),
     "material": Table({
-        "model": Leaf("str", choices=MATERIAL_MODELS),
-        "mu10": _f(0.0, doc="Pa"),
-        "mu01": _f(0.0, doc="Pa"),
-        "k": _f(above=0.0, doc="volumetric penalty, Pa"),
-        "density": _f(above=0.0, doc="kg/m^3"),
-        "terms": Table({}, free_keys=_f(), doc="higher Mooney-Rivlin terms: 'ij' = mu_ij, i + j >= 2"),
+        "model": Leaf("str", choices=MATERIAL_MODELS, doc="strain energy (SPEC section 2)"),
+        "mu10": _f(0.0, unit="Pa", doc="Mooney-Rivlin mu10 (neo-Hookean: G/2)"),
+        "mu01": _f(0.0, unit="Pa", doc="Mooney-Rivlin mu01"),
+        "k": _f(above=0.0, unit="Pa", doc="volumetric penalty (bulk modulus)"),
+        "density": _f(above=0.0, unit="kg/m^3", doc="mass density (inertia and gravity)"),
+        "terms": Table({}, free_keys=_f(unit="Pa"),
+                       doc="higher Mooney-Rivlin terms: 'ij' = mu_ij, i + j >= 2"),
     }),
-    "locking": Table({"treatment": Leaf("str", "full", choices=TREATMENTS)}),
+    "locking": Table({"treatment": Leaf("str", "full", choices=TREATMENTS,
+                                        doc="volumetric-locking treatment of the penalty (SPEC section 3)")},
+                     readers=_ANCF),
     "quadrature": Table({
         "axial": _i(5, low=1, high=12, doc="Gauss points along the element"),
         "cross": _i(3, low=1, high=12, doc="Gauss points across height and across width"),
-        "penalty": _i(0, low=0, high=12, doc="Gauss points of the sri / F-bar line integral; 0: exact (5, or 3 d + 1 for an F-bar basis of degree d)"),
-    }),
-    "supports": Table({"clamp": Leaf("bool", False, doc="clamp the X = 0 end of every layer")}),
+        "penalty": _i(0, low=0, high=12, doc="Gauss points of the sri / F-bar line integral; 0: exact "
+                                             "(5, or 3 d + 1 for an F-bar basis of degree d)"),
+    }, readers=_ANCF),
+    "supports": Table({"clamp": Leaf("bool", False, doc="clamp the X = 0 end (every layer)")}),
     "joints": TableList(Table({
-        "type": Leaf("str", "spherical", choices=("spherical",)),
-        "at": Leaf("point"),
+        # one choice today: read by nobody, but it is what the joint is (kept in the view)
+        "type": Leaf("str", "spherical", choices=("spherical",), doc="joint model"),
+        "at": Leaf("point", unit="m", doc="material point held (spherical: position fixed, free rotation)"),
         "base_motion": Table({
-            "amplitude": Leaf("vec3", doc="m"),
-            "frequency": _f(above=0.0, doc="Hz"),
-            "phase": _f(0.0, doc="rad"),
-        }, optional=True, doc="prescribed joint position r(t) = at + amplitude sin(2 pi frequency t + phase)"),
+            "amplitude": Leaf("vec3", unit="m", doc="amplitude A of the prescribed displacement"),
+            "frequency": _f(above=0.0, unit="Hz", doc="frequency f"),
+            "phase": _f(0.0, unit="rad", doc="phase"),
+        }, optional=True, doc="prescribed joint position r(t) = at + A sin(2 pi f t + phase)"),
     })),
     "gravity": Table({
-        "enabled": Leaf("bool", False),
-        "acceleration": Leaf("vec3", [0.0, -9.81, 0.0], doc="m/s^2"),
+        "enabled": Leaf("bool", False, doc="apply the weight (density x acceleration)"),
+        "acceleration": Leaf("vec3", [0.0, -9.81, 0.0], unit="m/s^2", doc="gravitational acceleration"),
     }),
-    "loads": TableList(Table({"at": Leaf("point"), "force": Leaf("vec3", doc="N")})),
+    # the solid reads only whether there are loads (it refuses point forces)
+    "loads": TableList(Table({
+        "at": Leaf("point", unit="m", doc="material point where a dead point force acts"),
+        "force": Leaf("vec3", unit="N", doc="the force (scaled by the load factor in statics)"),
+    }, readers=_ANCF)),
     "analysis": Table({
-        "type": Leaf("str", "static", choices=("static", "dynamic")),
-        # statics
-        "load_steps": _i(10, low=1, doc="initial number of load increments"),
-        "max_load_steps": _i(2000, low=1),
-        "min_increment": _f(1e-7, above=0.0, high=1.0),
-        "tolerance": _f(1e-8, above=0.0, doc="relative residual tolerance"),
-        "max_iterations": _i(25, low=1),
-        "newton": Leaf("str", "mixed", choices=("mixed", "penalty"),
+        "type": Leaf("str", "static", choices=ANALYSIS_TYPES, doc="static equilibrium or dynamics"),
+        # statics (the solid's own load steps are reference.load_steps)
+        "load_steps": _i(10, low=1, doc="initial number of load increments", readers=_ANCF,
+                         analyses=_STATIC),
+        "max_load_steps": _i(2000, low=1, doc="attempted load increments before giving up",
+                             analyses=_STATIC),
+        "min_increment": _f(1e-7, above=0.0, high=1.0, doc="smallest load increment before giving up",
+                            analyses=_STATIC),
+        # read by the ANCF statics and by the solid's Newton in statics and dynamics
+        "tolerance": _f(1e-8, above=0.0, doc="relative residual tolerance of Newton's method"),
+        "max_iterations": _i(25, low=1, doc="Newton iterations per step before the step is cut"),
+        "newton": Leaf("str", "mixed", choices=("mixed", "penalty"), readers=_ANCF, analyses=_STATIC,
                        doc="mixed: the penalty's pressure is carried between iterations; "
                            "penalty: k g at every iterate, with an energy line search"),
         # dynamics
-        "end_time": _f(1.0, above=0.0, doc="s"),
-        "integrator": Leaf("str", "generalized-alpha", choices=INTEGRATORS),
-        "time_step": _f(1e-3, above=0.0, doc="initial (or fixed) step, s"),
-        "adaptive": Leaf("bool", True),
-        "rtol": _f(1e-4, above=0.0),
-        "atol": _f(1e-6, above=0.0),
-        "rho_inf": _f(0.9, low=0.0, high=1.0),
-        "output_step": _f(0.01, above=0.0, doc="s"),
+        "end_time": _f(1.0, above=0.0, unit="s", doc="simulated time", analyses=_DYNAMIC),
+        "integrator": Leaf("str", "generalized-alpha", choices=INTEGRATORS, readers=_ANCF,
+                           analyses=_DYNAMIC, doc="ANCF time integrator"),
+        "time_step": _f(1e-3, above=0.0, unit="s", doc="ANCF initial (or fixed) time step",
+                        readers=_ANCF, analyses=_DYNAMIC),
+        "adaptive": Leaf("bool", True, doc="ANCF error-controlled time steps", readers=_ANCF,
+                         analyses=_DYNAMIC),
+        "rtol": _f(1e-4, above=0.0, doc="relative local error tolerance of adaptive steps",
+                   analyses=_DYNAMIC),
+        "atol": _f(1e-6, above=0.0, doc="absolute local error tolerance of adaptive steps (m)",
+                   analyses=_DYNAMIC),
+        "rho_inf": _f(0.9, low=0.0, high=1.0, doc="ANCF generalized-alpha spectral radius at infinity",
+                      readers=_ANCF, analyses=_DYNAMIC),
+        "output_step": _f(0.01, above=0.0, unit="s", doc="interval of the reported time series",
+                          analyses=_DYNAMIC),
     }),
     "probes": TableList(Table({
-        "name": Leaf("str"),
-        "at": Leaf("point"),
-        "quantity": Leaf("str", "displacement", choices=("position", "displacement", "J")),
+        "name": Leaf("str", doc="the probe's field in the result (not a reserved result field)"),
+        "at": Leaf("point", unit="m", doc="material point probed"),
+        "quantity": Leaf("str", "displacement", choices=("position", "displacement", "J"),
+                         doc="what is reported there"),
     })),
     "lines": TableList(Table({
-        "name": Leaf("str"),
-        "start": Leaf("point"),
-        "end": Leaf("point"),
-        "points": _i(21, low=2),
-        "quantity": Leaf("str", "J", choices=("J", "displacement")),
-        "times": Leaf("floats", [], doc="s; dynamics only, empty: the final time"),
+        "name": Leaf("str", doc="the line's field in the result's lines"),
+        "start": Leaf("point", unit="m", doc="first material point of the line"),
+        "end": Leaf("point", unit="m", doc="last material point of the line"),
+        "points": _i(21, low=2, doc="evenly spaced points on the line"),
+        "quantity": Leaf("str", "J", choices=("J", "displacement"), doc="what is reported at each point"),
+        "times": Leaf("floats", [], unit="s", analyses=_DYNAMIC,
+                      doc="when (in [0, analysis.end_time]); empty: the final time"),
     })),
     "output": Table({
-        "directory": Leaf("str", "", doc="where time series and fields go; empty: nowhere"),
-        "vtk": Leaf("bool", False),
+        "directory": Leaf("str", "", doc="folder of the result files (NAME.json, VTK); empty: none"),
+        "vtk": Leaf("bool", False, doc="also write the deformed body as VTK into output.directory"),
     }),
     "reference": Table({
-        "element": Leaf("str", "q2-q1", choices=REFERENCE_ELEMENTS),
-        "divisions": Leaf("ivec3", [48, 4, 4]),
-        "cell": Leaf("str", "hexahedron", choices=("hexahedron", "tetrahedron")),
+        "element": Leaf("str", "q2-q1", choices=REFERENCE_ELEMENTS, doc="solid element technology"),
+        "divisions": Leaf("ivec3", [48, 4, 4], doc="solid mesh divisions along X, Y, Z"),
+        "cell": Leaf("str", "hexahedron", choices=("hexahedron", "tetrahedron"), doc="solid cell shape"),
         "grading": _f(1.0, above=0.0, doc="ratio of consecutive element lengths along X from the clamp"),
-        "quadrature_degree": _i(4, low=1, high=12),
-        "load_steps": _i(10, low=1),
-        "time_step": _f(1e-3, above=0.0, doc="s"),
-        "adaptive": Leaf("bool", False, doc="error-controlled steps (analysis.atol/rtol); else fixed"),
-        "rho_inf": _f(0.9, low=0.0, high=1.0),
+        "quadrature_degree": _i(4, low=1, high=12, doc="quadrature degree of the solid's forms"),
+        "load_steps": _i(10, low=1, doc="the solid's initial load increments", analyses=_STATIC),
+        "time_step": _f(1e-3, above=0.0, unit="s", doc="the solid's (initial) time step", analyses=_DYNAMIC),
+        "adaptive": Leaf("bool", False, doc="error-controlled steps (analysis.atol/rtol); else fixed",
+                         analyses=_DYNAMIC),
+        "rho_inf": _f(0.9, low=0.0, high=1.0, doc="the solid's generalized-alpha spectral radius",
+                      analyses=_DYNAMIC),
         "pin": Leaf("str", "line", choices=("line", "point"), doc="joint model of the solid"),
-    }),
-})
+    }, readers=_SOLID),
+}, readers=_BOTH, analyses=frozenset(ANALYSIS_TYPES))
 
 
 def apply_override(raw: dict, key: str, value) -> None:
@@ -182,10 +231,7 @@ def _check_consistency(scene: dict) -> None:
     if scene["material"]["model"] == "saint-venant-kirchhoff" and scene["locking"]["treatment"] != "full":
         raise SceneError("locking.treatment", "saint-venant-kirchhoff has no volumetric penalty to "
                                               "treat; allowed: full")
-    treatment, axial = scene["locking"]["treatment"], scene["quadrature"]["axial"]
-    degree = TREATMENTS.index(treatment) - 2            # F-bar basis degree (constant = 0)
-    if degree >= 0 and axial < degree + 1:
-        raise SceneError("quadrature.axial", f"{treatment} needs at least {degree + 1} axial points")
+    _check_name(scene["scene"]["name"])
     beam = scene["beam"]
     for group in ("joints", "loads", "probes"):
         for n, item in enumerate(scene[group]):
@@ -193,9 +239,47 @@ def _check_consistency(scene: dict) -> None:
     for n, line in enumerate(scene["lines"]):
         for end in ("start", "end"):
             line[end] = _resolve_point(line[end], beam, f"lines.{n}.{end}")
-    names = [p["name"] for p in scene["probes"]] + [ln["name"] for ln in scene["lines"]]
-    if len(set(names)) != len(names):
-        raise SceneError("probes", "probe and line names must be unique")
+    named = [(f"probes.{n}.name", p["name"]) for n, p in enumerate(scene["probes"])]
+    named += [(f"lines.{n}.name", ln["name"]) for n, ln in enumerate(scene["lines"])]
+    seen = set()
+    for key, name in named:
+        if not name:
+            raise SceneError(key, "must not be empty")
+        if name in RESERVED_NAMES:
+            raise SceneError(key, f"{name!r} is a field of the result itself; choose another name")
+        if name in seen:
+            raise SceneError(key, f"{name!r} is taken: probe and line names must be unique")
+        seen.add(name)
+    if scene["analysis"]["type"] == "dynamic":
+        end = scene["analysis"]["end_time"]
+        for n, line in enumerate(scene["lines"]):
+            outside = [t for t in line["times"] if not 0.0 <= t <= end]
+            if outside:
+                raise SceneError(f"lines.{n}.times", f"{outside[0]!r} is outside [0, analysis.end_time] "
+                                                     f"= [0, {end:g}] (set lines.{n}.times too; [] is the "
+                                                     "final time)")
+
+
+# File names come from scene.name: refuse anything that could leave output.directory
+# or that a shell or another system would read differently.
+_SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]{0,127}")
+
+# What either solver puts at the top level of its result or of its time series:
+# a probe named so would shadow it (issue 14 item 1).
+RESERVED_NAMES = frozenset({
+    "t", "tip_displacement", "energy", "J_min", "J_max", "min_J", "min_J_at", "J",
+    "solver", "version", "scene", "analysis", "dofs", "coordinates", "effects", "treatment", "layers",
+    "elements", "converged", "message", "load_factor", "newton_iterations", "load_steps",
+    "rejected_steps", "line_search_cuts", "residual_history", "probes", "lines", "timings",
+    "wall_time_s", "provenance", "resolved_scene", "integrator", "final_time", "steps",
+    "factorizations", "time_series", "element", "cell", "divisions", "quadrature_degree", "material",
+    "statistics", "nonfinite", "files"})
+
+
+def _check_name(name: str) -> None:
+    if name and (not _SAFE_NAME.fullmatch(name) or ".." in name):
+        raise SceneError("scene.name", f"{name!r} cannot name a file: use letters, digits and . _ + - "
+                                       "(no '/', no '..', at most 128 characters; e.g. --set scene.name=run1)")
 
 
 # --------------------------------------------------------------------------
@@ -237,6 +321,60 @@ def tip_point(scene: dict) -> tuple[float, float, float]:
     return (scene["beam"]["length"], 0.0, 0.0)
 
 
+# --------------------------------------------------------------------------
+# What each solver reads: the case identity of the studies, the `keys` command.
+
+def identity_view(scene: dict, solver: str) -> dict:
+    """The resolved ``scene`` restricted to what ``solver`` reads for its ``analysis.type``.
+
+    Two scenes with equal views give that solver the same result (the keys'
+    ``readers`` and ``analyses`` tags; tests/test_scene_identity.py checks the
+    claim by recording what each solver reads).  A table with no read field is
+    dropped; a list of tables keeps its items with their read fields.  A
+    solver the schema does not know (a test double) gets the whole scene.
+    """
+    if solver not in SOLVERS:
+        return copy.deepcopy(scene)
+    view = restrict(SCHEMA, scene, solver, scene["analysis"]["type"], None, None)
+    return view if isinstance(view, dict) else {}
+
+
+def describe_keys(solver: str | None = None) -> str:
+    """Every key with its type, default, unit and meaning, one per line (``solver``: only its keys)."""
+    rows = []
+    for key, leaf, readers, analyses in describe(SCHEMA):
+        if solver is not None and solver not in readers:
+            continue
+        if key.endswith(".ij"):
+            default = "none"
+        elif leaf.default is None:
+            default = "absent" if leaf.optional else "required"
+        else:
+            default = _literal(leaf.default)
+        notes = [leaf.doc] if leaf.doc else []
+        if analyses != frozenset(ANALYSIS_TYPES):
+            notes.append(f"({', '.join(a for a in ANALYSIS_TYPES if a in analyses)} only)")
+        if solver is None and readers != frozenset(SOLVERS):
+            notes.append("[" + (", ".join(r for r in SOLVERS if r in readers) or "read by no solver") + "]")
+        rows.append((key, kind_text(leaf), default, leaf.unit or "-", " ".join(notes)))
+    widths = [max(len(r[i]) for r in rows) for i in range(4)]
+    header = ("key", "type", "default", "unit", "meaning")
+    lines = ["  ".join(c.ljust(w) for c, w in zip(header[:4], widths)) + "  " + header[4]]
+    lines += ["  ".join(c.ljust(w) for c, w in zip(r[:4], widths)) + "  " + r[4] for r in rows]
+    return "\n".join(line.rstrip() for line in lines)
+
+
+def _literal(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return repr(value) if value else '""'
+    if isinstance(value, list):
+        return "[" + ", ".join(_literal(v) for v in value) + "]"
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
 __all__ = ["SceneError", "load_scene", "resolve_scene", "read_toml", "parse_override",
-           "parse_value", "schema_keys", "tip_point", "TREATMENTS", "CONTINUITY",
-           "MATERIAL_MODELS", "INTEGRATORS", "REFERENCE_ELEMENTS"]
+           "parse_value", "schema_keys", "tip_point", "identity_view", "describe_keys", "TREATMENTS",
+           "CONTINUITY", "MATERIAL_MODELS", "INTEGRATORS", "REFERENCE_ELEMENTS", "ANALYSIS_TYPES",
+           "SOLVERS", "RESERVED_NAMES"]

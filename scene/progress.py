@@ -28,10 +28,10 @@ class _Bar:
 
     def update_to(self, value: float, **postfix) -> None:
         """Move the bar to ``value`` (of ``total``); ``postfix`` are shown beside it (e.g. newton=12)."""
-        self._bar.n = min(value, self._bar.total)
         if postfix:
             self._bar.set_postfix(postfix, refresh=False)
-        self._bar.refresh()
+        # update(), not refresh(): it honours ``delay`` (short runs stay silent) and ``mininterval``
+        self._bar.update(min(value, self._bar.total) - self._bar.n)
 
     def close(self) -> None:
         self._bar.close()

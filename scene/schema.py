@@ -30,6 +30,11 @@ class SceneError(ValueError):
 # A small declarative schema: leaves check and convert one value, tables hold
 # named fields, lists of tables hold items of one table schema.
 
+# Every node may say who reads it: ``readers`` (solver names) and ``analyses``
+# (analysis types), None meaning "as the enclosing node".  They decide what a
+# case's identity covers (:func:`restrict`): a key outside a solver's view must
+# never change that solver's result.
+
 @dataclass(frozen=True)
 class Leaf:
     kind: str                    # 'float', 'int', 'bool', 'str', 'vec3', 'ivec3', 'point', 'floats'
@@ -39,7 +44,10 @@ class Leaf:
     above: float | None = None   # exclusive lower bound
     high: float | None = None    # inclusive upper bound
     optional: bool = False       # may be absent (resolved to None)
-    doc: str = ""
+    doc: str = ""                # one line of meaning, for `keys` and help texts
+    unit: str = ""               # SI unit ("" for a number without one or a non-number)
+    readers: frozenset | None = None
+    analyses: frozenset | None = None
 
 
 @dataclass(frozen=True)
@@ -48,12 +56,16 @@ class Table:
     optional: bool = False       # an optional sub-table resolves to None when absent
     free_keys: Leaf | None = None  # tables with user-chosen keys (material.terms)
     doc: str = ""
+    readers: frozenset | None = None
+    analyses: frozenset | None = None
 
 
 @dataclass(frozen=True)
 class TableList:
     item: Table
     doc: str = ""
+    readers: frozenset | None = None
+    analyses: frozenset | None = None
 
 
 def float_leaf(default=None, **kw):
@@ -131,6 +143,8 @@ def check_leaf(leaf: Leaf, value, key: str):
     elif kind == "floats":
         if not isinstance(value, list) or not all(is_number(v) for v in value):
             raise SceneError(key, f"must be a list of numbers (got {value!r})")
+        if not all(math.isfinite(v) for v in value):
+            raise SceneError(key, f"must be finite numbers (got {value!r})")
         value = [float(v) for v in value]
     if leaf.choices and value not in leaf.choices:
         raise SceneError(key, f"unknown value {value!r}; allowed: {', '.join(leaf.choices)}")
@@ -223,10 +237,17 @@ def apply_override(schema, raw: dict, key: str, value) -> None:
     node = raw
     for n, part in enumerate(path[:-1]):
         if part.isdigit():
+            if not isinstance(node, list):
+                raise SceneError(".".join(path[:n]), "must be an array of tables ([[" + ".".join(path[:n]) + "]])")
             index = int(part)
-            if index >= len(node):
-                raise SceneError(".".join(path[:n + 1]), f"there are only {len(node)} entries")
+            if index == len(node):          # one past the end: a new entry (--set loads.0.at=...)
+                node.append({})
+            elif index > len(node):
+                raise SceneError(".".join(path[:n + 1]), f"there are only {len(node)} entries "
+                                                         f"(index {len(node)} appends one)")
             node = node[index]
+            if not isinstance(node, dict):
+                raise SceneError(".".join(path[:n + 1]), "is not a table")
         else:
             nxt = node.setdefault(part, [] if isinstance(node_at(schema, path[:n + 1]), TableList) else {})
             if not isinstance(nxt, (dict, list)):
@@ -247,3 +268,70 @@ def schema_keys(node, prefix="") -> list[str]:
     for name, sub in node.fields.items():
         keys += schema_keys(sub, f"{prefix}.{name}" if prefix else name)
     return keys
+
+
+# --------------------------------------------------------------------------
+# Describing and restricting: what the `keys` command prints, what a case's
+# identity covers.
+
+def kind_text(leaf: Leaf) -> str:
+    """The type of a leaf as a reader of ``keys`` wants it (``int >= 1``, ``one of: a, b``)."""
+    names = {"float": "number", "int": "integer", "bool": "true/false", "str": "string",
+             "vec3": "[x, y, z]", "ivec3": "[nx, ny, nz] integers", "point": "[X, Y, Z] (numbers or L, h, w)",
+             "floats": "[numbers]"}
+    text = names[leaf.kind]
+    if leaf.choices:
+        return "one of: " + ", ".join(leaf.choices)
+    low = f"[{leaf.low:g}" if leaf.low is not None else (f"({leaf.above:g}" if leaf.above is not None else "")
+    if low and leaf.high is not None:
+        return f"{text} in {low}, {leaf.high:g}]"
+    if low:
+        return f"{text} {'>=' if low[0] == '[' else '>'} {low[1:]}"
+    return f"{text} <= {leaf.high:g}" if leaf.high is not None else text
+
+
+def describe(node, prefix="", readers=None, analyses=None):
+    """``(key, leaf, readers, analyses)`` for every settable key, readers and analyses inherited."""
+    readers = node.readers if node.readers is not None else readers
+    analyses = node.analyses if node.analyses is not None else analyses
+    if isinstance(node, Leaf):
+        return [(prefix, node, readers, analyses)]
+    if isinstance(node, TableList):
+        return describe(node.item, prefix + ".N", readers, analyses)
+    if node.free_keys is not None:
+        leaf = node.free_keys
+        if not leaf.doc and node.doc:
+            leaf = Leaf(**{**leaf.__dict__, "doc": node.doc})
+        return describe(leaf, prefix + ".ij", readers, analyses)
+    rows = []
+    for name, sub in node.fields.items():
+        rows += describe(sub, f"{prefix}.{name}" if prefix else name, readers, analyses)
+    return rows
+
+
+def restrict(node, value, solver: str, analysis: str, readers, analyses):
+    """The part of a resolved ``value`` that ``solver`` reads in an ``analysis``, or ``_NOTHING``.
+
+    A table keeps its read fields and is dropped when none is left; a list of
+    tables keeps every item with its read fields (the count of loads or probes
+    is itself read); a leaf, a free-key table and an absent optional table
+    (None) are kept whole.
+    """
+    readers = node.readers if node.readers is not None else readers
+    analyses = node.analyses if node.analyses is not None else analyses
+    if solver not in readers or analysis not in analyses:
+        return _NOTHING
+    if isinstance(node, Leaf) or value is None or (isinstance(node, Table) and node.free_keys is not None):
+        return copy.deepcopy(value)
+    if isinstance(node, TableList):
+        items = [restrict(node.item, item, solver, analysis, readers, analyses) for item in value]
+        return [{} if item is _NOTHING else item for item in items]
+    kept = {}
+    for name, sub in node.fields.items():
+        part = restrict(sub, value.get(name), solver, analysis, readers, analyses)
+        if part is not _NOTHING:
+            kept[name] = part
+    return kept if kept else _NOTHING
+
+
+_NOTHING = object()

@@ -6,13 +6,16 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from dataclasses import replace
+
 from ancf.beam import LayeredBeam
-from ancf.elastic import ElasticEnergy, material_energies
-from scene import load_scene, read_toml, resolve_scene
+from ancf.dynamics import DynamicOptions
+from ancf.elastic import ElasticEnergy, Quadrature, material_energies
+from ancf.statics import StaticOptions
+from scene import TREATMENTS, load_scene, read_toml, resolve_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "studies" / "scenes"
-TREATMENTS = ("full", "sri", "fbar-constant", "fbar-linear", "fbar-quadratic", "fbar-cubic")
 
 # (name, model, mu10, mu01, extra terms): NH, two-parameter MR, a general MR, SVK
 MATERIALS = {
@@ -26,10 +29,32 @@ MATERIALS = {
 COMBINATIONS = [(m, t) for m in MATERIALS for t in TREATMENTS if m != "SVK" or t == "full"]
 
 
+def default_scene(**analysis) -> dict:
+    """A small resolved scene: the schema's defaults (scene/definition.py, where every
+    default is written) with these ``[analysis]`` keys; what options are built from."""
+    raw = {"beam": {"length": 1.0, "height": 0.1, "width": 0.1, "elements": 1},
+           "material": {"model": "neo-hookean", "mu10": 1.0e6, "k": 1.0e9, "density": 1000.0},
+           "analysis": analysis}
+    return resolve_scene(raw)
+
+
+def static_options(**analysis) -> StaticOptions:
+    """The scene's statics options with these ``[analysis]`` keys changed."""
+    return StaticOptions.from_scene(default_scene(**analysis))
+
+
+def dynamic_options(output_times=(), min_step=None, **analysis) -> DynamicOptions:
+    """The scene's dynamics options with these ``[analysis]`` keys changed, reported at
+    ``output_times`` only (the end time if empty); ``min_step`` is no scene key."""
+    options = DynamicOptions.from_scene(default_scene(type="dynamic", **analysis))
+    options = replace(options, output_times=tuple(output_times))
+    return options if min_step is None else replace(options, min_step=min_step)
+
+
 def elastic(beam: LayeredBeam, material: str, treatment: str, k: float = 1e8) -> ElasticEnergy:
     model, mu10, mu01, terms = MATERIALS[material]
     deviatoric, penalty = material_energies(model, mu10, mu01, k, terms)
-    return ElasticEnergy(beam, deviatoric, penalty, treatment)
+    return ElasticEnergy(beam, deviatoric, penalty, treatment, Quadrature.from_scene(default_scene()))
 
 
 def rigid_displacement(beam: LayeredBeam, rotation, translation) -> np.ndarray:

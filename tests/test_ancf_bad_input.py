@@ -41,7 +41,24 @@ ROWS = [
     (PENDULUM, ["analysis.end_time=-1"], "analysis.end_time: must be > 0"),
     (PENDULUM, ["analysis.integrator=euler"], "analysis.integrator: unknown value 'euler'; allowed"),
     (CANTILEVER, ["analysis.newton=quasi"], "analysis.newton: unknown value 'quasi'; allowed: mixed, penalty"),
-    (PENDULUM, ["loads.0.force=[1, 0, 0]"], "loads.0: there are only 0 entries"),
+    (PENDULUM, ["loads.0.force=[1, 0, 0]"], "loads.0.at: is required"),           # appended, incomplete
+    (PENDULUM, ["loads.1.force=[1, 0, 0]"], "loads.1: there are only 0 entries (index 0 appends one)"),
+    (PENDULUM, ["probes.3.name=x"], "probes.3: there are only 2 entries"),
+    (PENDULUM, ["probes.0.name=energy"], "probes.0.name: 'energy' is a field of the result itself"),
+    (PENDULUM, ["probes.1.name=t"], "probes.1.name: 't' is a field of the result itself"),
+    (PENDULUM, ["lines.0.name=tip_displacement"], "lines.0.name: 'tip_displacement' is a field of the result"),
+    (PENDULUM, ["probes.1.name=tip"], "probes.1.name: 'tip' is taken"),
+    (CANTILEVER, ["scene.name=a/b"], "scene.name: 'a/b' cannot name a file"),
+    (CANTILEVER, ["scene.name=../x"], "scene.name: '../x' cannot name a file"),
+    (CANTILEVER, ["scene.name=.hidden"], "scene.name: '.hidden' cannot name a file"),
+    (CANTILEVER, ["scene.name='a b'"], "scene.name: 'a b' cannot name a file"),
+    (PENDULUM, ["lines.0.times=[0.5, nan]"], "lines.0.times: must be finite numbers"),
+    (PENDULUM, ["lines.0.times=[inf]"], "lines.0.times: must be finite numbers"),
+    (PENDULUM, ["lines.0.times=[0.5, 2.0]"], "lines.0.times: 2.0 is outside [0, analysis.end_time] = [0, 1]"),
+    (PENDULUM, ["lines.0.times=[-0.1]"], "lines.0.times: -0.1 is outside [0, analysis.end_time]"),
+    (CANTILEVER, ["beam.elements=100000000"], "beam.elements: 100000000 elements x 1 layer(s) x 45 points "
+                                              "needs an estimated"),
+    (CANTILEVER, ["--bogus"], "unrecognized arguments: --bogus"),
     (PENDULUM, ["supports.clamp=true"], "joints.0 and supports.clamp: the constraints contradict each other"),
     (CANTILEVER, ["beam.layers"], "beam.layers: an override must look like KEY=VALUE"),
     (CANTILEVER, ["output.directory=/proc/ancf-results"], "output.directory: /proc/ancf-results is not writable"),
@@ -64,7 +81,7 @@ def test_bad_input_gives_one_line_and_exit_status_2(scene, overrides, message, t
     out = tmp_path / "out"
     args = [sys.executable, "-m", "ancf", "run", scene, "--json"]
     for item in overrides:
-        args += ["--set", item]
+        args += [item] if item.startswith("--") else ["--set", item]
     if not any(o.startswith("output.directory") for o in overrides):
         args += ["--set", f"output.directory='{out}'"]
     done = subprocess.run(args, capture_output=True, text=True, cwd=ROOT, timeout=120)

@@ -1,8 +1,14 @@
-"""``ancf run``: the command line, its result files and their provenance (issues 2, 6)."""
+"""``ancf run``: the command line, its result files and their provenance (issues 2, 6, 14)."""
 import json
+import os
+import stat
 import subprocess
 import sys
+import time
 from pathlib import Path
+
+import numpy as np
+import pytest
 
 from ancf_helpers import ROOT, SCENES
 
@@ -43,3 +49,116 @@ def test_human_summary_and_python_m_are_the_same_command():
     assert "tip displacement of (L, 0, 0): dx = " in done.stdout
     console = subprocess.run([str(Path(sys.executable).parent / "ancf"), "keys"], capture_output=True, text=True)
     assert console.returncode == 0 and "locking.treatment" in console.stdout.split()
+
+
+def _strict(text):
+    def refuse(constant):
+        raise ValueError(f"non-strict JSON constant {constant}")
+    return json.loads(text, parse_constant=refuse)
+
+
+@pytest.mark.parametrize("overrides", [
+    ["material.density=1e300"],
+    ['loads.0.at=["L", 0, 0]', "loads.0.force=[0, -1e160, 0]"],
+    ["analysis.type=dynamic", "analysis.end_time=0.01", 'loads.0.at=["L", 0, 0]', "loads.0.force=[0, -1e160, 0]"],
+])
+def test_overflow_is_not_success(overrides, tmp_path):
+    """Issue 14 item 3: an infinite tolerance * |load| once read as "converged" after 0 iterations."""
+    args = ["run", str(SCENES / "cantilever.toml"), "--json", "--set", "beam.elements=4",
+            "--set", f"output.directory='{tmp_path}'"]
+    for item in overrides:
+        args += ["--set", item]
+    done = ancf(*args)
+    assert done.returncode == 1, done.stderr
+    printed = _strict(done.stdout)
+    stored = _strict((tmp_path / "cantilever.json").read_text())
+    for result in (printed, stored):
+        assert result["converged"] is False and result["tip_displacement"] is None
+        assert result["message"] and result["message"] != "converged"
+
+
+def test_a_huge_model_is_refused_before_it_is_built():
+    start = time.perf_counter()
+    done = ancf("run", str(SCENES / "cantilever.toml"), "--set", "beam.elements=100000000")
+    elapsed = time.perf_counter() - start
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert done.stderr.startswith("ancf: error: beam.elements: ") and "GiB" in done.stderr
+    assert elapsed < 2.0, elapsed                     # 0.15 s measured: nothing is allocated
+
+
+def test_result_files_get_the_users_umask(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "ancf", "run", str(SCENES / "cantilever.toml"),
+                           "--set", "beam.elements=2", "--set", f"output.directory='{tmp_path}'",
+                           "--set", "output.vtk=true"],
+                          capture_output=True, text=True, cwd=ROOT, timeout=300, preexec_fn=lambda: os.umask(0o027))
+    assert done.returncode == 0, done.stderr
+    modes = {p.name: stat.S_IMODE(p.stat().st_mode) for p in tmp_path.iterdir()}
+    assert modes == {"cantilever.json": 0o640, "cantilever.pvd": 0o640, "cantilever_0000.vtu": 0o640}
+
+
+def test_static_vtk_is_the_deformed_beam(tmp_path):
+    pv = pytest.importorskip("pyvista")
+    done = ancf("run", str(SCENES / "cantilever.toml"), "--json", "--set", "beam.elements=3",
+                "--set", "beam.layers=2", "--set", f"output.directory='{tmp_path}'", "--set", "output.vtk=true")
+    assert done.returncode == 0, done.stderr
+    result = _strict(done.stdout)
+    assert result["files"] == ["cantilever_0000.vtu", "cantilever.pvd"]
+    grid = pv.read(tmp_path / "cantilever_0000.vtu")
+    assert grid.n_cells == 3 * 2 and grid.n_points == 2 * 4 * 4
+    assert grid.volume > 0 and set(grid.cell_data) >= {"J", "J_min"} and "displacement" in grid.point_data
+    reference = grid.points - grid.point_data["displacement"]
+    assert np.allclose(pv.read(tmp_path / "cantilever.pvd")[0].points, grid.points)
+    assert np.allclose(reference.min(axis=0), [0, -0.02, -0.02]) and np.allclose(reference.max(axis=0), [1, 0.02, 0.02])
+    tip = np.isclose(reference[:, 0], 1.0) & np.isclose(reference[:, 1], 0.0)
+    assert tip.sum() == 4                              # the layers' shared corners at (L, 0, +-w/2)
+    assert np.allclose(grid.point_data["displacement"][tip].mean(axis=0), result["tip_displacement"], atol=1e-12)
+    assert np.allclose(grid.cell_data["J"], 1.0, atol=0.05)
+
+
+def test_dynamic_vtk_is_one_file_per_output_time(tmp_path):
+    pv = pytest.importorskip("pyvista")
+    done = ancf("run", str(SCENES / "pendulum.toml"), "--json", "--set", "analysis.end_time=0.02",
+                "--set", "analysis.output_step=0.01", "--set", "lines.0.times=[]",
+                "--set", f"output.directory='{tmp_path}'", "--set", "output.vtk=true")
+    assert done.returncode == 0, done.stderr
+    series = pv.get_reader(str(tmp_path / "pendulum.pvd"))
+    assert np.allclose(series.time_values, [0.0, 0.01, 0.02])
+    series.set_active_time_value(0.0)
+    first = series.read()[0]
+    series.set_active_time_value(0.02)
+    last = series.read()[0]
+    assert first.n_cells == last.n_cells == 4
+    assert np.allclose(first.point_data["displacement"], 0.0)
+    assert np.abs(last.point_data["displacement"]).max() > 1e-4
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pendulum.json", "pendulum.pvd", "pendulum_0000.vtu",
+                                                          "pendulum_0001.vtu", "pendulum_0002.vtu"]
+
+
+def test_json_output_has_no_progress_and_run_scene_is_silent(monkeypatch):
+    done = ancf("run", str(SCENES / "cantilever.toml"), "--json", "--set", "beam.elements=2")
+    assert done.returncode == 0 and done.stderr == ""
+    _strict(done.stdout)
+    import ancf.run as ancf_run
+    from scene import load_scene
+    bars = []
+
+    class Recorder:
+        def __init__(self, total, description, unit, enabled, delay=3.0):
+            self.total, self.enabled, self.values, self.closed = total, enabled, [], False
+            bars.append(self)
+
+        def update_to(self, value, **postfix):
+            self.values.append((value, postfix))
+
+        def close(self):
+            self.closed = True
+
+    monkeypatch.setattr(ancf_run, "bar", Recorder)
+    scene = load_scene(SCENES / "cantilever.toml", ["beam.elements=2"])
+    ancf_run.run_scene(scene)
+    ancf_run.run_scene(scene, progress=True)
+    assert [b.enabled for b in bars] == [False, True] and all(b.closed for b in bars)
+    import inspect
+    from ancf.statics import solve_static
+    if "monitor" in inspect.signature(solve_static).parameters:       # the statics report their steps
+        assert bars[1].values[-1][0] == 1.0 and "newton" in bars[1].values[-1][1]

@@ -7,7 +7,7 @@ from ancf.model import DynamicProblem, build_model
 from ancf.probes import position
 from ancf.run import run_scene
 
-from ancf_helpers import scene
+from ancf_helpers import dynamic_options, scene
 
 NO_BASE_MOTION = "joints.0.base_motion.amplitude=[0, 0, 0]"
 
@@ -22,7 +22,7 @@ def pendulum(*overrides):
 def energy_drift(step, end=0.2):
     """max |E(t) - E(0)| of the conservative pendulum, trapezoidal rule (rho_inf = 1)."""
     model, problem, q0, v0 = pendulum(NO_BASE_MOTION, "material.mu10=1e7", "material.k=1e9")
-    options = DynamicOptions(end_time=end, time_step=step, adaptive=False, rho_inf=1.0,
+    options = dynamic_options(end_time=end, time_step=step, adaptive=False, rho_inf=1.0,
                              rtol=1e-10, atol=1e-12, output_times=tuple(np.linspace(0, end, 11)))
     trajectory = integrate_generalized_alpha(problem, q0, v0, options)
     assert trajectory.converged, trajectory.message
@@ -41,7 +41,7 @@ def test_generalized_alpha_conserves_energy_to_second_order():
 def tip_at(step, end=0.15, rho=0.5):
     """Tip at t = end; rho_inf = 0.5 damps the unresolved volumetric modes at every step size."""
     model, problem, q0, v0 = pendulum(NO_BASE_MOTION, "material.mu10=1e7")
-    options = DynamicOptions(end_time=end, time_step=step, adaptive=False, rho_inf=rho,
+    options = dynamic_options(end_time=end, time_step=step, adaptive=False, rho_inf=rho,
                              rtol=1e-10, atol=1e-12, output_times=(end,))
     trajectory = integrate_generalized_alpha(problem, q0, v0, options)
     assert trajectory.converged, trajectory.message
@@ -61,7 +61,7 @@ def test_a_very_stiff_pendulum_moves_like_the_rigid_physical_pendulum():
     model, problem, q0, v0 = pendulum(NO_BASE_MOTION, "material.mu10=1e12", "material.k=1e14",
                                       "locking.treatment=sri")
     times = np.linspace(0, end, 9)
-    options = DynamicOptions(end_time=end, time_step=1e-3, rtol=1e-6, atol=1e-8, rho_inf=0.8,
+    options = dynamic_options(end_time=end, time_step=1e-3, rtol=1e-6, atol=1e-8, rho_inf=0.8,
                              output_times=tuple(times))
     trajectory = integrate_generalized_alpha(problem, q0, v0, options)
     assert trajectory.converged, trajectory.message
@@ -77,25 +77,27 @@ def test_a_very_stiff_pendulum_moves_like_the_rigid_physical_pendulum():
 
 
 def test_the_joint_follows_the_prescribed_base_motion_exactly():
-    s = scene("pendulum", "analysis.end_time=0.1", "analysis.output_step=0.01")
+    s = scene("pendulum", "analysis.end_time=0.1", "analysis.output_step=0.01", "lines.0.times=[0.1]")
     model = build_model(s, dynamic=True)
     problem = DynamicProblem(model)
     q0 = model.initial_free_coordinates()
-    trajectory = integrate_generalized_alpha(problem, q0, np.zeros_like(q0),
-                                             DynamicOptions(end_time=0.1, output_times=tuple(np.linspace(0, 0.1, 11))))
-    assert trajectory.converged
+    trajectory = integrate_generalized_alpha(problem, q0, np.zeros_like(q0), DynamicOptions.from_scene(s))
+    assert trajectory.converged and np.allclose(trajectory.t, np.linspace(0, 0.1, 11))
     for t, q in zip(trajectory.t, trajectory.q):
         joint = position(model.beam, model.coordinates(q, t), [0, 0, 0])
         assert np.allclose(joint, [-0.02 * np.sin(2 * np.pi * t), 0, 0], atol=1e-14)
 
 
 def test_dynamic_scene_report():
-    result = run_scene(scene("pendulum", "analysis.end_time=0.05", "analysis.output_step=0.01"))
+    result = run_scene(scene("pendulum", "analysis.end_time=0.05", "analysis.output_step=0.01",
+                             "lines.0.times=[0.03]"))
     assert result["converged"], result["message"]
     series = result["time_series"]
     assert np.allclose(series["t"], np.linspace(0, 0.05, 6))
     assert result["tip_displacement"] == series["tip_displacement"][-1]
     assert len(result["probes"]["J_A"]) == 6 and 0.9 < result["probes"]["J_A"][-1] < 1.1
-    assert result["lines"]["J_AB"]["times"] == []              # t = 0.2 is after the end
+    line = result["lines"]["J_AB"]
+    assert line["times"] == [0.03] and len(line["values"][0]) == 21
+    assert 0.9 < min(line["values"][0]) and max(line["values"][0]) < 1.1
     assert result["effects"] == ["elasticity", "spherical joint with base motion", "gravity", "inertia"]
     assert result["steps"] > 0 and result["newton_iterations"] >= result["steps"]

@@ -1,11 +1,15 @@
 """The F-bar projections (SPEC section 3) and the treatments on homogeneous states."""
+import re
+
 import numpy as np
 import pytest
 
+import scene
+from ancf import volumetric
 from ancf.beam import LayeredBeam
 from ancf.invariants import Kinematics
 
-from ancf_helpers import TREATMENTS, elastic, homogeneous_displacement
+from ancf_helpers import ROOT, TREATMENTS, elastic, homogeneous_displacement
 
 BEAM = LayeredBeam(0.5, 0.04, 0.03, elements=3, layers_y=2)
 
@@ -13,7 +17,7 @@ BEAM = LayeredBeam(0.5, 0.04, 0.03, elements=3, layers_y=2)
 def projected(energy, u):
     """Jbar^(1/3) at the line points of every element."""
     kin = Kinematics(BEAM.element_coordinates(u), energy.volume, False)
-    return (1.0 + np.expm1(np.log1p(kin.x.dJ) / 3.0)) @ energy.projected.R.T, kin.J
+    return (1.0 + np.expm1(np.log1p(kin.x.dJ) / 3.0)) @ energy.volumetric.R.T, kin.J
 
 
 def test_fbar_constant_is_the_volume_mean_of_the_cube_root_of_J():
@@ -44,3 +48,39 @@ def test_all_treatments_agree_on_a_homogeneous_deformation(material):
     energies = [elastic(BEAM, material, t, k=1e8).energy(u) for t in TREATMENTS]
     assert energies[0] > 0
     assert np.allclose(energies, energies[0], rtol=1e-12)
+
+
+# -- the one place that reads locking.treatment ---------------------------------
+
+def test_every_treatment_of_the_schema_has_exactly_one_treatment_object():
+    assert volumetric.TREATMENTS == scene.TREATMENTS
+    kinds = {t: type(elastic(BEAM, "NH", t).volumetric).__name__ for t in scene.TREATMENTS}
+    assert kinds == {"full": "FullPenalty", "sri": "ReducedPenalty", "fbar-constant": "ProjectedPenalty",
+                     "fbar-linear": "ProjectedPenalty", "fbar-quadratic": "ProjectedPenalty",
+                     "fbar-cubic": "ProjectedPenalty"}
+    assert type(elastic(BEAM, "SVK", "full").volumetric).__name__ == "NoPenalty"
+    with pytest.raises(ValueError, match="needs a penalty"):
+        elastic(BEAM, "SVK", "sri")
+    with pytest.raises(ValueError, match="unknown locking treatment 'fbar'"):
+        elastic(BEAM, "NH", "fbar")
+
+
+@pytest.mark.parametrize("treatment", scene.TREATMENTS)
+def test_an_fbar_basis_of_degree_d_needs_d_plus_one_axial_points(treatment):
+    degree = volumetric.FBAR_DEGREE.get(treatment)
+    for axial in range(1, 6):
+        if degree is not None and axial < degree + 1:
+            with pytest.raises(scene.SceneError) as refused:
+                volumetric.check_quadrature(treatment, axial)
+            assert str(refused.value) == f"quadrature.axial: {treatment} needs at least {degree + 1} axial points"
+        else:
+            volumetric.check_quadrature(treatment, axial)
+
+
+def test_no_other_ancf_module_reads_a_treatment_name():
+    """The element sum and the rest of ancf/ call the treatment object; only
+    ancf/volumetric.py maps names to classes and degrees."""
+    for path in (ROOT / "ancf").glob("*.py"):
+        if path.name != "volumetric.py":
+            text = path.read_text()
+            assert not re.search(r"""["']fbar-|["']sri["']|FBAR_DEGREE""", text), path.name

@@ -3,12 +3,12 @@ import numpy as np
 import pytest
 
 from ancf.beam import LayeredBeam
-from ancf.dynamics import DynamicOptions, integrate_generalized_alpha
+from ancf.dynamics import integrate_generalized_alpha
 from ancf.admissible import InadmissibleState
 from ancf.model import DynamicProblem, StaticProblem, build_model
 from ancf.run import run_scene
 
-from ancf_helpers import elastic, homogeneous_displacement, scene
+from ancf_helpers import dynamic_options, elastic, homogeneous_displacement, scene
 
 pytestmark = pytest.mark.hard
 G = 2.0e6                                     # NH mu10 = 1 MPa
@@ -156,7 +156,7 @@ def test_a_ten_times_too_large_step_is_controlled_or_stopped_cleanly():
     problem = DynamicProblem(model)
     q0 = model.initial_free_coordinates()
     for adaptive in (True, False):
-        options = DynamicOptions(end_time=0.5, time_step=1e-2, adaptive=adaptive, rtol=1e-4, atol=1e-6,
+        options = dynamic_options(end_time=0.5, time_step=1e-2, adaptive=adaptive, rtol=1e-4, atol=1e-6,
                                  output_times=(0.5,))
         trajectory = integrate_generalized_alpha(problem, q0, np.zeros_like(q0), options)
         if trajectory.converged:

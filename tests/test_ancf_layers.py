@@ -8,9 +8,9 @@ from ancf.inertia import point_force
 from ancf.model import Model, StaticProblem, build_model
 from ancf.probes import position
 from ancf.run import run_scene
-from ancf.statics import StaticOptions, solve_static
+from ancf.statics import solve_static
 
-from ancf_helpers import elastic, scene
+from ancf_helpers import elastic, scene, static_options
 
 TIP_FORCE = 1.5e-7                   # small deflection of a 1 m x 10 mm x 10 mm NH cantilever
 
@@ -47,7 +47,7 @@ def test_homogeneous_tension_of_layers_matches_one_layer(layers):
         load = sum(point_force(beam, [1.0, y, 0.0], [1e4 / n_layers, 0, 0]) for y in beam.centres[:, 0])
         model = Model(beam, elastic(beam, "MR", "fbar-linear", k=2e8),
                       NullSpace(c, beam.n_slots, beam.reference_slots()), load, None, ())
-        result = solve_static(StaticProblem(model), model.initial_free_coordinates(), StaticOptions(load_steps=3))
+        result = solve_static(StaticProblem(model), model.initial_free_coordinates(), static_options(load_steps=3))
         assert result.converged, result.message
         X = model.coordinates(result.q).reshape(beam.n_beams, beam.n_nodes, 4, 3)
         return X[..., 1, 0], X[..., 2, 1], X[..., 3, 2]          # r_x . X, r_y . Y, r_z . Z everywhere
@@ -63,7 +63,7 @@ def test_interface_stays_closed_at_the_stations_in_bending(layers, continuity):
     s = scene("cantilever", "beam.elements=8", f"beam.layers={layers}", f"beam.continuity={continuity}",
               "locking.treatment=sri", "analysis.load_steps=4", "gravity.acceleration=[0, -0.2, 0]")
     model = build_model(s)
-    result = solve_static(StaticProblem(model), model.initial_free_coordinates(), StaticOptions(load_steps=4))
+    result = solve_static(StaticProblem(model), model.initial_free_coordinates(), static_options(load_steps=4))
     assert result.converged, result.message
     beam, e = model.beam, model.coordinates(result.q)
     assert -position(beam, e, [1.0, 0, 0])[1] > 0.05                # a real bending case

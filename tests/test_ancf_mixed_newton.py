@@ -15,11 +15,7 @@ BEAM = LayeredBeam(0.6, 0.04, 0.03, elements=2, layers_y=2)
 
 def penalty_weights(energy):
     """c_p of U_p = k/2 sum_p c_p g_p^2 for each element (the same for all elements)."""
-    if energy.reduced is not None:
-        return energy.reduced.points.w
-    if energy.projected is not None:
-        return energy.projected.c
-    return energy.volume.w
+    return energy.volumetric.weights
 
 
 @pytest.mark.parametrize("material", ["NH", "MR"])

@@ -7,9 +7,9 @@ from ancf.beam import LayeredBeam
 from ancf.constraints import Constraints, NullSpace
 from ancf.inertia import point_force
 from ancf.model import Model, StaticProblem
-from ancf.statics import StaticOptions, solve_static
+from ancf.statics import solve_static
 
-from ancf_helpers import TREATMENTS, elastic
+from ancf_helpers import TREATMENTS, elastic, static_options
 
 K = 2e8          # k / mu = 200: nearly incompressible, with a visible volume change
 
@@ -39,7 +39,7 @@ def bar_in_tension(material, treatment, force):
                   NullSpace(c, beam.n_slots, beam.reference_slots()),
                   point_force(beam, [1.0, 0.0, 0.0], [force, 0.0, 0.0]), None, ())
     result = solve_static(StaticProblem(model), model.initial_free_coordinates(),
-                          StaticOptions(load_steps=4, tolerance=1e-10))
+                          static_options(load_steps=4, tolerance=1e-10))
     assert result.converged, result.message
     X = model.coordinates(result.q).reshape(-1, 4, 3)
     return X, beam.height * beam.width

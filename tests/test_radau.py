@@ -12,13 +12,15 @@ import pytest
 import scipy.linalg as sl
 import scipy.sparse as sp
 
-from ancf.dynamics import DynamicOptions, integrate_generalized_alpha
+from ancf.dynamics import integrate_generalized_alpha
 from ancf.admissible import InadmissibleState
 from ancf.model import DynamicProblem, build_model
 from ancf.probes import position
-from ancf import radau
+from ancf import radau_tableau as radau
 from ancf.radau import integrate_radau
 from scene import load_scene, tip_point
+
+from ancf_helpers import dynamic_options
 
 PENDULUM = Path(__file__).resolve().parents[1] / "studies" / "scenes" / "pendulum.toml"
 
@@ -64,7 +66,7 @@ def chain_run(problem, a0, **options):
     """Radau from q = modes a0 at rest; velocity_scale = 1 s since the slow
     frequencies are ~1 rad/s (see the tolerances in ancf.radau)."""
     q0 = problem.modes @ a0
-    return integrate_radau(problem, q0, np.zeros_like(q0), DynamicOptions(**options), velocity_scale=1.0)
+    return integrate_radau(problem, q0, np.zeros_like(q0), dynamic_options(**options), velocity_scale=1.0)
 
 
 @pytest.fixture(scope="module")
@@ -198,10 +200,14 @@ def test_below_min_step_the_run_stops_with_where_and_why(chain):
     assert np.abs(run.q - chain.exact(A0, run.t)).max() < 1e-4
 
 
-def test_an_inadmissible_initial_state_is_refused(chain):
-    problem = GuardedChain(chain, A0, margin=np.inf, wall=-1.0)
-    with pytest.raises(ValueError, match="initial state is inadmissible"):
-        chain_run(problem, A0, end_time=1.0)
+@pytest.mark.parametrize("mode", ["raise", "nan"])
+def test_an_inadmissible_initial_state_ends_the_run_before_its_first_step(chain, mode):
+    problem = GuardedChain(chain, A0, margin=np.inf, wall=-1.0, mode=mode)
+    run = chain_run(problem, A0, end_time=1.0)
+    assert not run.converged and run.steps == 0 and run.final_time == 0.0
+    assert run.message.startswith("the initial state is inadmissible: ")
+    assert ("J <= 0" if mode == "raise" else "non-finite force") in run.message
+    assert run.t.tolist() == [0.0] and np.array_equal(run.q[0], chain.modes @ A0)
 
 
 # -- the ANCF pendulum (2 elements, stiff material, no base motion: conservative) --
@@ -216,7 +222,7 @@ def pendulum():
     q0 = model.initial_free_coordinates()
     times = tuple(np.linspace(0.0, 0.3, 21))
     run = integrate_radau(problem, q0, np.zeros_like(q0),
-                          DynamicOptions(end_time=0.3, rtol=1e-7, atol=1e-7, time_step=1e-4, output_times=times))
+                          dynamic_options(end_time=0.3, rtol=1e-7, atol=1e-7, time_step=1e-4, output_times=times))
     assert run.converged, run.message
 
     def tips(trajectory):
@@ -239,7 +245,7 @@ def test_pendulum_conserves_energy_at_tight_tolerance(pendulum):
 def test_pendulum_agrees_with_generalized_alpha(pendulum):
     problem, q0, run, tips = pendulum
     times = run.t[run.t <= 0.15 + 1e-12]
-    alpha = integrate_generalized_alpha(problem, q0, np.zeros_like(q0), DynamicOptions(
+    alpha = integrate_generalized_alpha(problem, q0, np.zeros_like(q0), dynamic_options(
         end_time=0.15, rtol=1e-5, atol=1e-5, time_step=1e-4, rho_inf=1.0, output_times=tuple(times)))
     assert alpha.converged and np.allclose(alpha.t, times)
     difference = np.abs(tips(alpha) - tips(run)[: times.size]).max()

@@ -1,0 +1,30 @@
+"""The literate examples of docs/examples/ run as scripts and say what they claim (issue 10 item 6)."""
+import re
+import runpy
+
+
+from ancf_helpers import ROOT
+
+EXAMPLES = ROOT / "docs" / "examples"
+
+
+def test_the_cantilever_example_matches_the_solid_reference_within_half_a_percent(capsys):
+    namespace = runpy.run_path(str(EXAMPLES / "cantilever.py"), run_name="__main__")
+    printed = capsys.readouterr().out
+    # 0.25 % on the committed code: NoL 3, 48 elements, sri against the extrapolated q2-q1 solid
+    assert namespace["result"].converged and namespace["relative_error"] < 0.005
+    quoted = re.search(r"relative tip error \|r - r_solid\| / \|r_solid\| = ([0-9.]+)%", printed)
+    assert quoted and abs(float(quoted.group(1)) - 100 * namespace["relative_error"]) <= 0.005
+    for name, ancf, solid in zip(("dx", "dy"), namespace["tip"][:2], namespace["reference"]):
+        assert f"{name}: ANCF {ancf:.5f} m, solid {solid:.5f}" in printed
+        assert abs(ancf - solid) < 0.005 * abs(solid)
+
+
+def test_the_examples_are_jupytext_percent_scripts():
+    for path in EXAMPLES.glob("*.py"):
+        text = path.read_text()
+        assert "format_name: percent" in text, path.name
+        cells = re.split(r"^# %%", text, flags=re.M)[1:]
+        assert sum(c.startswith(" [markdown]") for c in cells) >= 3, path.name
+        assert all(line.startswith("#") or not line.strip()
+                   for c in cells if c.startswith(" [markdown]") for line in c.splitlines()[1:]), path.name
