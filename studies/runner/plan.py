@@ -25,11 +25,7 @@ import json
 from dataclasses import dataclass, field
 
 from scene import SceneError, read_toml, resolve_scene
-try:
-    from scene.definition import identity_view
-except ImportError:   # TEMPORARY until scene.definition has it
-    def identity_view(scene, solver):
-        return scene
+from scene.definition import identity_view
 from studies.runner import solvers
 from studies.runner.definition import Study, StudyError, Sweep
 
@@ -41,9 +37,8 @@ def canonical_json(value) -> str:
 
 def case_id(scene: dict, solver: str) -> str:
     """The id of ``solver`` run on the resolved ``scene``: what that solver reads of it, hashed."""
-    # A solver the schema does not know (the tests' fake) is taken to read everything.
-    view = identity_view(scene, solver) if solver in ("ancf", "reference_fem") else scene
-    text = canonical_json({"scene": view, "solver": solver})
+    # (A solver the schema does not know, the tests' fake, is taken to read everything.)
+    text = canonical_json({"scene": identity_view(scene, solver), "solver": solver})
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
