@@ -217,7 +217,15 @@ def plan_run(study: Study, options: Options) -> tuple[Outcome, Store, dict, list
     to_run = [c for c in outcome.selected if c.case_id in outcome.why and unique[c.case_id] is c]
     run_ids = {c.case_id for c in to_run}
     outcome.cached = [c for c in outcome.selected if c.case_id not in run_ids]
-    outcome.stale = sorted(set(records) - {c.case_id for c in outcome.cases})
+    planned = {c.case_id for c in outcome.cases}
+    # Invalid records of cases no longer planned are stale too (an invalid record of a planned
+    # case is redone and replaced); a short warning for them instead of one line each.
+    invalid = set(store.invalid) - planned
+    outcome.stale = sorted((set(records) - planned) | invalid)
+    if len(invalid) > 3:
+        outcome.warnings = [w for w in outcome.warnings if Path(w.split(":", 1)[0]).stem not in invalid]
+        outcome.warnings.append(f"{len(invalid)} invalid records of cases no longer in the study "
+                                "(e.g. of an older record format) count as stale")
     return outcome, store, records, to_run
 
 
@@ -265,7 +273,7 @@ def run_study(study: Study, options: Options, out=None) -> Outcome:
     if options.prune:
         for case_id in outcome.stale:
             store.remove(case_id)
-            records.pop(case_id)
+            records.pop(case_id, None)
         outcome.pruned = True
     run = {"git": provenance.git_state(), "executor": options.executor,
            "command": " ".join(getattr(sys, "orig_argv", sys.argv))}

@@ -97,6 +97,7 @@ class Store:
     def __init__(self, root: Path, study: str):
         self.study_dir = Path(root) / study
         self.cases_dir = self.study_dir / "cases"
+        self.invalid: list[str] = []     # case ids of the files the last records() refused
 
     def path(self, case_id: str) -> Path:
         return self.cases_dir / f"{case_id}.json"
@@ -116,6 +117,7 @@ class Store:
     def records(self) -> tuple[dict[str, dict], list[str]]:
         """``(valid records by case id, warnings)``; an invalid record is a warning, and is redone."""
         records, warnings = {}, []
+        self.invalid = []
         if not self.cases_dir.is_dir():
             return records, warnings
         for path in sorted(self.cases_dir.glob("*.json")):
@@ -123,10 +125,12 @@ class Store:
                 record = json.loads(path.read_text())
             except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
                 warnings.append(f"{path}: unreadable ({err.__class__.__name__}); the case will be redone")
+                self.invalid.append(path.stem)
                 continue
             why = problem(record, path.stem)
             if why:
                 warnings.append(f"{path}: invalid record ({why}); the case will be redone")
+                self.invalid.append(path.stem)
                 continue
             records[path.stem] = record
         return records, warnings
