@@ -3,8 +3,10 @@
 Modules, in the order a run uses them: :mod:`.jit` (compile cache),
 :mod:`.mesh` (gmsh box), :mod:`.materials` (UFL strain energies),
 :mod:`.formulation` (element technologies, constraints), :mod:`.newton`,
-:mod:`.statics`, :mod:`.dynamics`, :mod:`.probes`, :mod:`.output`,
-:mod:`.run` (``run_scene``), :mod:`.convergence`, :mod:`.cli`.
+:mod:`.scene_checks` and :mod:`.memory` (what is refused before meshing), :mod:`.statics`,
+:mod:`.dynamics`, :mod:`.probes`, :mod:`.output` (JSON, provenance),
+:mod:`.fields` (VTK), :mod:`.run` (``run_scene``), :mod:`.convergence`,
+:mod:`.cli`.
 
 Nothing from ``ancf`` is imported except ``scene`` (the shared scene
 schema): a reference must not reuse what it verifies.

@@ -1,44 +1,50 @@
 """Command line: ``reference-fem run`` and ``reference-fem converge``.
 
-    python -m reference_fem run SCENE.toml [--set KEY=VALUE ...] [--json]
+    python -m reference_fem run SCENE.toml [--set KEY=VALUE ...] [--json] [--progress]
     python -m reference_fem converge SCENE.toml [--set ...] [--levels N]
-                            [--ratio R] [--refine x|yz|xyz] [--output FILE] [--json]
+                            [--ratio R] [--refine x|yz|xyz] [--output FILE] [--json] [--progress]
 
 ``--set`` values are TOML literals (``reference.divisions=[20,2,2]``); a bare
 word is a string.  Bad input (an unknown key, a wrong value, a missing or
-malformed file) prints one line ``reference-fem: key: message`` on stderr and
-exits with status 2 before anything is computed or written.  A run whose
-solve does not converge exits with status 1 (its result says why).
-Under ``mpirun -n N`` only rank 0 prints.
+malformed file, a mesh that does not fit in memory) prints one line
+``reference-fem: key: message`` on stderr and exits with status 2 before
+anything is computed or written.  A run whose solve does not converge exits
+with status 1 (its result says why).  A progress bar goes to stderr unless
+``--json`` is given without ``--progress``.  Under ``mpirun -n N`` only rank
+0 prints.
 """
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 
-from scene import SceneError, load_scene, parse_override
+from scene import SceneError, describe_keys, load_scene, parse_override
+from scene.cli import EXIT_STATUS, ArgumentParser, UsageError, add_scene_arguments, wants_progress
+from scene.files import json_text
 
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):          # one line, status 2, like every other bad input
-        raise SceneError("usage", message)
+_EXAMPLES = {
+    "run": "example: reference-fem run studies/scenes/cantilever.toml --set 'reference.divisions=[24,2,2]' "
+           "--set reference.element=q2-dpc1 --set output.vtk=true",
+    "converge": "example: reference-fem converge studies/scenes/cantilever.toml "
+                "--set 'reference.divisions=[12,2,2]' --levels 3 --refine x",
+}
 
 
 def _parser():
-    parser = _Parser(prog="reference-fem", description="dolfinx solid reference (SPEC section 7)")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    import argparse
+    parser = ArgumentParser(prog="reference-fem", description="dolfinx solid reference (SPEC section 7)",
+                            epilog=EXIT_STATUS)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
     for name, text in (("run", "run one scene"), ("converge", "mesh-convergence sequence of a scene")):
-        p = sub.add_parser(name, help=text)
-        p.add_argument("scene", help="scene file (TOML)")
-        p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
-        p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+        p = sub.add_parser(name, help=text, description=text, epilog=f"{_EXAMPLES[name]}\n\n{EXIT_STATUS}",
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+        add_scene_arguments(p)
         if name == "converge":
             p.add_argument("--levels", type=int, default=3, help="number of meshes (default 3)")
             p.add_argument("--ratio", type=int, default=2, help="refinement ratio per level (default 2)")
             p.add_argument("--refine", default="xyz", choices=("x", "yz", "xyz"),
                            help="directions refined (default all)")
             p.add_argument("--output", help="write the convergence table as JSON here")
+    sub.add_parser("keys", help="list every key the solid reads: type, default, unit, meaning")
     return parser
 
 
@@ -68,20 +74,31 @@ def _abort_all_ranks_on_error(comm):
 
 
 def main(argv=None) -> int:
-    import logging
+    if list(argv if argv is not None else sys.argv[1:])[:1] == ["keys"]:   # no MPI, no dolfinx for a list
+        try:
+            _parser().parse_args(argv)
+        except UsageError as err:
+            print(f"reference-fem: {err}", file=sys.stderr)
+            return 2
+        print(describe_keys("reference_fem"))
+        return 0
     from mpi4py import MPI
     comm = MPI.COMM_WORLD
-    logging.getLogger().setLevel(logging.WARNING)   # distutils' compile chatter on the root logger
     if comm.size > 1:
         _abort_all_ranks_on_error(comm)
     try:
         args = _parser().parse_args(argv)
         overrides = [parse_override(item) for item in args.overrides]
         scene = load_scene(args.scene, overrides)
+        progress = wants_progress(args)
+        # refuse what the solid cannot run before dolfinx is even imported (run_scene checks again)
+        from .output import on_rank0
+        from .scene_checks import check_scene
+        on_rank0(comm, check_scene, scene)
         if args.command == "run":
             from .run import run_scene
-            result = run_scene(scene, comm=comm)
-            text = json.dumps(result) if args.json else _summary(result)
+            result = run_scene(scene, comm=comm, progress=progress)
+            text = json_text(result, indent=None, sort_keys=False) if args.json else _summary(result)
             ok = result["converged"]
         else:
             from .convergence import converge, format_table
@@ -89,10 +106,10 @@ def main(argv=None) -> int:
                 raise SceneError("--levels" if args.levels < 1 else "--ratio",
                                  "must be >= 1" if args.levels < 1 else "must be >= 2")
             table = converge(scene, levels=args.levels, ratio=args.ratio, refine=args.refine,
-                             comm=comm, output=args.output)
-            text = json.dumps(table) if args.json else format_table(table)
+                             comm=comm, output=args.output, progress=progress)
+            text = json_text(table, indent=None, sort_keys=False) if args.json else format_table(table)
             ok = all(level["converged"] for level in table["levels"])
-    except SceneError as err:
+    except (SceneError, UsageError) as err:
         if comm.rank == 0:
             print(f"reference-fem: {err}", file=sys.stderr)
         return 2

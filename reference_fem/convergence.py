@@ -22,7 +22,7 @@ import math
 
 from mpi4py import MPI
 
-from .output import provenance, write_json
+from .output import provenance, strict, write_json
 
 COMPONENTS = ("dx", "dy", "dz")
 SAFETY = 1.25
@@ -55,8 +55,8 @@ def refined(divisions, factor, refine):
 
 
 def converge(scene, *, levels=3, ratio=2, refine="xyz", comm=MPI.COMM_WORLD, output=None,
-             runner=None) -> dict:
-    """Run the sequence; ``output``: write the table as JSON (atomically)."""
+             runner=None, progress=False) -> dict:
+    """Run the sequence; ``output``: write the table as JSON (atomically); ``progress``: a bar per level."""
     from .run import run_scene
     runner = runner or run_scene
     base = scene["reference"]["divisions"]
@@ -66,7 +66,7 @@ def converge(scene, *, levels=3, ratio=2, refine="xyz", comm=MPI.COMM_WORLD, out
     for level in range(levels):
         case = copy.deepcopy(scene)
         case["reference"]["divisions"] = refined(base, ratio ** level, refine)
-        result = runner(case, comm=comm)
+        result = runner(case, comm=comm, progress=progress)
         row = {"level": level, "divisions": case["reference"]["divisions"], "dofs": result["dofs"],
                "converged": result["converged"], "message": result["message"],
                "tip_displacement": result["tip_displacement"],
@@ -81,7 +81,8 @@ def converge(scene, *, levels=3, ratio=2, refine="xyz", comm=MPI.COMM_WORLD, out
             break
     good = [row["tip_displacement"] for row in table["levels"] if row["converged"]]
     table["reference"] = {c: richardson([tip[i] for tip in good], ratio) for i, c in enumerate(COMPONENTS)}
-    table["provenance"] = provenance(comm.size)
+    table["provenance"] = provenance(comm)
+    table = strict(table)
     if output and comm.rank == 0:
         write_json(output, table)
     return table

@@ -53,8 +53,10 @@ from petsc4py import PETSc
 
 from .formulation import compile_form
 from .newton import Newton
-from .output import write_csv
+from scene.files import write_csv_atomic
+
 from .probes import SmallestVolumeRatio
+from .scene_checks import RESERVED_SERIES, csv_columns
 
 MIN_STEP = 1e-9
 
@@ -63,7 +65,8 @@ MIN_STEP = 1e-9
 class DynamicResult:
     converged: bool
     message: str
-    time_series: dict
+    time_series: dict      # RESERVED_SERIES and one series per probe
+    probes: dict           # the probes' series alone
     lines: dict
     statistics: dict = field(default_factory=dict)
 
@@ -160,7 +163,8 @@ class DynamicSolver:
         count = comm.allreduce(len(dofs))
         return float(np.sqrt(total / max(count, 1)))
 
-    def solve(self, probes, fields=None) -> DynamicResult:
+    def solve(self, probes, fields=None, progress=None) -> DynamicResult:
+        """March to ``analysis.end_time``; ``progress``: a :func:`scene.progress.bar` over the simulated time."""
         an, disc = self.analysis, self.disc
         end, out_step = an["end_time"], an["output_step"]
         n_out = int(round(end / out_step))
@@ -168,8 +172,8 @@ class DynamicSolver:
         if out_times[-1] < end - 1e-12:
             out_times.append(end)
         line_times = {ln["name"]: sorted(ln["times"] or [end]) for ln in probes.lines}
-        series = {"t": [], "tip_displacement": [], "min_J": [], "min_J_at": []}
-        series.update({p["name"]: [] for p in probes.probes})
+        series = {name: [] for name in RESERVED_SERIES}
+        probe_series = {p["name"]: [] for p in probes.probes}
         lines = {name: {"s": None, "times": [], "values": []} for name in line_times}
         stats = {"steps": 0, "rejected_steps": 0, "newton_iterations": 0, "min_step": np.inf, "max_step": 0.0,
                  "rejections": []}     # [t, dt, why] of every rejected step
@@ -181,8 +185,8 @@ class DynamicSolver:
             min_J, where = self.smallest_J()
             series["min_J"].append(min_J)
             series["min_J_at"].append(where)
-            for p in probes.probes:
-                series[p["name"]].append(values[p["name"]])
+            for name, value in values["probes"].items():
+                probe_series[name].append(value)
             for name, times in line_times.items():
                 if any(abs(t - s) < 1e-9 for s in times):
                     lines[name]["s"] = values["lines"][name]["s"]
@@ -230,6 +234,8 @@ class DynamicSolver:
                             record(t)
                         stop_index += 1
                         t = target
+                    if progress:
+                        progress.update_to(t, steps=stats["steps"], newton=stats["newton_iterations"])
                     if self.adaptive:
                         dt = dt * min(2.0, max(0.3, 0.9 * max(err, 1e-10) ** (-1 / 3)))
                     else:
@@ -250,7 +256,8 @@ class DynamicSolver:
         converged = stop_index == len(stops)
         stats["min_step"] = stats["min_step"] if stats["steps"] else None
         stats["end_time_reached"] = t
-        return DynamicResult(converged, "" if converged else message, series, lines, stats)
+        return DynamicResult(converged, "" if converged else message, {**series, **probe_series},
+                             probe_series, lines, stats)
 
 
 def write_time_series(path, series) -> None:
@@ -261,11 +268,6 @@ def write_time_series(path, series) -> None:
         if name == "t":
             continue
         values = np.asarray(values, dtype=float)
-        if values.ndim == 2:
-            for c, axis in enumerate("xyz"):
-                header.append(f"tip_d{axis}" if name == "tip_displacement" else f"{name}_{axis}")
-                columns.append(values[:, c])
-        else:
-            header.append(name)
-            columns.append(values)
-    write_csv(path, header, [list(row) for row in zip(*columns)])
+        header += csv_columns(name, values.ndim == 2)
+        columns += list(values.T) if values.ndim == 2 else [values]
+    write_csv_atomic(path, header, [list(row) for row in zip(*columns)])

@@ -18,11 +18,19 @@ cache folder.  Two things matter for a verification tool:
   the compiles of all ``reference_fem`` processes on the cache with an
   ``flock`` (the kernel drops it when its holder dies), and whoever holds the
   lock knows that an orphan ``.c`` is stale and removes it before compiling.
+
+* A compile is silent.  FFCx calls ``logging.basicConfig()`` on import and
+  CFFI raises the threshold of distutils' log to INFO while it builds; that
+  log *is* the root logger (setuptools >= 60), so every first compile printed
+  a dozen ``INFO:root:`` gcc lines, also inside a study worker that never
+  went through our command line.  :class:`QuietCompiler` drops those records
+  at the logger that emits them; everything else on the root logger passes.
 """
 from __future__ import annotations
 
 import contextlib
 import fcntl
+import logging
 import os
 import time
 from pathlib import Path
@@ -39,6 +47,25 @@ FORM_PARAMS: dict = {}
 _doc = dolfinx.jit.DOLFINX_DEFAULT_JIT_PARAMETERS["cache_dir"][1]
 dolfinx.jit.DOLFINX_DEFAULT_JIT_PARAMETERS["cache_dir"] = (CACHE_DIR, _doc)
 dolfinx.jit.DOLFINX_DEFAULT_JIT_PARAMETERS["timeout"] = (JIT_PARAMS["timeout"], "")
+
+
+class QuietCompiler(logging.Filter):
+    """Drop the INFO/DEBUG records of distutils' compile log (gcc command lines, ``running build_ext``)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if record.levelno >= logging.WARNING:
+            return True
+        path = record.pathname.replace(os.sep, "/")
+        return "/distutils/" not in path and "/_distutils/" not in path
+
+
+def _quiet_compiler() -> None:
+    root = logging.getLogger()
+    if not any(isinstance(f, QuietCompiler) for f in root.filters):
+        root.addFilter(QuietCompiler())
+
+
+_quiet_compiler()
 
 
 def remove_orphans(cache_dir: Path = CACHE_DIR) -> list[Path]:

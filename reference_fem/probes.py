@@ -22,7 +22,7 @@ import ufl
 from dolfinx import fem, geometry
 from mpi4py import MPI
 
-from scene import SceneError
+from scene import SceneError, tip_point
 
 from .jit import FORM_PARAMS, JIT_PARAMS
 
@@ -97,9 +97,10 @@ class PointSet:
         disc = self.disc
         if not disc.mixed or disc.material.model == "saint-venant-kirchhoff":
             return self.J()
+        pressure = disc.pressure()          # collective (collapse): on every rank, not only the owners
         local = np.zeros(len(self.points))
         if len(self.mine):
-            local[self.mine] = disc.pressure().eval(self.points[self.mine], self.cells)[:, 0]
+            local[self.mine] = pressure.eval(self.points[self.mine], self.cells)[:, 0]
         return 1.0 + self._sum(local) / disc.material.k
 
     def J(self) -> np.ndarray:
@@ -141,12 +142,16 @@ class SmallestVolumeRatio:
 
 
 class Probes:
-    """The tip, the scene's ``[[probes]]`` and ``[[lines]]``, evaluated together."""
+    """The tip, the scene's ``[[probes]]`` and ``[[lines]]``, evaluated together.
+
+    The tip is the material point ``scene.tip_point`` = (L, 0, 0) and its value
+    is always a displacement (SPEC section 4); the probes are kept apart from
+    it (under ``"probes"``), so a probe of any name or quantity, e.g. the
+    pendulum's ``tip`` position, can never stand in for it."""
 
     def __init__(self, disc, scene):
-        L = scene["beam"]["length"]
         self.probes, self.lines = scene["probes"], scene["lines"]
-        points = [[L, 0.0, 0.0]] + [p["at"] for p in self.probes]
+        points = [list(tip_point(scene))] + [p["at"] for p in self.probes]
         self.line_s = []
         for line in self.lines:
             start, end = np.array(line["start"]), np.array(line["end"])
@@ -156,18 +161,18 @@ class Probes:
         self.set = PointSet(disc, points)
 
     def evaluate(self) -> dict:
-        """``{"tip": [dx, dy, dz], probe name: value, ..., "lines": {name: {s, values}}}``."""
+        """``{"tip": [dx, dy, dz], "probes": {name: value}, "lines": {name: {s, values}}}``."""
         u = self.set.displacement()
         J = self.set.volume_ratio() if self._needs_J() else None
-        out = {"tip": u[0].tolist()}
+        probes = {}
         for n, probe in enumerate(self.probes, start=1):
             q = probe["quantity"]
             if q == "J":
-                out[probe["name"]] = float(J[n])
+                probes[probe["name"]] = float(J[n])
             elif q == "position":
-                out[probe["name"]] = (np.asarray(probe["at"]) + u[n]).tolist()
+                probes[probe["name"]] = (np.asarray(probe["at"]) + u[n]).tolist()
             else:
-                out[probe["name"]] = u[n].tolist()
+                probes[probe["name"]] = u[n].tolist()
         start = 1 + len(self.probes)
         lines = {}
         for line, s in zip(self.lines, self.line_s):
@@ -175,8 +180,7 @@ class Probes:
             values = J[block].tolist() if line["quantity"] == "J" else u[block].tolist()
             lines[line["name"]] = {"s": s.tolist(), "values": values}
             start += len(s)
-        out["lines"] = lines
-        return out
+        return {"tip": u[0].tolist(), "probes": probes, "lines": lines}
 
     def _needs_J(self):
         return any(p["quantity"] == "J" for p in self.probes) or any(

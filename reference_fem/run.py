@@ -2,13 +2,22 @@
 
 This is the interface the studies code against (see ``docs/reference_fem.md``):
 
-    run_scene(scene: dict, *, comm=MPI.COMM_WORLD) -> dict
+    run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress=False) -> dict
 
 The scene is the resolved dict of :func:`scene.load_scene`.  The solid
 reads ``beam.length/height/width``, ``material.*``, ``gravity.*``,
 ``supports.clamp``, ``joints``, ``analysis.*``, ``probes``, ``lines``,
 ``output.*`` and ``reference.*``; the ANCF-only keys (elements, layers,
 locking, quadrature) do not concern it.
+
+``tip_displacement`` is always the displacement of the material point
+``scene.tip_point`` = (L, 0, 0) (SPEC section 4), the final value and, in
+dynamics, ``time_series["tip_displacement"]``; the probes are under
+``probes`` (and, in dynamics, beside the solid's own series in
+``time_series``, whose names they may not take).  The returned dict is the
+JSON written (strict: see :func:`.output.strict`).  ``progress=True`` draws a
+bar on stderr (rank 0) for a run longer than a few seconds; the study
+runner's in-process call stays silent.
 """
 from __future__ import annotations
 
@@ -19,13 +28,15 @@ from pathlib import Path
 from mpi4py import MPI
 
 from scene import SceneError
+from scene.progress import bar
 
 from . import jit
 from .formulation import Discretization, set_constant
 from .materials import Material
 from .mesh import beam_mesh
-from .output import FieldWriter, check_output_directory, provenance, write_json
+from .output import check_output_directory, on_rank0, provenance, strict, write_json
 from .probes import Probes
+from .scene_checks import check_scene
 
 
 def supports(disc, scene):
@@ -52,21 +63,19 @@ def base_displacement(motion, t):
     return [a * s for a in motion["amplitude"]]
 
 
-def _check_scene(scene):
-    if scene["loads"]:
-        raise SceneError("loads", "point forces are not supported by the solid reference "
-                                  "(a point force on a 3D continuum is singular); use gravity")
+def _prepare_output(scene):
+    out_dir = check_output_directory(scene["output"]["directory"])
+    return str(out_dir) if out_dir else None
 
 
-def run_scene(scene: dict, *, comm=MPI.COMM_WORLD) -> dict:
+def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False) -> dict:
     """Run one resolved scene; see the module docstring and docs/reference_fem.md."""
     from .dynamics import DynamicSolver
     from .statics import StaticSolver
     start = time.perf_counter()
-    _check_scene(scene)
+    on_rank0(comm, check_scene, scene)
     ref, analysis = scene["reference"], scene["analysis"]
-    out_dir = check_output_directory(scene["output"]["directory"]) if comm.rank == 0 else None
-    out_dir = comm.bcast(str(out_dir) if out_dir else None)
+    out_dir = on_rank0(comm, _prepare_output, scene)
     name = scene["scene"]["name"]
     gravity = scene["gravity"]["acceleration"] if scene["gravity"]["enabled"] else [0.0, 0.0, 0.0]
     material = Material.from_scene(scene["material"])
@@ -87,15 +96,22 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD) -> dict:
         probes = Probes(disc, scene)
         fields = None
         if out_dir and scene["output"]["vtk"]:
+            from .fields import FieldWriter
             fields = FieldWriter(disc, Path(out_dir) / f"{name}.reference.pvd")
         t2 = time.perf_counter()
 
     result = {"solver": "reference_fem", "scene": name, "analysis": analysis["type"],
               "element": ref["element"], "cell": ref["cell"], "divisions": list(ref["divisions"]),
+              "grading": ref.get("grading", 1.0),
               "quadrature_degree": ref["quadrature_degree"], "material": material.model,
               "dofs": disc.dofs}
+    draw = progress and comm.rank == 0
     if analysis["type"] == "static":
-        outcome = solver.solve()
+        shown = bar(1.0, f"{name}: load factor", "", draw)
+        try:
+            outcome = solver.solve(shown)
+        finally:
+            shown.close()
         t3 = time.perf_counter()
         result.update(converged=outcome.converged, message=outcome.message,
                       newton_iterations=outcome.newton_iterations, load_steps=outcome.load_steps,
@@ -105,28 +121,30 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD) -> dict:
                                   "history": [[lam, its] for lam, its in outcome.history]})
         if outcome.converged:
             values = probes.evaluate()
-            result["tip_displacement"] = values.pop("tip")
-            result["lines"] = values.pop("lines")
-            result["probes"] = values
+            result.update(tip_displacement=values["tip"], probes=values["probes"], lines=values["lines"])
             if fields:
                 fields.write(1.0)
         else:
             result.update(tip_displacement=None, probes={}, lines={})
     else:
-        outcome = solver.solve(probes, fields)
+        shown = bar(analysis["end_time"], f"{name}: simulated time", "s", draw)
+        try:
+            outcome = solver.solve(probes, fields, shown)
+        finally:
+            shown.close()
         t3 = time.perf_counter()
         result.update(converged=outcome.converged, message=outcome.message,
                       newton_iterations=outcome.statistics["newton_iterations"],
                       statistics=outcome.statistics, time_series=outcome.time_series,
-                      lines=outcome.lines,
-                      probes={k: v for k, v in outcome.time_series.items() if k not in ("t",)},
+                      lines=outcome.lines, probes=outcome.probes,
                       tip_displacement=outcome.time_series["tip_displacement"][-1] if outcome.converged else None)
     if fields:
         fields.close()
     t4 = time.perf_counter()
     result["wall_time_s"] = t4 - start
     result["timings"] = {"mesh_s": t1 - t0, "jit_s": t2 - t1, "solve_s": t3 - t2, "output_s": t4 - t3}
-    result["provenance"] = provenance(comm.size)
+    result["provenance"] = provenance(comm)
+    result = strict(result)
     if out_dir and comm.rank == 0:
         write_json(Path(out_dir) / f"{name}.reference.json", result)
         if analysis["type"] == "dynamic":

@@ -67,7 +67,8 @@ class StaticSolver:
         self.f_full = float(np.sqrt(disc.mesh.comm.allreduce(
             float(np.sum(vec.array_r[self.newton.u_owned] ** 2)))))
 
-    def solve(self) -> StaticResult:
+    def solve(self, progress=None) -> StaticResult:
+        """Follow ``lam = 0 -> 1``; ``progress``: a :func:`scene.progress.bar` over the load factor."""
         a = self.analysis
         w = self.disc.w.vector
         result = StaticResult(False)
@@ -97,6 +98,8 @@ class StaticSolver:
                 dlam_prev, lam = target - lam, target
                 result.load_steps += 1
                 result.history.append((lam, outcome.iterations))
+                if progress:
+                    progress.update_to(lam, steps=result.load_steps, newton=result.newton_iterations)
                 if outcome.iterations <= EASY_ITERATIONS:
                     dlam = 1.5 * dlam_prev
                 else:

@@ -18,7 +18,7 @@ BAD = [
     (["run", CANTILEVER, "--set", "nonsense"], "nonsense: an override must look like KEY=VALUE"),
     (["run", CANTILEVER, "--set", "reference.bogus=1"], "reference.bogus: unknown key"),
     (["converge", CANTILEVER, "--levels", "0"], "--levels: must be >= 1"),
-    (["fly", CANTILEVER], "usage:"),
+    (["fly", CANTILEVER], "invalid choice: 'fly'"),
 ]
 
 
@@ -67,7 +67,8 @@ def test_scene_the_solid_cannot_run(extra, overrides, expected, capsys, tmp_path
 def test_pin_without_mesh_nodes_is_a_scene_error(capsys):
     from reference_fem.cli import main
     argv = ["run", os.path.join(SCENES, "pendulum.toml"), "--set", "reference.element=q1",
-            "--set", "reference.divisions=[4,1,1]", "--set", "analysis.end_time=0.01"]
+            "--set", "reference.divisions=[4,1,1]", "--set", "analysis.end_time=0.01",
+            "--set", "lines.0.times=[]"]
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert "joints.0.at: the mesh has no nodes on the joint line" in err
@@ -106,3 +107,79 @@ def test_run_command_json(capsys):
     assert main(["run", CANTILEVER, "--set", "reference.divisions=[2,1,1]", "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["solver"] == "reference_fem" and result["converged"] and len(result["tip_displacement"]) == 3
+
+
+def test_help_explains_set_with_an_example(capsys):
+    """Issue 14 item 13: ``run --help`` listed ``--set KEY=VALUE`` without a word on it."""
+    from reference_fem.cli import main
+    for command in ("run", "converge"):
+        with pytest.raises(SystemExit) as done:
+            main([command, "--help"])
+        assert done.value.code == 0
+        text = " ".join(capsys.readouterr().out.split())
+        assert "dotted key" in text and "TOML literal" in text and "--progress" in text, command
+        assert f"example: reference-fem {command}" in text and "--set 'reference.divisions=" in text
+        assert "exit status: 0 converged" in text
+
+
+def test_a_mesh_that_cannot_fit_is_refused_before_meshing(capsys, tmp_path):
+    """Issue 14 item 5: [100000, 1000, 1000] was meshed for 28 s and aborted in C++ (exit 134)."""
+    import time
+    from reference_fem.cli import main
+    out_dir = tmp_path / "out"
+    start = time.perf_counter()
+    status = main(["run", CANTILEVER, "--set", "reference.divisions=[100000,1000,1000]",
+                   "--set", f'output.directory="{out_dir}"'])
+    elapsed = time.perf_counter() - start
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1
+    assert err[0].startswith("reference-fem: reference.divisions: ") and "GiB" in err[0]
+    assert elapsed < 1.0 and not out_dir.exists()
+
+
+def test_the_memory_estimate_counts_the_unknowns_exactly():
+    """The structured box's counts are exact: the run's own DOF count for [4, 1, 1] is 263."""
+    from reference_fem.memory import counts, estimate_bytes
+    q2q1 = {"element": "q2-q1", "cell": "hexahedron", "divisions": [4, 1, 1], "quadrature_degree": 4}
+    assert counts(q2q1)["dofs"] == 3 * 9 * 3 * 3 + 5 * 2 * 2 and counts(q2q1)["quadrature_points"] == 4 * 27
+    assert counts({**q2q1, "element": "q1-dg0"})["dofs"] == 3 * 5 * 2 * 2 + 4
+    small, large = (estimate_bytes({**q2q1, "divisions": d}) for d in ([24, 2, 2], [100000, 1000, 1000]))
+    assert small < 2 ** 27 and large > 2 ** 50
+
+
+@pytest.mark.solid
+@needs_dolfinx
+@pytest.mark.parametrize("flags,drawn", [([], True), (["--json"], False), (["--json", "--progress"], True)])
+def test_progress_goes_to_stderr_only_when_wanted(flags, drawn, capsys, monkeypatch):
+    """Issue 14 item 7: a bar on stderr (here without the bar's usual delay), never in the JSON stream."""
+    import json
+    from scene import progress
+    from reference_fem import run
+    monkeypatch.setattr(run, "bar", lambda *a, **k: progress.bar(*a, **{**k, "delay": 0.0}))
+    from reference_fem.cli import main
+    assert main(["run", CANTILEVER, "--set", "reference.divisions=[2,1,1]", *flags]) == 0
+    captured = capsys.readouterr()
+    assert ("load factor" in captured.err) == drawn, captured.err
+    if "--json" in flags:
+        assert json.loads(captured.out)["converged"]
+
+
+@pytest.mark.solid
+@needs_dolfinx
+def test_the_in_process_api_is_silent(capfd, monkeypatch):
+    """``run_scene`` as the study worker calls it draws nothing, however long the run."""
+    from scene import load_scene, progress
+    from reference_fem import run
+    monkeypatch.setattr(run, "bar", lambda *a, **k: progress.bar(*a, **{**k, "delay": 0.0}))
+    result = run.run_scene(load_scene(CANTILEVER, ["reference.divisions=[2,1,1]"]))
+    assert result["converged"]
+    captured = capfd.readouterr()
+    assert captured.err == "" and captured.out == ""
+
+
+def test_keys_lists_what_the_solid_reads_with_type_default_and_unit(capsys):
+    from reference_fem.cli import main
+    assert main(["keys"]) == 0
+    rows = {line.split()[0]: line for line in capsys.readouterr().out.splitlines()[1:]}
+    assert "reference.divisions" in rows and "beam.elements" not in rows and "locking.treatment" not in rows
+    assert "s" in rows["reference.time_step"].split() and "0.001" in rows["reference.time_step"]

@@ -68,3 +68,41 @@ def test_killed_compile_does_not_break_the_next_run(tmp_path):
     assert "compiled" in again.stdout
     assert time.time() - start < 120            # no wait for the dead compile's timeout
     assert all(c.with_suffix(".c.cached").exists() for c in tmp_path.glob("libffcx_forms_*.c"))
+
+
+QUIET_CHILD = """
+import ufl
+from mpi4py import MPI
+from dolfinx import fem, mesh
+from reference_fem.formulation import compile_form
+from reference_fem.jit import compile_lock
+domain = mesh.create_unit_cube(MPI.COMM_WORLD, 1, 1, 1, mesh.CellType.hexahedron)
+u = fem.Function(fem.VectorFunctionSpace(domain, ("Q", 1)))
+with compile_lock(MPI.COMM_WORLD):
+    compile_form(ufl.inner(u, u) * {c} * ufl.dx)
+print("compiled")
+"""
+
+
+def test_a_fresh_compile_prints_no_compiler_chatter(tmp_path):
+    """FFCx's basicConfig and CFFI's INFO threshold on distutils' (root) log printed the gcc
+    command lines of every first compile, also for a caller that never went through the CLI."""
+    env = {**os.environ, "REFERENCE_FEM_CACHE": str(tmp_path)}
+    done = subprocess.run([sys.executable, "-c", QUIET_CHILD.format(c=repr(2.0 + time.time() % 1))],
+                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "compiled" in done.stdout
+    assert list(tmp_path.glob("libffcx_forms_*.c.cached")), "nothing was compiled: the test tests nothing"
+    assert "INFO" not in done.stderr and "gcc" not in done.stderr, done.stderr[:500]
+
+
+def test_the_compile_filter_keeps_warnings_and_other_info():
+    import logging
+    from reference_fem.jit import QuietCompiler
+    quiet = QuietCompiler()
+
+    def record(level, path):
+        return logging.LogRecord("root", level, path, 1, "message", None, None)
+    assert not quiet.filter(record(logging.INFO, "/x/setuptools/_distutils/cmd.py"))
+    assert quiet.filter(record(logging.WARNING, "/x/setuptools/_distutils/cmd.py"))
+    assert quiet.filter(record(logging.INFO, "/x/studies/runner/worker.py"))

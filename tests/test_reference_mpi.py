@@ -49,3 +49,30 @@ def test_dynamics_and_the_smallest_det_f_agree_on_two_ranks():
     # the scene is symmetric in Z: the mirror images of a point tie up to roundoff
     where_a, where_b = (np.abs(np.asarray(r["min_J_at"][1:])) for r in (a, b))
     assert np.allclose(where_a, where_b)
+
+
+@pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun is not installed")
+def test_vtk_on_two_ranks_is_the_serial_file(tmp_path):
+    """Issue 14 item 2: under mpirun the ranks' pieces shared one name and half the mesh was lost.
+    Every time's file of the parallel run holds the serial run's cells, points and fields."""
+    pyvista = pytest.importorskip("pyvista")
+    overrides = ["reference.divisions=[4,2,2]", "analysis.end_time=0.004", "analysis.output_step=0.002",
+                 "reference.time_step=0.002", "lines.0.times=[0.002]", "output.vtk=true"]
+    runs = {}
+    for label, prefix in (("serial", []), ("parallel", ["mpirun", "-n", "2", "--oversubscribe"])):
+        argv = [*prefix, sys.executable, "-m", "reference_fem", "run", os.path.join(SCENES, "pendulum.toml"),
+                "--json", *[a for o in overrides + [f'output.directory="{tmp_path / label}"'] for a in ("--set", o)]]
+        done = subprocess.run(argv, cwd=ROOT, env=MPI_ENV, capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr[-2000:]
+        assert len(done.stdout.strip().splitlines()) == 1        # rank 0 alone prints
+        runs[label] = sorted((tmp_path / label).glob("pendulum.reference_*.vtu"))
+    assert [p.name for p in runs["serial"]] == [p.name for p in runs["parallel"]] and len(runs["serial"]) == 3
+    for a, b in zip(runs["serial"], runs["parallel"]):
+        serial, parallel = pyvista.read(str(a)), pyvista.read(str(b))
+        assert serial.n_cells == parallel.n_cells == 16 and serial.n_points == parallel.n_points == 45
+        order_a, order_b = (np.lexsort(np.round(np.asarray(g.points) - g.point_data["u"], 9).T)
+                            for g in (serial, parallel))
+        assert np.allclose(np.asarray(serial.points)[order_a], np.asarray(parallel.points)[order_b], atol=1e-12)
+        assert np.allclose(serial.point_data["u"][order_a], parallel.point_data["u"][order_b], atol=1e-12)
+        centres_a, centres_b = (np.lexsort(np.round(g.cell_centers().points, 6).T) for g in (serial, parallel))
+        assert np.allclose(serial.cell_data["J"][centres_a], parallel.cell_data["J"][centres_b], atol=1e-10)

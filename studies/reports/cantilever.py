@@ -136,6 +136,6 @@ def report(results):
                            footer=provenance(results, solid))
     if refs:
         written.append(plots.save(error_figure(results, refs), out / "tip_error.png", stamp(results)))
-    written += picture.cantilever_picture(results, out / "deformed.png")
+    written += picture.cantilever_picture(results, out / "deformed.png", source=stamp(results))
     return written
 

@@ -38,8 +38,9 @@ def ancf_surface(case) -> np.ndarray:
     return np.stack(rings, axis=1)
 
 
-def cantilever_picture(results, path: Path, vtk: Path = VTK) -> list[Path]:
-    """Render ``path`` (PNG); returns ``[path]``, or ``[]`` if an ingredient is missing."""
+def cantilever_picture(results, path: Path, vtk: Path = VTK, source: str = "") -> list[Path]:
+    """Render ``path`` (PNG, with ``source`` in its text metadata like every figure of the
+    studies); returns ``[path]``, or ``[]`` if an ingredient is missing."""
     cases = {m: results.one("surface", model=m) for m in SHOWN} if "surface" in results.sweeps else {}
     cases = {m: c for m, c in cases.items() if c is not None}
     if not cases or not Path(vtk).exists():
@@ -66,8 +67,8 @@ def cantilever_picture(results, path: Path, vtk: Path = VTK) -> list[Path]:
     legend.append(("undeformed", "gray"))
     box_actor = plotter.add_legend(legend, bcolor="white", face="rectangle", size=(0.3, 0.14))
     box_actor.SetPosition(0.42, 0.25)        # the empty lower middle of the frame, clear of the axes
-    plotter.show_bounds(xtitle="X (m)", ytitle="Y (m)", ztitle="", show_zaxis=False, show_zlabels=False, fmt="%.2f",
-                        color="black", font_size=12)
+    plotter.show_bounds(xtitle="X (m)", ytitle="Y (m)", ztitle=" ", show_zaxis=False, show_zlabels=False,
+                        fmt="%.2f", color="black", font_size=12)   # an empty title makes VTK log errors
     plotter.add_text("Cantilever under self-weight, NH: ANCF surfaces over the deformed solid",
                      font_size=12, color="black")
     # Parallel projection, seen from +Z turned by 30 degrees about the vertical:
@@ -78,8 +79,19 @@ def cantilever_picture(results, path: Path, vtk: Path = VTK) -> list[Path]:
     plotter.camera_position = [(focus[0] + 5 * np.sin(turn), focus[1], 5 * np.cos(turn)), focus, (0, 1, 0)]
     plotter.camera.parallel_scale = 0.67 * beam["length"]
     plotter.reset_camera_clipping_range()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    plotter.screenshot(str(path))
+    image = plotter.screenshot(return_img=True)
     plotter.close()
-    return [path]
+    return [save_png(image, Path(path), source)]
+
+
+def save_png(image: np.ndarray, path: Path, source: str) -> Path:
+    """Write an RGB(A) array as PNG atomically, with ``source`` as its ``Source`` text chunk."""
+    from PIL import Image, PngImagePlugin   # noqa: PLC0415 (pyvista's dependency)
+    info = PngImagePlugin.PngInfo()
+    info.add_text("Source", source)
+    info.add_text("Software", "pyvista")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    Image.fromarray(image).save(tmp, pnginfo=info)
+    tmp.replace(path)
+    return path

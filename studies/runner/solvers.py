@@ -58,7 +58,8 @@ def register(name: str, run: str, code: tuple[str, ...] | str, cli: str | None =
 
 
 register("ancf", "ancf.run:run_scene", "ancf", cli="ancf", check="ancf.run:check_scene")
-register("reference_fem", "reference_fem.run:run_scene", "reference_fem", cli="reference_fem")
+register("reference_fem", "reference_fem.run:run_scene", "reference_fem", cli="reference_fem",
+         check="reference_fem.scene_checks:check_scene")
 # Exercises the machinery (the tests); see studies/runner/fake_solver.py.
 register("fake", "studies.runner.fake_solver:run_scene", "studies.runner.fake_solver",
          cli="studies.runner.fake_solver")

@@ -1,0 +1,48 @@
+"""What the solid refuses in a resolved scene before anything is built (no dolfinx needed).
+
+:func:`check_scene` is cheap and imports nothing heavy, so a study planner
+may call it for every case (``reference_fem.scene_checks:check_scene``):
+point forces (singular on a 3D continuum), a probe whose series would shadow
+one of the solid's own, and a mesh that cannot fit in memory (:mod:`.memory`).
+
+The solid's own time series are :data:`RESERVED_SERIES`; the CSV names the
+columns of a vector series ``NAME_x, _y, _z`` (the tip's ``tip_dx, _dy,
+_dz``), so a probe may take neither a series' name nor one of its columns.
+"""
+from __future__ import annotations
+
+from scene import SceneError
+
+from . import memory
+
+RESERVED_SERIES = ("t", "tip_displacement", "min_J", "min_J_at")
+_VECTORS = ("tip_displacement", "min_J_at")
+
+
+def csv_columns(name: str, vector: bool) -> list[str]:
+    """The CSV columns of one series: ``tip_dx, tip_dy, tip_dz``, ``NAME_x, _y, _z`` or ``NAME``."""
+    if not vector:
+        return [name]
+    return [f"tip_d{axis}" if name == "tip_displacement" else f"{name}_{axis}" for axis in "xyz"]
+
+
+_RESERVED_COLUMNS = {c for name in RESERVED_SERIES for c in csv_columns(name, name in _VECTORS)}
+
+
+def check_probe_names(probes) -> None:
+    """SceneError if a probe's series or CSV columns would shadow one of the solid's own."""
+    for n, probe in enumerate(probes):
+        columns = csv_columns(probe["name"], probe["quantity"] != "J")
+        if probe["name"] in RESERVED_SERIES or _RESERVED_COLUMNS.intersection(columns):
+            raise SceneError(f"probes.{n}.name", f"{probe['name']!r} is taken by the solid's own time series "
+                                                 f"({', '.join(RESERVED_SERIES)}); rename the probe")
+
+
+def check_scene(scene: dict) -> None:
+    """SceneError (exit 2) for a scene the solid cannot run; see the module docstring."""
+    if scene["loads"]:
+        raise SceneError("loads", "point forces are not supported by the solid reference "
+                                  "(a point force on a 3D continuum is singular); use gravity")
+    if scene["analysis"]["type"] == "dynamic":
+        check_probe_names(scene["probes"])
+    memory.check(scene)
