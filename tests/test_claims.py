@@ -3,8 +3,9 @@
 ``docs/claims.toml`` lists each quoted number: the document, the text around
 it (as it reads there, line breaks aside), the number as quoted, and where it
 comes from -- a row and column of a results table (CSV or Markdown), a JSON
-path, or a line of a log -- with the expression and the format that turn the
-source into the quoted text.  A regeneration that changes a number makes
+path (in a file, or in a study's case record chosen by its "name"), or a line
+of a log or of a test that asserts the number -- with the expression and the
+format that turn the source into the quoted text.  A regeneration that changes a number makes
 its claim fail here until the text follows; a claim whose text was edited
 away fails too, so the table cannot go stale silently.  Pure file reading:
 no solver runs.
@@ -68,17 +69,29 @@ def _number(cell: str, item: int | None) -> float:
     return float(cell)
 
 
-def value(spec: dict) -> float:
-    """The number a source selector names."""
-    path = ROOT / spec["file"]
-    if "path" in spec:                        # JSON
-        data = json.loads(path.read_text())
+def _record(study: str, name: str) -> dict:
+    """The one case record of `study` whose "name" is `name` (case ids change with the scene, names do not)."""
+    records = [json.loads(f.read_text()) for f in sorted((ROOT / "results" / study / "cases").glob("*.json"))]
+    found = [r for r in records if r.get("name") == name]
+    assert len(found) == 1, f"results/{study}/cases/: {len(found)} records named {name!r}, not one"
+    return found[0]
+
+
+def value(spec: dict) -> float | list:
+    """The number a source selector names (a JSON list stays a list, for `argmin` and indexing)."""
+    if "record" in spec or "path" in spec:    # JSON: a case record by its name, or a file
+        data = (_record(spec["study"], spec["record"]) if "record" in spec
+                else json.loads((ROOT / spec["file"]).read_text()))
         for key in spec["path"].split("."):
             data = data[int(key)] if isinstance(data, list) else data[key]
-        return float(data)
-    if "pattern" in spec:                     # a log: the first line holding `line`, a regex group
-        line = next(l for l in path.read_text().splitlines() if spec["line"] in l)
-        return float(re.search(spec["pattern"], line).group(1))
+        return data if isinstance(data, list) else float(data)
+    path = ROOT / spec["file"]
+    if "pattern" in spec:                     # a log or a test: the first line holding `line`, a regex group
+        line = next((l for l in path.read_text().splitlines() if spec["line"] in l), None)
+        assert line is not None, f"{spec['file']} has no line with {spec['line']!r}"
+        found = re.search(spec["pattern"], line)
+        assert found, f"{spec['file']}: {line.strip()!r} does not match {spec['pattern']!r}"
+        return float(found.group(1))
     rows = [r for r in _rows(spec) if _matches(r, spec.get("row", {}))]
     numbers = [_number(r[spec["column"]], spec.get("item")) for r in rows]
     reduce = spec.get("reduce", "one")
@@ -89,10 +102,16 @@ def value(spec: dict) -> float:
     return {"min": min, "max": max}[reduce](numbers)
 
 
+def _argmin(numbers: list) -> int:
+    """The index of the smallest number (the first, on a tie): `t[argmin(J)]` is when J is smallest."""
+    return min(range(len(numbers)), key=numbers.__getitem__)
+
+
 def quoted(claim: dict) -> str:
     names = {name: value(spec) for name, spec in claim["source"].items()}
     number = eval(claim.get("value", next(iter(names))),  # noqa: S307 (our own table, not input)
-                  {"__builtins__": {}, "abs": abs, "min": min, "max": max, "round": round, "math": math}, names)
+                  {"__builtins__": {}, "abs": abs, "min": min, "max": max, "round": round, "math": math,
+                   "argmin": _argmin}, names)
     numbers = number if isinstance(number, tuple) else (number,)
     return claim.get("format", "{:g}").format(*numbers)
 
@@ -109,6 +128,20 @@ def test_claim_is_in_its_document_and_follows_from_its_source(claim):
 def test_markdown_tables_are_read_by_header():
     tables = _markdown_tables("x\n\n| a | b \\| c |\n|---|---|\n| 1 | 2 |\n\ny\n")
     assert tables == [[{"a": "1", "b | c": "2"}]]
+
+
+def test_a_record_is_found_by_its_name_and_its_lists_indexed(tmp_path, monkeypatch):
+    cases = tmp_path / "results" / "s" / "cases"
+    cases.mkdir(parents=True)
+    (cases / "0123.json").write_text(json.dumps({"name": "a/b=1", "result": {"J": [1.0, 0.5, 0.7], "t": [0, 0.1, 0.2]}}))
+    (cases / "4567.json").write_text(json.dumps({"name": "a/b=2", "result": {"J": [1.0, 0.9, 0.2], "t": [0, 0.1, 0.2]}}))
+    monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)
+    claim = {"value": "(min(J), t[argmin(J)])", "format": "{:.1f} at {:.1f} s",
+             "source": {"J": {"study": "s", "record": "a/b=1", "path": "result.J"},
+                        "t": {"study": "s", "record": "a/b=1", "path": "result.t"}}}
+    assert quoted(claim) == "0.5 at 0.1 s"
+    with pytest.raises(AssertionError, match="0 records"):
+        value({"study": "s", "record": "a/b=3", "path": "result.J"})
 
 
 def test_a_changed_source_number_fails_its_claim(tmp_path, monkeypatch):
