@@ -1,6 +1,8 @@
 """Report of the ``pendulum`` study: the physical pendulum on a moving base (SPEC 6 scene 1).
 
-For NH and MR: the tip's vertical position Y(t) (``tip_y.png``), J at the
+For NH and MR: the tip's vertical position Y(t) (``tip_y.png``), how far it
+leaves the plane of the motion, |Z|(t) on a log axis (``tip_z.png``; the
+table flags a run whose tip leaves it by more than 1 mm), J at the
 point A = (L/2, h/2, 0) over time (``J_A.png``) and J across the thickness
 from A to B = (L/2, -h/2, 0) at t = 0.2 s (``J_AB.png``), for ``full``
 against ``fbar-constant`` with 1 and 3 layers and ``sri``, beside the solid.
@@ -32,8 +34,8 @@ from __future__ import annotations
 from studies.reports import plots
 from studies.reports.reference import model_of
 from studies.reports.reporting import Table, not_shown, outcome, provenance, stamp
-from studies.reports.series import (SOLID_TABLE_NOTE, difference, from_case, model_label, plot_runs, solid_table,
-                            stored_solid_runs)
+from studies.reports.series import (PLANE_HEADER, SOLID_TABLE_NOTE, difference, from_case, model_label,
+                                    plane_columns, plot_out_of_plane, plot_runs, solid_table, stored_solid_runs)
 
 LINE_TIME = 0.2
 SPANS = (0.2, 0.6)   # s: the solid's convergence table also up to these times
@@ -62,13 +64,13 @@ def _row(material, run, ref, reference: str, steps, status: str) -> list:
     return [material, run.label, reference, dy and f"{dy['span'][0]:g}-{dy['span'][1]:g}",
             dy and dy["max"], dy and dy["rms"], dy and dy["t_max"], float(j_a.min()), float(j_a.max()),
             None if line is None else float(line[1].min()), None if line is None else float(line[1].max()),
-            steps, run.result.get("newton_iterations"), run.result.get("wall_time_s"), status]
+            *plane_columns(run), steps, run.result.get("newton_iterations"), run.result.get("wall_time_s"), status]
 
 
 def table(results, materials) -> tuple[Table, list]:
     table = Table(["material", "model", "reference", "span (s)", "max |dY_tip| (m)", "RMS dY_tip (m)",
                    "t of max (s)", "J_A min", "J_A max", f"J_AB min at {LINE_TIME} s",
-                   f"J_AB max at {LINE_TIME} s", "steps", "Newton it.", "wall (s)", "status"],
+                   f"J_AB max at {LINE_TIME} s", *PLANE_HEADER, "steps", "Newton it.", "wall (s)", "status"],
                   title="Pendulum: ANCF tip Y(t) against the solid, and the range of J")
     shown = []
     for material in materials:
@@ -78,7 +80,7 @@ def table(results, materials) -> tuple[Table, list]:
             case, status = outcome(results, "ancf", material=material, model=model)
             if case is None:
                 if status:
-                    table.add([material, f"ANCF {model}"] + [None] * 12 + [status])
+                    table.add([material, f"ANCF {model}"] + [None] * (12 + len(PLANE_HEADER)) + [status])
                 continue
             run = next(r for r in ancf if r.case.case_id == case.case_id)
             table.add(_row(material, run, ref, ref.label if ref else "none (no solid run for this material)",
@@ -156,6 +158,7 @@ def report(results):
     written = t.write(out / "pendulum", notes=notes, footer=provenance(results, shown))
     figures = {
         "tip_y.png": (lambda ax, a, s: plot_runs(ax, a, s, "tip", 1), "tip Y (m)", "t (s)"),
+        "tip_z.png": (plot_out_of_plane, "|tip Z| (m), log; dotted: 1 mm", "t (s)"),
         "J_A.png": (_j_at_a, "J at A = (L/2, h/2, 0)", "t (s)"),
         "J_AB.png": (_line_at, f"J at t = {LINE_TIME} s", "y (m), from A (y = h/2) to B (y = -h/2)"),
     }

@@ -1,7 +1,9 @@
 """Report of the ``rubber`` study: the falling rubber cantilever (SPEC 6 scene 3).
 
-The tip displacement X(t), Y(t) of the ANCF beam with 1 and 3 layers, ``sri``
-and ``fbar-constant``, beside the solid (``tip.png``), and the maximum and RMS
+The tip displacement X(t), Y(t) and |Z|(t) (log axis: the scene is symmetric
+about Z = 0, so any Z breaks the symmetry) of the ANCF beam with 1 and 3
+layers, ``sri`` and ``fbar-constant``, beside the solid (``tip.png``; a run
+whose tip leaves the plane by more than 1 mm is flagged in its table row), and the maximum and RMS
 differences from the solid over the time both cover (``differences.md`` /
 ``.csv``, in metres and in per cent of the length L).
 
@@ -25,7 +27,8 @@ from __future__ import annotations
 
 from studies.reports import plots
 from studies.reports.reporting import Table, not_shown, provenance, stamp
-from studies.reports.series import SOLID_TABLE_NOTE, difference, from_case, plot_runs, solid_table, stored_solid_runs
+from studies.reports.series import (PLANE_HEADER, SOLID_TABLE_NOTE, difference, from_case, plane_columns,
+                                    plot_out_of_plane, plot_runs, solid_table, stored_solid_runs)
 
 COMPONENTS = {"X": 0, "Y": 1}
 SPANS = (0.2, 0.5, 0.8)   # s: the differences up to these times as well (the whip starts after 0.6 s)
@@ -43,7 +46,7 @@ def table(ancf, solids) -> Table:
     for c in COMPONENTS:
         header += [f"max |d{c}| (m)", f"max |d{c}| (% L)", f"RMS d{c} (m)", f"t of max |d{c}| (s)"]
     header += [f"max |dX|, |dY| over 0-{t:g} s (mm)" for t in SPANS]
-    table = Table(header + ["steps", "Newton it.", "wall (s)"],
+    table = Table(header + PLANE_HEADER + ["steps", "Newton it.", "wall (s)"],
                   title="Rubber cantilever: ANCF tip against the solid over the interval both cover")
     ref = solids[0] if solids else None
     for run in ancf:
@@ -57,8 +60,8 @@ def table(ancf, solids) -> Table:
             part = [difference(run, ref, "tip_displacement", i, until=until) if ref else None
                     for i in COMPONENTS.values()]
             row.append(None if None in part else f"{1e3 * part[0]['max']:.1f}, {1e3 * part[1]['max']:.1f}")
-        table.add(row + [run.result.get("steps"), run.result.get("newton_iterations"),
-                         run.result.get("wall_time_s")])
+        table.add(row + plane_columns(run) + [run.result.get("steps"), run.result.get("newton_iterations"),
+                                              run.result.get("wall_time_s")])
     return table
 
 
@@ -81,12 +84,14 @@ def short_table(results, ancf, solids) -> tuple[Table, list]:
 
 
 def figure(ancf, solids):
-    fig, axes = plots.figure(1, 2, width=6.6, height=4.8)
+    fig, axes = plots.figure(1, 3, width=6.0, height=4.8)
     for ax, (name, i) in zip(axes, COMPONENTS.items()):
         plot_runs(ax, ancf, solids, "tip_displacement", i)
         plots.decorate(ax, "t (s)", f"tip displacement {name} (m)", f"Rubber cantilever: tip {name}(t)",
                        legend=False)
-    plots.figure_legend(fig, axes)   # both panels draw the same runs: one legend, below them
+    plot_out_of_plane(axes[2], ancf, solids)   # the scene is symmetric about Z = 0: any Z breaks it
+    plots.decorate(axes[2], "t (s)", "|tip Z| (m), log; dotted: 1 mm", "Out of the plane: |Z|(t)", legend=False)
+    plots.figure_legend(fig, axes)   # the panels draw the same runs: one legend, below them
     return fig
 
 

@@ -67,6 +67,26 @@ def difference(a: Run, b: Run, key: str, component: int | None = None, until: fl
             "t_max": float(ta[inside][worst]), "span": (float(ta[inside][0]), float(ta[inside][-1]))}
 
 
+PLANAR_LIMIT = 1e-3   # m: a run whose tip leaves the plane Z = 0 by more is flagged in its table row
+
+
+def out_of_plane(run: Run) -> tuple[float, float]:
+    """``(max |Z| of the tip over the run (m), the time of it)``: every scene of the study is
+    symmetric about Z = 0, so any Z is the motion breaking that symmetry (issue 12)."""
+    z = np.abs(run.values("tip_displacement", 2))
+    worst = int(np.argmax(z))
+    return float(z[worst]), float(run.times()[worst])
+
+
+def plane_columns(run: Run) -> list:
+    """The three out-of-plane cells of a table row: max |Z| (mm), its time, the flag."""
+    z, t = out_of_plane(run)
+    return [1e3 * z, t, f"yes: leaves the plane by more than {1e3 * PLANAR_LIMIT:g} mm" if z > PLANAR_LIMIT else "no"]
+
+
+PLANE_HEADER = ["max |Z_tip| (mm)", "t of max |Z_tip| (s)", "out of the plane"]
+
+
 def _describe(result: dict) -> str:
     divisions = "x".join(map(str, result.get("divisions") or [])) or "?"
     step = (result.get("statistics") or {}).get("max_step")
@@ -129,7 +149,7 @@ def solid_table(solids: list[Run], spans, title: str):
     header = ["run", "DOFs", "dt (s)", "steps (rejected)", "Newton it.", "wall (s)", "end reached (s)",
               "min det F at quadrature points"]
     header += [f"max |dX|, |dY| from the first over 0-{t:g} s (mm)" for t in spans]
-    table = Table(header + ["max |dX|, |dY| over the common span (mm)"], title=title)
+    table = Table(header + ["max |dX|, |dY| over the common span (mm)"] + PLANE_HEADER, title=title)
     ref = solids[0] if solids else None
     for run in solids:
         stats = run.result.get("statistics") or {}
@@ -143,7 +163,7 @@ def solid_table(solids: list[Run], spans, title: str):
                 continue
             d = [difference(run, ref, "tip_displacement", i, until=until) for i in (0, 1)]
             row.append(None if None in d else f"{1e3 * d[0]['max']:.1f}, {1e3 * d[1]['max']:.1f}")
-        table.add(row)
+        table.add(row + plane_columns(run))
     return table
 
 
@@ -161,3 +181,21 @@ def plot_runs(ax, ancf: list[Run], solids: list[Run], key: str, component: int |
                 **plots.style(treatment, layers))
     for n, run in enumerate(solids):
         ax.plot(run.times(), run.values(key, component), label=run.label, **plots.solid_style(n))
+
+
+Z_FLOOR = 1e-18   # m: |Z| below this is drawn at it (exact zeros on a log axis)
+
+
+def plot_out_of_plane(ax, ancf: list[Run], solids: list[Run]):
+    """|Z| of the tip against time on a log axis, styled like :func:`plot_runs`: round-off
+    (1e-15 m) and its growth are visible, and the 1 mm flag of the tables is drawn."""
+    from studies.reports import plots   # noqa: PLC0415 (matplotlib only for figures)
+    for run in ancf:
+        treatment, layers = model_label(run.case)
+        ax.plot(run.times(), np.maximum(np.abs(run.values("tip_displacement", 2)), Z_FLOOR), linewidth=1.3,
+                label=run.label, **plots.style(treatment, layers))
+    for n, run in enumerate(solids):
+        ax.plot(run.times(), np.maximum(np.abs(run.values("tip_displacement", 2)), Z_FLOOR), label=run.label,
+                **plots.solid_style(n))
+    ax.axhline(PLANAR_LIMIT, color="gray", linewidth=0.8, linestyle=":")
+    ax.set_yscale("log")
