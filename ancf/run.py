@@ -1,4 +1,4 @@
-"""Run one resolved scene: check it, size it, then statics or dynamics (imported when asked for).
+"""Run one resolved scene: check it, size it, then statics, dynamics or modal (imported when asked for).
 
 ``run_scene(scene) -> dict`` is the entry point of the CLI and of the study
 worker (which calls it in process: it is silent unless ``progress``).  The
@@ -32,14 +32,19 @@ def run_scene(scene: dict, progress: bool = False) -> dict:
     check_memory(memory_estimate(scene), "beam.elements",
                  f"{scene['beam']['elements']} elements x {scene['beam']['layers'] * scene['beam']['layers_z']} "
                  f"layer(s) x {scene['quadrature']['axial'] * scene['quadrature']['cross'] ** 2} points")
-    if scene["analysis"]["type"] == "static":
+    kind = scene["analysis"]["type"]
+    if kind == "static":
         from .statics_run import run_static          # noqa: PLC0415
         meter = bar(1.0, "ancf statics", "load", progress)
         run = run_static
-    else:
+    elif kind == "dynamic":
         from .dynamics_run import run_dynamic        # noqa: PLC0415
         meter = bar(scene["analysis"]["end_time"], "ancf dynamics", "s", progress)
         run = run_dynamic
+    else:                                            # "modal": small vibrations, SPEC section 9
+        from .modal_run import run_modal             # noqa: PLC0415
+        meter = bar(1.0, "ancf modal", "", progress)
+        run = run_modal
     try:
         return run(scene, meter)
     finally:

@@ -86,7 +86,10 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False) -> di
         t1 = time.perf_counter()
         disc = Discretization(mesh, ref["element"], material, ref["quadrature_degree"])
         bcs, moving = supports(disc, scene)
-        if analysis["type"] == "static":
+        if analysis["type"] == "modal":            # SPEC 9: the pencil (K0, M) at the reference
+            from .modal import ModalAnalysis
+            solver = ModalAnalysis(disc, bcs, analysis["modes"])
+        elif analysis["type"] == "static":
             solver = StaticSolver(disc, bcs, gravity, analysis, ref["load_steps"])
         else:
             def prescribe(t):
@@ -106,7 +109,13 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False) -> di
               "quadrature_degree": ref["quadrature_degree"], "material": material.model,
               "dofs": disc.dofs}
     draw = progress and comm.rank == 0
-    if analysis["type"] == "static":
+    if analysis["type"] == "modal":
+        outcome = solver.solve()
+        t3 = time.perf_counter()
+        # small vibrations are about the unloaded reference: the tip is where it was
+        result.update(outcome, tip_displacement=[0.0, 0.0, 0.0] if outcome["converged"] else None,
+                      newton_iterations=0, probes={}, lines={})
+    elif analysis["type"] == "static":
         shown = bar(1.0, f"{name}: load factor", "", draw)
         try:
             outcome = solver.solve(shown)
