@@ -47,6 +47,7 @@ def test_main_runs_every_study_but_the_solid_reference_and_cost_after_its_source
     names = resolve_alias("main")
     assert set(names) == {n for n in list_names() if n not in ("main", "reference")}
     assert names.index("cantilever") < names.index("cost") and names.index("convergence") < names.index("cost")
+    assert names.index("rubber") < names.index("whip")      # its unseeded twins
 
 
 def test_reference_error_is_the_relative_distance_in_the_plane():

@@ -216,3 +216,11 @@ def test_compare_scales_each_field_and_requires_equal_counts():
     assert compare(stored, {**stored, "newton_iterations": 13}).drifted
     assert compare(stored, {**stored, "tip_displacement": [1.0, -2.0]}).problems
     assert compare(stored, stored, stored_status="converged", fresh_status="failed").drifted
+
+
+def test_a_case_process_gets_one_blas_thread_unless_the_user_chose():
+    """Multithreaded BLAS made reruns differ at round-off (and by a Newton iteration)."""
+    from studies.runner.launch import clean_environment
+    env = clean_environment({"PATH": "/bin", "PMIX_RANK": "3"})
+    assert env["OPENBLAS_NUM_THREADS"] == env["OMP_NUM_THREADS"] == "1" and "PMIX_RANK" not in env
+    assert clean_environment({"OPENBLAS_NUM_THREADS": "4"})["OPENBLAS_NUM_THREADS"] == "4"

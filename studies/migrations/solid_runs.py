@@ -81,10 +81,15 @@ def stored_files(folder: Path) -> dict[tuple, Path]:
 
 
 def current_code() -> dict:
-    """The fingerprint of the reference_fem files a run imports (run.py's import closure)."""
-    import reference_fem.run   # noqa: F401 (imports what a run imports)
-    solver = solvers.get("reference_fem")
-    return solvers.fingerprint(solvers.loaded_sources(solver))
+    """The fingerprint of the reference_fem files that a static and a dynamic run import now:
+    measured, by running both on the smallest mesh in this process, as a worker records it."""
+    from scene import load_scene
+    from reference_fem.run import run_scene
+    scenes = provenance.REPOSITORY / "studies" / "scenes"
+    run_scene(load_scene(scenes / "cantilever.toml", ["reference.divisions=[2,1,1]", "reference.grading=1.0"]))
+    run_scene(load_scene(scenes / "rubber_cantilever.toml", ["reference.divisions=[2,1,1]",
+                                                             "analysis.end_time=0.002"]))
+    return solvers.fingerprint(solvers.loaded_sources(solvers.get("reference_fem")))
 
 
 def _repair_tip(scene: dict, result: dict) -> str:

@@ -33,8 +33,19 @@ _running: set[subprocess.Popen] = set()
 _lock = threading.Lock()
 
 
+# One BLAS/OpenMP thread per case process unless the user's environment says otherwise:
+# a multithreaded BLAS sums in an order that depends on thread timing, so the same case gave
+# results differing at round-off from run to run, and a Newton iteration at its noise floor
+# then took one iteration more or less (measured: cantilever MR fbar-linear NoL 2, 55 or 56).
+# The parallelism of a sweep is its jobs; with one thread each, a rerun is bit-identical.
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
 def clean_environment(environ) -> dict:
-    return {k: v for k, v in environ.items() if not k.startswith(_JOB_PREFIXES)}
+    env = {k: v for k, v in environ.items() if not k.startswith(_JOB_PREFIXES)}
+    for variable in THREAD_VARIABLES:
+        env.setdefault(variable, "1")
+    return env
 
 
 def _signal_name(returncode: int) -> str:
