@@ -52,6 +52,11 @@ def output_directory(scene) -> Path | None:
 def _summary(result) -> str:
     lines = [f"{result['scene']}: {result['analysis']}, {result['treatment']}, "
              f"{result['layers']} layer(s) x {result['elements']} elements, {result['dofs']} free coordinates"]
+    if result["analysis"] == "modal":            # small vibrations: frequencies, no Newton (SPEC 9)
+        lines += [f"mode {n + 1}: {m['frequency_hz']:.6g} Hz, {m['class']}" for n, m in enumerate(result["modes"])]
+        highest = ", ".join(f"{f:.6g}" for f in result["highest_frequencies_hz"])
+        lines.append(f"highest frequencies: {highest} Hz, {result['wall_time_s']:.2f} s")
+        return "\n".join(lines)
     if result["converged"]:
         tip = result["tip_displacement"]
         lines.append(f"tip displacement of (L, 0, 0): dx = {tip[0]:.6g} m, dy = {tip[1]:.6g} m, dz = {tip[2]:.3g} m")

@@ -46,14 +46,17 @@ INTEGRATORS = ("generalized-alpha", "radau")
 REFERENCE_ELEMENTS = ("q2-q1", "q2-dpc1", "s2-dpc1", "q1-dg0", "q1", "q2")
 
 
-ANALYSIS_TYPES = ("static", "dynamic")
+ANALYSIS_TYPES = ("static", "dynamic", "modal")
 SOLVERS = ("ancf", "reference_fem")
 
 # Who reads a key (:func:`identity_view`).  A tag is a claim that the solver's
 # result cannot depend on any key outside its view; tests/test_scene_identity.py
 # runs both solvers on a recording scene and checks every key they read is in.
 _BOTH, _ANCF, _SOLID, _NOBODY = frozenset(SOLVERS), frozenset({"ancf"}), frozenset({"reference_fem"}), frozenset()
-_STATIC, _DYNAMIC = frozenset({"static"}), frozenset({"dynamic"})
+_STATIC, _DYNAMIC, _MODAL = frozenset({"static"}), frozenset({"dynamic"}), frozenset({"modal"})
+# Small vibrations about the unloaded reference (SPEC section 9) read no effect: no gravity, no loads,
+# no base motion (a joint holds its point at the reference), no Newton, no probes or lines.
+_LOADED = _STATIC | _DYNAMIC
 
 
 SCHEMA = Table({
@@ -100,19 +103,22 @@ SCHEMA = Table({
             "amplitude": Leaf("vec3", unit="m", doc="amplitude A of the prescribed displacement"),
             "frequency": _f(above=0.0, unit="Hz", doc="frequency f"),
             "phase": _f(0.0, unit="rad", doc="phase"),
-        }, optional=True, doc="prescribed joint position r(t) = at + A sin(2 pi f t + phase)"),
+        }, optional=True, analyses=_LOADED,
+            doc="prescribed joint position r(t) = at + A sin(2 pi f t + phase)"),
     })),
     "gravity": Table({
         "enabled": Leaf("bool", False, doc="apply the weight (density x acceleration)"),
         "acceleration": Leaf("vec3", [0.0, -9.81, 0.0], unit="m/s^2", doc="gravitational acceleration"),
-    }),
+    }, analyses=_LOADED),
     # the solid reads only whether there are loads (it refuses point forces)
     "loads": TableList(Table({
         "at": Leaf("point", unit="m", doc="material point where a dead point force acts"),
         "force": Leaf("vec3", unit="N", doc="the force (scaled by the load factor in statics)"),
-    }, readers=_ANCF)),
+    }, readers=_ANCF), analyses=_LOADED),
     "analysis": Table({
-        "type": Leaf("str", "static", choices=ANALYSIS_TYPES, doc="static equilibrium or dynamics"),
+        "type": Leaf("str", "static", choices=ANALYSIS_TYPES,
+                     doc="static equilibrium, dynamics, or modal: the lowest natural frequencies and "
+                         "mode shapes of small vibrations about the unloaded reference (SPEC section 9)"),
         # statics (the solid's own load steps are reference.load_steps)
         "load_steps": _i(10, low=1, doc="initial number of load increments", readers=_ANCF,
                          analyses=_STATIC),
@@ -121,8 +127,10 @@ SCHEMA = Table({
         "min_increment": _f(1e-7, above=0.0, high=1.0, doc="smallest load increment before giving up",
                             analyses=_STATIC),
         # read by the ANCF statics and by the solid's Newton in statics and dynamics
-        "tolerance": _f(1e-8, above=0.0, doc="relative residual tolerance of Newton's method"),
-        "max_iterations": _i(25, low=1, doc="Newton iterations per step before the step is cut"),
+        "tolerance": _f(1e-8, above=0.0, doc="relative residual tolerance of Newton's method",
+                        analyses=_LOADED),
+        "max_iterations": _i(25, low=1, doc="Newton iterations per step before the step is cut",
+                             analyses=_LOADED),
         "newton": Leaf("str", "mixed", choices=("mixed", "penalty"), readers=_ANCF, analyses=_STATIC,
                        doc="mixed: the penalty's pressure is carried between iterations; "
                            "penalty: k g at every iterate, with an energy line search"),
@@ -142,13 +150,16 @@ SCHEMA = Table({
                       readers=_ANCF, analyses=_DYNAMIC),
         "output_step": _f(0.01, above=0.0, unit="s", doc="interval of the reported time series",
                           analyses=_DYNAMIC),
+        # modal
+        "modes": _i(6, low=1, doc="how many of the lowest natural frequencies and mode shapes",
+                    analyses=_MODAL),
     }),
     "probes": TableList(Table({
         "name": Leaf("str", doc="the probe's field in the result (not a reserved result field)"),
         "at": Leaf("point", unit="m", doc="material point probed"),
         "quantity": Leaf("str", "displacement", choices=("position", "displacement", "J"),
                          doc="what is reported there"),
-    })),
+    }), analyses=_LOADED),
     "lines": TableList(Table({
         "name": Leaf("str", doc="the line's field in the result's lines"),
         "start": Leaf("point", unit="m", doc="first material point of the line"),
@@ -157,10 +168,11 @@ SCHEMA = Table({
         "quantity": Leaf("str", "J", choices=("J", "displacement"), doc="what is reported at each point"),
         "times": Leaf("floats", [], unit="s", analyses=_DYNAMIC,
                       doc="when (in [0, analysis.end_time]); empty: the final time"),
-    })),
+    }), analyses=_LOADED),
     "output": Table({
         "directory": Leaf("str", "", doc="folder of the result files (NAME.json, VTK); empty: none"),
-        "vtk": Leaf("bool", False, doc="also write the deformed body as VTK into output.directory"),
+        "vtk": Leaf("bool", False, doc="also write the deformed body as VTK into output.directory",
+                    analyses=_LOADED),
     }),
     "reference": Table({
         "element": Leaf("str", "q2-q1", choices=REFERENCE_ELEMENTS, doc="solid element technology"),
@@ -273,7 +285,8 @@ RESERVED_NAMES = frozenset({
     "rejected_steps", "line_search_cuts", "residual_history", "probes", "lines", "timings",
     "wall_time_s", "provenance", "resolved_scene", "integrator", "final_time", "steps",
     "factorizations", "time_series", "element", "cell", "divisions", "quadrature_degree", "material",
-    "statistics", "nonfinite", "files"})
+    "statistics", "nonfinite", "files", "frequencies_hz", "highest_frequencies_hz", "modes",
+    "eigensolver"})
 
 
 def _check_name(name: str) -> None:

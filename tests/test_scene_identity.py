@@ -90,6 +90,10 @@ def test_the_view_keeps_only_what_the_solver_reads():
     assert "end_time" not in identity_view(static, "ancf")["analysis"]
     assert "times" not in str(identity_view(static, "ancf").get("lines", []))
     assert identity_view(scene, "fake") == scene                             # unknown: everything
+    modal = identity_view(load_scene(SCENES / "cantilever.toml", ["analysis.type=modal"]), "ancf")
+    assert modal["analysis"] == {"type": "modal", "modes": 6}               # no Newton, no steps
+    assert not {"gravity", "loads", "probes", "lines"} & set(modal) and "vtk" not in modal["output"]
+    assert "modes" not in identity_view(static, "ancf")["analysis"]
 
 
 def test_the_view_ignores_what_the_solver_does_not_read():
@@ -125,6 +129,11 @@ def _reserved(result, scene):
     ("pendulum.toml", ["analysis.end_time=0.01", "analysis.output_step=0.005", "lines.0.times=[0.005]"]),
     ("pendulum.toml", ["analysis.end_time=0.01", "analysis.output_step=0.005", "analysis.integrator=radau",
                        "lines.0.times=[]"]),
+    # modal: the loads, the probe, gravity and the joint's base motion are in the scene but not read
+    ("cantilever.toml", ["analysis.type=modal", "analysis.modes=4", "beam.elements=3", "beam.layers=2",
+                         'loads.0.at=["L", 0, 0]', "loads.0.force=[0, -0.1, 0]", "probes.0.name=mid",
+                         'probes.0.at=["L/2", 0, 0]', 'joints.0.at=["L", 0, 0]',
+                         "joints.0.base_motion.amplitude=[0, 0.01, 0]", "joints.0.base_motion.frequency=1"]),
 ])
 def test_ancf_reads_only_keys_in_its_view(scene, overrides):
     scene = load_scene(SCENES / scene, overrides)
@@ -150,5 +159,16 @@ def _solid(scene):
 ])
 def test_the_solid_reads_only_keys_in_its_view(scene, overrides):
     scene = load_scene(os.path.join(SCENES, scene), overrides)
+    result, _ = assert_reads_are_in_view(scene, "reference_fem", _solid)
+    _reserved(result, scene)
+
+
+@pytest.mark.solid
+@needs_dolfinx
+def test_the_solid_reads_only_keys_in_its_view_in_a_modal_run():
+    pytest.importorskip("reference_fem.modal", reason="the solid's modal analysis (reference_fem.modal, "
+                                                      "issue 12 item 3) is not written yet")
+    scene = load_scene(SCENES / "cantilever.toml", ["analysis.type=modal", "analysis.modes=2",
+                                                    "reference.divisions=[4,1,1]"])
     result, _ = assert_reads_are_in_view(scene, "reference_fem", _solid)
     _reserved(result, scene)

@@ -24,6 +24,10 @@ def test_describe_keys_lists_every_key_once_with_type_default_and_unit():
     assert "number > 0" in row and "required" in row and "kg/m^3" in row and "mass density" in row
     row = next(line for line in lines if line.startswith("analysis.end_time "))
     assert " 1 " in row and " s " in row and "(dynamic only)" in row
+    row = next(line for line in lines if line.startswith("analysis.modes "))
+    assert " 6 " in row and "(modal only)" in row
+    row = next(line for line in lines if line.startswith("gravity.enabled "))
+    assert "(static, dynamic only)" in row                     # small vibrations: no effect acts
     row = next(line for line in lines if line.startswith("locking.treatment "))
     assert "one of: full, sri" in row and "'full'" in row and "[ancf]" in row
 
