@@ -52,11 +52,17 @@ def _summary(result) -> str:
     tip = result["tip_displacement"]
     lines = [f"{result['scene']}: {result['element']} {result['divisions']} "
              f"({result['dofs']} dofs), {result['analysis']}"]
-    if result["converged"]:
-        lines.append(f"tip displacement dx = {tip[0]:.6g} m, dy = {tip[1]:.6g} m, dz = {tip[2]:.3g} m")
-    else:
+    modal = result["analysis"] == "modal"
+    if not result["converged"]:
         lines.append(f"NOT CONVERGED: {result['message']}")
-    lines.append(f"Newton iterations {result['newton_iterations']}, wall time {result['wall_time_s']:.1f} s "
+    elif modal:
+        lines.append(f"lowest {len(result['modes'])} natural frequencies: " + ", ".join(
+            f"{mode['frequency_hz']:.6g} Hz {mode['class']}" for mode in result["modes"]))
+    else:
+        lines.append(f"tip displacement dx = {tip[0]:.6g} m, dy = {tip[1]:.6g} m, dz = {tip[2]:.3g} m")
+    work = (f"eigensolver iterations {result['statistics']['iterations']}" if modal
+            else f"Newton iterations {result['newton_iterations']}")
+    lines.append(f"{work}, wall time {result['wall_time_s']:.1f} s "
                  f"(JIT {result['timings']['jit_s']:.1f} s, solve {result['timings']['solve_s']:.1f} s)")
     return "\n".join(lines)
 

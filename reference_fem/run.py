@@ -8,7 +8,10 @@ The scene is the resolved dict of :func:`scene.load_scene`.  The solid
 reads ``beam.length/height/width``, ``material.*``, ``gravity.*``,
 ``supports.clamp``, ``joints``, ``analysis.*``, ``probes``, ``lines``,
 ``output.*`` and ``reference.*``; the ANCF-only keys (elements, layers,
-locking, quadrature) do not concern it.
+locking, quadrature) do not concern it.  A modal run (``analysis.type =
+"modal"``, SPEC 9, :mod:`.modal`) reads no gravity, base motion, probe, line
+or VTK switch: it vibrates about the unloaded reference and reports
+``frequencies_hz`` and ``modes`` (and ``tip_displacement = [0, 0, 0]``).
 
 ``tip_displacement`` is always the displacement of the material point
 ``scene.tip_point`` = (L, 0, 0) (SPEC section 4), the final value and, in
@@ -43,16 +46,20 @@ def supports(disc, scene):
     """Dirichlet conditions: the clamp and the joints (SPEC sections 5 and 7).
 
     Returns ``(bcs, moving)`` with ``moving`` a list of ``(value function,
-    joint)`` whose prescribed displacement follows the joint's base motion."""
+    joint)`` whose prescribed displacement follows the joint's base motion.
+    Small vibrations (``analysis.type = "modal"``) hold every joint at its
+    reference point and may have no support at all (a free body's six
+    rigid-body modes)."""
     bcs, moving = [], []
+    modal = scene["analysis"]["type"] == "modal"
     if scene["supports"]["clamp"]:
         bcs.append(disc.clamp())
     for n, joint in enumerate(scene["joints"]):
         bc, value = disc.pin(joint["at"], scene["reference"]["pin"], key=f"joints.{n}.at")
         bcs.append(bc)
-        if joint["base_motion"] is not None:
+        if not modal and joint["base_motion"] is not None:
             moving.append((value, joint["base_motion"]))
-    if not bcs:
+    if not bcs and not modal:
         raise SceneError("supports.clamp", "the solid needs a clamp or a joint (a free body has no static state)")
     return bcs, moving
 
@@ -77,7 +84,9 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False) -> di
     ref, analysis = scene["reference"], scene["analysis"]
     out_dir = on_rank0(comm, _prepare_output, scene)
     name = scene["scene"]["name"]
-    gravity = scene["gravity"]["acceleration"] if scene["gravity"]["enabled"] else [0.0, 0.0, 0.0]
+    modal = analysis["type"] == "modal"     # reads no effect, probe, line or VTK switch (SPEC 9)
+    if not modal:
+        gravity = scene["gravity"]["acceleration"] if scene["gravity"]["enabled"] else [0.0, 0.0, 0.0]
     material = Material.from_scene(scene["material"])
 
     with jit.compile_lock(comm):
@@ -86,7 +95,8 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False) -> di
         t1 = time.perf_counter()
         disc = Discretization(mesh, ref["element"], material, ref["quadrature_degree"])
         bcs, moving = supports(disc, scene)
-        if analysis["type"] == "modal":            # SPEC 9: the pencil (K0, M) at the reference
+        probes = fields = None
+        if modal:                                   # SPEC 9: the pencil (K0, M) at the reference
             from .modal import ModalAnalysis
             solver = ModalAnalysis(disc, bcs, analysis["modes"])
         elif analysis["type"] == "static":
@@ -96,9 +106,9 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False) -> di
                 for value, motion in moving:
                     set_constant(value, base_displacement(motion, t))
             solver = DynamicSolver(disc, bcs, gravity, analysis, ref, prescribe)
-        probes = Probes(disc, scene)
-        fields = None
-        if out_dir and scene["output"]["vtk"]:
+        if not modal:
+            probes = Probes(disc, scene)
+        if out_dir and not modal and scene["output"]["vtk"]:
             from .fields import FieldWriter
             fields = FieldWriter(disc, Path(out_dir) / f"{name}.reference.pvd")
         t2 = time.perf_counter()
@@ -109,11 +119,11 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False) -> di
               "quadrature_degree": ref["quadrature_degree"], "material": material.model,
               "dofs": disc.dofs}
     draw = progress and comm.rank == 0
-    if analysis["type"] == "modal":
+    if modal:
         outcome = solver.solve()
         t3 = time.perf_counter()
         # small vibrations are about the unloaded reference: the tip is where it was
-        result.update(outcome, tip_displacement=[0.0, 0.0, 0.0] if outcome["converged"] else None,
+        result.update(outcome.fields(), tip_displacement=[0.0, 0.0, 0.0] if outcome.converged else None,
                       newton_iterations=0, probes={}, lines={})
     elif analysis["type"] == "static":
         shown = bar(1.0, f"{name}: load factor", "", draw)

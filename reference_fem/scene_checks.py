@@ -40,7 +40,7 @@ def check_probe_names(probes) -> None:
 
 def check_scene(scene: dict) -> None:
     """SceneError (exit 2) for a scene the solid cannot run; see the module docstring."""
-    if scene["loads"]:
+    if scene["analysis"]["type"] != "modal" and scene["loads"]:   # modal: no load is read
         raise SceneError("loads", "point forces are not supported by the solid reference "
                                   "(a point force on a 3D continuum is singular); use gravity")
     if scene["analysis"]["type"] == "dynamic":

@@ -286,7 +286,7 @@ RESERVED_NAMES = frozenset({
     "wall_time_s", "provenance", "resolved_scene", "integrator", "final_time", "steps",
     "factorizations", "time_series", "element", "cell", "divisions", "quadrature_degree", "material",
     "statistics", "nonfinite", "files", "frequencies_hz", "highest_frequencies_hz", "modes",
-    "eigensolver"})
+    "eigensolver", "grading"})
 
 
 def _check_name(name: str) -> None:

@@ -174,3 +174,18 @@ def test_a_report_that_meets_bad_input_fails_in_one_line(tmp_path):
     assert "Traceback" not in text
     (line,) = [l for l in text.splitlines() if "x.json" in l]
     assert line.startswith("warning: report test_studies_reports:bad_input_report failed: results/reference/x.json")
+
+
+def test_beam_theory_torsion_constant_and_frequencies_match_the_handbook():
+    from studies.reports.beam_theory import BETA_L, frequencies, torsion_constant
+    # J_t = k a b^3 with k = 0.1406, 0.2287, 0.2633 for a/b = 1, 2, 3 (Timoshenko & Goodier, table 8)
+    for ratio, k in ((1, 0.1406), (2, 0.2287), (3, 0.2633)):
+        assert torsion_constant(ratio * 0.01, 0.01) / (ratio * 0.01 * 0.01**3) == pytest.approx(k, abs=2e-4)
+    assert all(abs(np.cos(b) * np.cosh(b) + 1) < 1e-6 * np.cosh(b) for b in BETA_L)
+    scene = load_scene(SCENES / "cantilever.toml")
+    f = frequencies(scene)
+    g = 2e6
+    e = 9 * 1e9 * g / (3e9 + g)
+    assert f["in-plane bending"] == pytest.approx(1.87510407**2 / (2 * np.pi) * np.sqrt(e * 0.04**2 / 12 / 7200))
+    assert f["in-plane bending"] == f["out-of-plane bending"]          # the square section
+    assert f["axial"] == pytest.approx(np.sqrt(e / 7200) / 4)

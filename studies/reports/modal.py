@@ -1,0 +1,96 @@
+"""Report of the ``modal`` study: natural frequencies of the clamped beam against beam theory (issue 12).
+
+For each geometry (scene 2, 1 m x 40 x 40 mm; scene 3, 0.35 m x 5 x 7 mm)
+and each model -- ANCF with layers across the height, a layer grid, slope
+ties, two treatments, and the solid -- the first frequency of every class of
+mode (in-plane and out-of-plane bending, torsion, axial; the class from
+:mod:`scene.modes`, the same rule in both solvers), its ratio to the analytic
+value (:mod:`studies.reports.beam_theory`), the lowest ``cross-section``
+mode (a deformation of the section, physical in the solid only far above
+these frequencies) and, for ANCF, the highest frequency of the model (what
+bounds an explicit step).  ``modal.md``/``.csv``; ``ratios.png`` draws the
+ratios class by class.
+"""
+from __future__ import annotations
+
+from studies.reports import plots
+from studies.reports.beam_theory import frequencies as analytic
+from studies.reports.reporting import Table, not_shown, provenance, stamp
+
+CLASSES = ("in-plane bending", "out-of-plane bending", "torsion", "axial")
+
+
+def first_of_each_class(result: dict) -> dict[str, float]:
+    """The lowest frequency (Hz) of every class among the reported modes."""
+    found = {}
+    for mode in result["modes"]:
+        found.setdefault(mode["class"], mode["frequency_hz"])
+    return found
+
+
+def rows(results) -> list[dict]:
+    out = []
+    for sweep in ("ancf", "solid"):
+        for case in results.converged(sweep):
+            theory = analytic(case.scene)
+            first = first_of_each_class(case.result)
+            highest = case.result.get("highest_frequencies_hz") or [None]
+            label = (f"ANCF {case.label('model')}" if sweep == "ancf" else
+                     "solid q2-q1 " + "x".join(map(str, case.scene["reference"]["divisions"])))
+            out.append({"geometry": case.label("geometry"), "model": label, "case": case, "theory": theory,
+                        "first": first, "cross-section": first.get("cross-section"),
+                        "highest": max(highest) if highest[0] is not None else None,
+                        "count": len(case.result["modes"])})
+    return out
+
+
+def table(found) -> Table:
+    header = ["geometry", "model"]
+    for name in CLASSES:
+        header += [f"{name} (Hz)", f"{name} / theory"]
+    header += ["lowest cross-section mode (Hz)", "highest frequency (Hz)", "DOFs", "wall (s)"]
+    t = Table(header, title="Clamped beam: the first frequency of each class of mode against beam theory")
+    for geometry in dict.fromkeys(r["geometry"] for r in found):
+        theory = next(r["theory"] for r in found if r["geometry"] == geometry)
+        t.add([geometry, "beam theory"] + [x for name in CLASSES for x in (theory[name], 1.0)]
+              + [None, None, None, None])
+        for r in (r for r in found if r["geometry"] == geometry):
+            cells = []
+            for name in CLASSES:
+                f = r["first"].get(name)
+                cells += [f, f / r["theory"][name] if f else None]
+            t.add([geometry, r["model"], *cells, r["cross-section"], r["highest"], r["case"].result.get("dofs"),
+                   r["case"].wall_time_s])
+    return t
+
+
+def figure(found):
+    geometries = list(dict.fromkeys(r["geometry"] for r in found))
+    fig, axes = plots.figure(1, len(geometries), width=6.2, height=4.8)
+    for ax, geometry in zip(axes, geometries):
+        for n, r in enumerate(r for r in found if r["geometry"] == geometry):
+            xs = [i + 0.06 * (n - 3) for i, name in enumerate(CLASSES) if r["first"].get(name)]
+            ys = [r["first"][name] / r["theory"][name] for name in CLASSES if r["first"].get(name)]
+            solid = r["model"].startswith("solid")
+            ax.plot(xs, ys, linestyle="none", marker="s" if solid else "o", markersize=7,
+                    color="black" if solid else f"C{n}", fillstyle="none" if solid else "full", label=r["model"])
+        ax.axhline(1.0, color="gray", linewidth=0.8)
+        ax.set_xticks(range(len(CLASSES)), [name.replace(" bending", "\nbending") for name in CLASSES])
+        plots.decorate(ax, "mode class (its first mode)", "frequency / beam theory", f"Clamped beam, {geometry}",
+                       legend=False)
+    plots.figure_legend(fig, axes)
+    return fig
+
+
+def report(results):
+    out = results.output_dir
+    found = rows(results)
+    notes = ["Beam theory: Euler-Bernoulli bending with E = 9kG/(3k+G), G = 2(mu10 + mu01); Saint-Venant "
+             "torsion (free warping) with the rectangle's J_t; the axial rod (studies/reports/beam_theory.py). "
+             "A class with no mode among the lowest `analysis.modes` is empty. One ANCF layer is 4G/3 stiff in "
+             "bending, not E (docs/ancf.md: the small-strain ratio), so its bending frequencies are 2/3 of "
+             "Euler-Bernoulli's; layers across the height restore the in-plane ones only.", ""]
+    notes += not_shown(results)
+    written = table(found).write(out / "modal", notes=notes, footer=provenance(results, [r["case"] for r in found]))
+    written.append(plots.save(figure(found), out / "ratios.png", stamp(results)))
+    return written
