@@ -12,7 +12,11 @@ are used.  Two are offered, with one interface (:class:`DynamicOptions` in,
 
 A step in which any integration point reaches J <= 0 (or that produces a
 non-finite value: force, Newton correction, state or error estimate; or whose
-Newton iteration fails) is rejected and retried with a smaller step; below
+Newton iteration fails) is rejected and retried with a smaller step.  For
+generalized-alpha, whose Newton iteration evaluates the force only at the
+balance point (1 - af) q1 + af q0, that includes the accepted end-of-step
+state q1 and every output state interpolated inside the step: each must have
+J > 0 before the step is accepted (:func:`admissibility`); below
 ``min_step`` the integration stops with a clear message, and the trajectory
 holds only what was computed before.  An initial state that is inadmissible
 or not finite stops the run before its first step, in the same way.
@@ -27,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .admissible import InadmissibleState
+from .admissible import InadmissibleState, check_admissible
 from .linear import SparseSolver
 
 
@@ -113,6 +117,11 @@ class _Recorder:
         self.t, self.q, self.v = [], [], []
         self.record(0.0, q0, v0, 0.0, q0, v0)
 
+    def pending(self, t1) -> np.ndarray:
+        """The output times not yet recorded up to ``t1`` (those a step to t1 would record)."""
+        later = self.times[self.index:]
+        return later[later <= t1 + 1e-12 * max(1.0, t1)]
+
     def record(self, t0, q0, v0, t1, q1, v1):
         while self.index < self.times.size and self.times[self.index] <= t1 + 1e-12 * max(1.0, t1):
             tk = self.times[self.index]
@@ -129,6 +138,20 @@ class _Recorder:
         n = len(self.q[0]) if self.q else 0
         return Trajectory(np.array(self.t), np.array(self.q).reshape(-1, n),
                           np.array(self.v).reshape(-1, n), **stats)
+
+
+def admissibility(problem):
+    """``check(q, t)``: raises InadmissibleState unless J > 0 at every volume integration point.
+
+    A model's own J evaluation where the problem has one (no force is formed: a fraction
+    of a Newton iteration's cost); otherwise the force, which raises where the state is
+    not one."""
+    model = getattr(problem, "model", None)
+    if model is not None and hasattr(model, "elastic"):
+        def check(q, t):
+            check_admissible(model.elastic.jacobians(model.displacements(q, t)))
+        return check
+    return problem.force
 
 
 def initial_acceleration(problem, q0, t0=0.0):
@@ -182,6 +205,7 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions, monito
     if reason:
         return stopped_at_start(q, v, reason, start)
     recorder = _Recorder(output_grid(options), q, v)
+    check = admissibility(problem)
     stats = dict(steps=0, rejected_steps=0, newton_iterations=0, factorizations=0)
     t, h = 0.0, min(options.time_step, options.end_time)
     message, converged, sizes = "converged", True, []
@@ -200,6 +224,8 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions, monito
             err = error_norm(error, problem.magnitude(q1), options) if options.adaptive else 0.0
             if not np.isfinite(err):
                 raise StepFailed("non-finite error estimate")
+            if err <= 1.0:
+                _check_step(check, recorder, t, q, v, h, q1, v + h * ((1 - gamma) * a + gamma * a1))
         except StepFailed as failure:
             err, reason = np.inf, str(failure)
         if err <= 1.0:
@@ -221,6 +247,17 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions, monito
             break
     return recorder.trajectory(converged=converged, message=message, final_time=t,
                                wall_time_s=time.perf_counter() - start, step_sizes=sizes, **stats)
+
+
+def _check_step(check, recorder, t, q, v, h, q1, v1):
+    """StepFailed unless the end-of-step state and the output states inside the step are admissible."""
+    try:
+        check(q1, t + h)
+        for tk in recorder.pending(t + h):
+            if t < tk < t + h:
+                check(hermite(t, q, v, t + h, q1, v1, tk)[0], tk)
+    except InadmissibleState as err:
+        raise StepFailed(f"state inside or at the end of the step: {err}") from None
 
 
 def _alpha_step(problem, solver, q0, v0, a0, t0, h, am, af, gamma, beta, M, options, pressure=None):

@@ -42,10 +42,15 @@ def run_dynamic(scene: dict, bar) -> dict:
     for t, q, v in zip(trajectory.t, trajectory.q, trajectory.v):
         e = model.coordinates(q, t)
         states[round(float(t), 12)] = e
+        try:
+            energy = problem.energy(q, v, t)
+        except ArithmeticError as err:      # an output state that is no state (J <= 0): say where
+            return _not_solved(model, scene, start, setup, f"the output state at t = {t:.6g} s is "
+                               f"inadmissible: {err}")
         series["tip_displacement"].append(probe(beam, e, tip, "displacement"))
         for p in scene["probes"]:
             series[p["name"]].append(probe(beam, e, p["at"], p["quantity"]))
-        series["energy"].append(problem.energy(q, v, t))
+        series["energy"].append(energy)
         J = jacobian_statistics(model, model.displacements(q, t))
         series["J_min"].append(J["min"])
         series["J_max"].append(J["max"])
