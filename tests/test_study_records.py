@@ -215,6 +215,8 @@ def test_compare_scales_each_field_and_requires_equal_counts():
     assert not drift.drifted and drift.largest < 1e-16 and drift.compared == 6
     assert compare(stored, {**stored, "newton_iterations": 13}).drifted
     assert compare(stored, {**stored, "tip_displacement": [1.0, -2.0]}).problems
+    newer = compare(stored, {**stored, "grading": 1.0})        # a field the solver reports since
+    assert not newer.drifted and newer.notes
     assert compare(stored, stored, stored_status="converged", fresh_status="failed").drifted
 
 

@@ -22,6 +22,10 @@ writes the record the runner would have written, without recomputing:
 
 Run: ``python -m studies.migrations.solid_runs [--results DIR] [--dry-run]``.
 A stored file that matches no case, or a case that matches no file, is listed.
+It has run: the old files were removed after it (they are in the history,
+e.g. ``git show 3ee0ee6:results/reference/dynamics/...``), and
+``python -m studies reference --verify 2 --only 'graded/material=NH/*12x1x1'``
+recomputed two records: 3e-15 from the stored numbers.
 """
 from __future__ import annotations
 

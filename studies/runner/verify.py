@@ -12,8 +12,10 @@ Each number is compared relative to the largest magnitude of its field (the
 top-level result key, e.g. ``time_series.tip_displacement``), so a component
 that is round-off (a tip Z of 1e-17 m) is judged against the field's scale,
 not against itself.  Counts (integers: Newton iterations, steps) must be
-equal.  The outcome says how far apart the two results are, not only whether
-they pass.
+equal, and a stored number the code no longer computes is drift; a number
+the code computes now that the record lacks (a field added to the solver's
+result since) is only noted.  The outcome says how far apart the two results
+are, not only whether they pass.
 """
 from __future__ import annotations
 
@@ -52,6 +54,7 @@ class Drift:
     largest: float = 0.0              # largest relative difference of a real number
     where: str = ""
     problems: list = field(default_factory=list)   # one line each: counts, shapes, status
+    notes: list = field(default_factory=list)      # not drift: numbers the code reports now that the record lacks
     rtol: float = 1e-9
 
     @property
@@ -62,7 +65,7 @@ class Drift:
         head = "DRIFT   " if self.drifted else "verified"
         text = f"{head}  {name}: {self.compared} numbers, largest relative difference {self.largest:.1e}"
         text += f" (at {self.where})" if self.where and self.largest > 0 else ""
-        return text + "".join(f"; {p}" for p in self.problems[:3])
+        return text + "".join(f"; {p}" for p in self.problems[:3] + self.notes[:1])
 
 
 def compare(stored: dict | None, fresh: dict | None, rtol: float = 1e-9,
@@ -75,8 +78,8 @@ def compare(stored: dict | None, fresh: dict | None, rtol: float = 1e-9,
         missing, extra = sorted(old.keys() - new.keys()), sorted(new.keys() - old.keys())
         if missing:
             drift.problems.append(f"{len(missing)} stored numbers not computed now (e.g. {missing[0]})")
-        if extra:
-            drift.problems.append(f"{len(extra)} numbers not stored (e.g. {extra[0]})")
+        if extra:   # a field added to the solver's result since: nothing stored has changed
+            drift.notes.append(f"{len(extra)} numbers computed now are not in the record (e.g. {extra[0]})")
     scale: dict[str, float] = {}
     for path, value in old.items():
         scale[_field(path)] = max(scale.get(_field(path), 0.0), abs(float(value)))
