@@ -34,7 +34,7 @@ CONVERGED = os.path.join(ROOT, "results", "reference", "cantilever_converged.jso
 
 # The solid CI mesh of the cantilever: q2-q1 [24, 2, 2] graded 1.1 towards the
 # clamp, the middle level of the reference's own sequence.  Its stored run
-# (results/reference/cases/neo-hookean/q2-q1_24x2x2_q4_g1.1000.json) is
+# (the record of `graded/material=NH/element=q2-q1/mesh=24x2x2`, study `reference`) is
 # (-0.82895, -0.94099) m, the converged reference (-0.82912, -0.94118) m
 # +- (4.0e-5, 5.5e-5): the CI mesh is off by 1.7e-4 m in X and 1.9e-4 m in Y,
 # 2.5e-4 m in the plane.
@@ -109,7 +109,7 @@ def test_one_layer_full_beam_locks_against_the_same_solid(solid_cantilever):
 # * the CI mesh's difference from that stored run over this span: 0.54 mm in
 #   X, 0.39 mm in Y (results/rubber/short.md);
 #   (each stored run bounds the difference by the triangle inequality; the
-#   earlier reference [30, 2, 2], in results/reference/dynamics/ too, gives
+#   earlier reference [30, 2, 2], a record of the study `reference` too, gives
 #   0.40 + 0.50 mm in X and 1.32 + 0.35 mm in Y; the test keeps the tighter
 #   bound per component);
 # * 0.1 mm allowance for the solvers' own tolerances (ANCF's adaptive steps at
