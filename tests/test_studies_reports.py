@@ -117,10 +117,12 @@ def test_solid_runs_finest_first_and_their_convergence_table(tmp_path):
     assert "stopped at t = 0.50 s" in runs[-1].label and "stopped" not in runs[0].label
     table = solid_table(runs, (0.2,), "T")
     first, second, _, fourth = table.rows
-    assert first[-2:] == ["reference", "reference"] and first[7] == 0.9   # min det F over the run
+    differences = slice(-5, -3)     # before the three out-of-plane cells
+    assert first[differences] == ["reference", "reference"] and first[7] == 0.9   # min det F over the run
     # tip offsets 2 mm/s (40x2x2), 0 (20x2x2 line), 1 mm/s (stopped): at 0.2 s, and over the common span
-    assert second[-2:] == ["0.4, 0.4", "2.0, 2.0"] and second[7] is None
-    assert fourth[-2:] == ["0.2, 0.2", "0.5, 0.5"]
+    assert second[differences] == ["0.4, 0.4", "2.0, 2.0"] and second[7] is None
+    assert fourth[differences] == ["0.2, 0.2", "0.5, 0.5"]
+    assert first[-3:] == [0.0, 0.0, "no"]          # planar: max |Z| (mm), its time, no flag
 
 
 def test_table_writes_markdown_and_csv(tmp_path):
@@ -189,3 +191,14 @@ def test_beam_theory_torsion_constant_and_frequencies_match_the_handbook():
     assert f["in-plane bending"] == pytest.approx(1.87510407**2 / (2 * np.pi) * np.sqrt(e * 0.04**2 / 12 / 7200))
     assert f["in-plane bending"] == f["out-of-plane bending"]          # the square section
     assert f["axial"] == pytest.approx(np.sqrt(e / 7200) / 4)
+
+
+def test_a_run_that_leaves_the_plane_by_more_than_a_millimetre_is_flagged():
+    from studies.reports.series import out_of_plane, plane_columns
+    t = np.linspace(0.0, 1.0, 11)
+    tip = [[0.0, -s, 1e-3 * np.exp(5 * (s - 1))] for s in t]       # |Z| reaches 1 mm at t = 1 s only
+    run = Run("r", {"time_series": {"t": t.tolist(), "tip_displacement": tip}}, "test")
+    assert out_of_plane(run) == pytest.approx((1e-3, 1.0))
+    assert plane_columns(run)[2] == "no"                           # not more than 1 mm
+    tip[-1][2] = -1.5e-3
+    assert plane_columns(run)[0] == pytest.approx(1.5) and plane_columns(run)[2].startswith("yes")
