@@ -52,9 +52,10 @@ def pairs(results) -> list[tuple[str, Run, Run | None]]:
     found = []
     for case in results.converged("ancf"):
         treatment, layers = model_label(case)
-        twin = rubber.one("ancf", treatment=treatment, layers=layers) if rubber else None
-        found.append((f"ANCF {treatment}, NoL {layers}", from_case(case, "seeded"),
-                      from_case(twin, "no seed") if twin else None))
+        grid = case.scene["beam"]["layers_z"]
+        twin = rubber.one("ancf", treatment=treatment, layers=layers) if rubber and grid == 1 else None
+        label = f"ANCF {treatment}, NoL {layers}" + (f" x {grid} across the width" if grid > 1 else "")
+        found.append((label, from_case(case, "seeded"), from_case(twin, "no seed") if twin else None))
     for case in results.converged("solid"):
         twin = reference.one("rubber", mesh=case.label("mesh")) if reference else None
         found.append((f"solid q2-q1 {case.label('mesh')}", from_case(case, "seeded"),
