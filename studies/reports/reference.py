@@ -125,8 +125,14 @@ def _sequence(sweep: str, scene: dict) -> str:
                                           if ref["quadrature_degree"] != 4 else "uniform")
 
 
+def reported(entry) -> dict:
+    """What a solid run reported: a converged case's result, a stopped run's diagnostics (a dynamic
+    run that stopped keeps the time series of the steps that converged), else {}."""
+    return getattr(entry, "result", None) or getattr(entry, "diagnostics", None) or {}
+
+
 def _row(entry, sweep: str) -> dict:
-    ref, result = entry.scene["reference"], getattr(entry, "result", None) or getattr(entry, "diagnostics", None) or {}
+    ref, result = entry.scene["reference"], reported(entry)
     converged = hasattr(entry, "result")
     tip = result.get("tip_displacement") if converged else None
     mesh = "x".join(map(str, ref["divisions"])) + (f" g{ref['grading']:.3g}" if ref["grading"] != 1.0 else "")
@@ -235,7 +241,7 @@ def _dynamic_table(results) -> Table:
                   title="Every dynamic run")
     for sweep in ("pendulum", "rubber"):
         for entry in results.converged(sweep) + results.failures(sweep):
-            result = getattr(entry, "result", None) or getattr(entry, "diagnostics", None) or {}
+            result = reported(entry)
             stats = result.get("statistics") or {}
             table.add([entry.name, result.get("dofs"), f"{stats.get('steps')} ({stats.get('rejected_steps')})",
                        stats.get("newton_iterations"), result.get("wall_time_s"), stats.get("end_time_reached"),

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from studies.reports.reporting import Table
-from studies.reports.reference import RESULTS, reference_study
+from studies.reports.reference import RESULTS, reference_study, reported
 
 
 @dataclass(frozen=True)
@@ -108,7 +108,7 @@ def stored_solid_runs(scene: str, model: str, root: Path = RESULTS) -> list[Run]
     for entry in (study.converged() + study.failures()) if study else ():
         if entry.scene["scene"]["name"] != scene or entry.scene["material"]["model"] != model:
             continue
-        result = getattr(entry, "result", None) or getattr(entry, "diagnostics", None) or {}
+        result = reported(entry)
         series = result.get("time_series") or {}
         if len(series.get("t", ())) < 2:
             continue

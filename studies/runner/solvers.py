@@ -127,13 +127,15 @@ def fingerprint(files: dict[str, Path]) -> dict:
 def changed_files(solver: Solver, code: dict, cache: dict | None = None) -> list[str]:
     """The files of a stored fingerprint that differ now (or are gone); [] if the code is the same.
 
-    ``cache`` (name -> hash) spares rehashing a file for every record of a plan."""
+    ``cache`` spares finding the solver's sources and rehashing a file for every record of a plan."""
     cache = {} if cache is None else cache
-    current = all_sources(solver)
+    if solver.name not in cache:
+        cache[solver.name] = {"paths": all_sources(solver), "hashes": {}}
+    paths, hashes = cache[solver.name]["paths"], cache[solver.name]["hashes"]
     changed = []
     for name, stored in (code.get("files") or {}).items():
-        if name not in cache:
-            cache[name] = file_hash(current[name]) if name in current else None
-        if cache[name] is None or cache[name] != stored:
+        if name not in hashes:
+            hashes[name] = file_hash(paths[name]) if name in paths else None
+        if hashes[name] is None or hashes[name] != stored:
             changed.append(name)
     return changed
