@@ -10,7 +10,7 @@ set -euo pipefail
 cd "$(dirname "$0")"
 
 # libopenblas0-pthread: an optimized BLAS for numpy (3-5x faster element tangents than netlib).
-APT_PACKAGES=(python3-dolfinx python3-gmsh python3-venv libopenblas0-pthread)
+APT_PACKAGES=(python3-dolfinx python3-gmsh python3-venv libopenblas0-pthread python3-numba)
 VENV=.venv
 
 as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }

@@ -24,12 +24,14 @@ a least-squares compromise.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg as la
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from .assembly import Congruence
 from .beam import LayeredBeam
 
 RANK_TOLERANCE = 1e-10
@@ -121,16 +123,18 @@ def layer_ties(constraints: Constraints, beam: LayeredBeam, continuity: str, lab
     ``position``: r_lower = r_upper at every station.  ``slope``: also r_x, the
     mean of the two adjacent elements' values at an interior station.
     ``slope-ends``: position and r_x at both ends of every element, each with
-    its own element's values.
+    its own element's values.  ``surface`` and ``surface-shear``: position and
+    (parts of) the slope along the interface across the beam, at every station
+    (:func:`_tangent_ties`, docs/ancf.md "Ties across the width").
     """
     N, l = beam.elements, beam.element_length
 
     def side(b, j, x, offset, derivative=None):
         return beam.local_operator(b * N + j, (x, *offset), derivative)
 
-    def tie(lower, upper):
+    def tie(lower, upper, components=(0, 1, 2)):
         constraints.add(np.concatenate([lower[0], upper[0]]), np.concatenate([lower[1], -upper[1]]),
-                        label=label)
+                        label=label, components=components)
 
     def mean(a, b):
         return np.concatenate([a[0], b[0]]), 0.5 * np.concatenate([a[1], b[1]])
@@ -142,6 +146,7 @@ def layer_ties(constraints: Constraints, beam: LayeredBeam, continuity: str, lab
                     tie(side(lo, j, x, off_lo), side(up, j, x, off_up))
                     tie(side(lo, j, x, off_lo, 0), side(up, j, x, off_up, 0))
             continue
+        tangent, components = _tangent_ties(continuity, off_lo)
         for n in range(N + 1):
             j, x = (0, 0.0) if n == 0 else (n - 1, l)
             tie(side(lo, j, x, off_lo), side(up, j, x, off_up))
@@ -151,6 +156,44 @@ def layer_ties(constraints: Constraints, beam: LayeredBeam, continuity: str, lab
                         mean(side(up, n - 1, l, off_up, 0), side(up, n, 0.0, off_up, 0)))
                 else:
                     tie(side(lo, j, x, off_lo, 0), side(up, j, x, off_up, 0))
+            elif components:
+                tie(side(lo, j, x, off_lo, tangent), side(up, j, x, off_up, tangent), components)
+
+
+def _tangent_ties(continuity: str, offset) -> tuple[int, tuple]:
+    """(derivative, components) of the transverse-tangent tie of a rule at an interface.
+
+    At a station a layer's field is linear across the section, r + y r_y + z r_z
+    (SPEC 1), so on an interface across the height (y = +-h_l/2) it is
+    r + (+-h_l/2) r_y + z r_z: ``position`` makes it continuous at z = 0 only, and
+    the layers may still differ in r_z -- in r_z . X (each layer its own warping
+    slope: a staircase of warping, soft torsion), r_z . Y (turning against each
+    other about X: hinges) and r_z . Z (each its own width strain).
+
+    ``surface`` ties all of r_z: the interface is continuous at every z of the
+    station (the same as position ties at several points across the width).  But
+    a layer's r_z is one value over its height, so then all layers share one
+    width strain: no Poisson contraction varying over the height, plane strain
+    across the width, in-plane bending over-stiffened.  ``surface-shear`` ties r_z
+    but its Z component: continuity in X and Y over the whole interface, in Z at
+    z = 0 only; a state symmetric about Z = 0 has r_z along Z and does not feel
+    it.  Either way the layers can no longer warp, so torsion is one layer's
+    (G I_p instead of G J_t).  The ties are on global components: exact for large
+    rotations about Z (the scenes' planar bending), not invariant under large
+    rotations about other axes.
+
+    An interface across the width (z = +-w_l/2) is the same with y and z exchanged
+    (r_y, its Y component free): right for layers across the width only.  In a
+    grid these ties forbid the anticlastic distortion (dU_z/dY = nu kappa Z varies
+    across the width) that the grid can otherwise represent, and over-stiffen its
+    bending (docs/ancf.md "Ties across the width": grids keep ``position``).
+    """
+    tangent = 2 if offset[0] != 0.0 else 1            # r_z across the height, r_y across the width
+    if continuity == "surface":
+        return tangent, (0, 1, 2)
+    if continuity == "surface-shear":
+        return tangent, tuple(a for a in range(3) if a != tangent)
+    return tangent, ()
 
 
 # ---------------------------------------------------------------------------
@@ -223,8 +266,12 @@ class NullSpace:
         return self.Tt @ Q
 
     def reduce_matrix(self, K):
-        """T^T K T."""
-        return (self.Tt @ K @ self.T).tocsr()
+        """T^T K T, on K's fixed sparsity pattern (:class:`ancf.assembly.Congruence`)."""
+        return self._congruence(K)
+
+    @cached_property
+    def _congruence(self):
+        return Congruence(self.T)
 
     def free_values(self, u):
         """q of a displacement vector."""

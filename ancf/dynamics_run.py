@@ -9,8 +9,8 @@ from scene import tip_point
 
 from .dynamics import DynamicOptions, integrate_generalized_alpha
 from .model import DynamicProblem, build_model
-from .probes import line_points, probe
-from .report import complete, jacobian_statistics, monitored, write_vtk
+from .probes import State, line_points, probe
+from .report import complete, jacobian_statistics, line_values, monitored, probe_value, section_values, write_vtk
 
 
 def integrator(name: str):
@@ -26,7 +26,8 @@ def run_dynamic(scene: dict, bar) -> dict:
     model = build_model(scene, dynamic=True)
     problem = DynamicProblem(model)
     analysis = scene["analysis"]
-    line_times = [t for line in scene["lines"] for t in (line["times"] or [analysis["end_time"]])]
+    sections = scene["sections"]
+    line_times = [t for item in [*scene["lines"], *sections] for t in (item["times"] or [analysis["end_time"]])]
     options = DynamicOptions.from_scene(scene, line_times)
     setup = time.perf_counter() - start
     q0 = model.initial_free_coordinates()
@@ -35,34 +36,28 @@ def run_dynamic(scene: dict, bar) -> dict:
     except ArithmeticError as err:          # a state the integrator refuses (J <= 0, not finite)
         return _not_solved(model, scene, start, setup, f"inadmissible: {err}")
 
-    beam, tip = model.beam, tip_point(scene)
+    tip = tip_point(scene)
     series = {"t": trajectory.t.tolist(), "tip_displacement": [], "energy": [], "J_min": [], "J_max": []}
     series.update({p["name"]: [] for p in scene["probes"]})
     states = {}
     for t, q, v in zip(trajectory.t, trajectory.q, trajectory.v):
-        e = model.coordinates(q, t)
-        states[round(float(t), 12)] = e
+        state = states[round(float(t), 12)] = State(model, q, t)
         try:
             energy = problem.energy(q, v, t)
         except ArithmeticError as err:      # an output state that is no state (J <= 0): say where
             return _not_solved(model, scene, start, setup, f"the output state at t = {t:.6g} s is "
                                f"inadmissible: {err}")
-        series["tip_displacement"].append(probe(beam, e, tip, "displacement"))
+        series["tip_displacement"].append(probe(state, tip, "displacement"))
         for p in scene["probes"]:
-            series[p["name"]].append(probe(beam, e, p["at"], p["quantity"]))
+            series[p["name"]].append(probe_value(state, p))
         series["energy"].append(energy)
         J = jacobian_statistics(model, model.displacements(q, t))
         series["J_min"].append(J["min"])
         series["J_max"].append(J["max"])
     lines = {}
     for line in scene["lines"]:
-        s, points = line_points(line["start"], line["end"], line["points"])
-        lines[line["name"]] = {"s": s.tolist(), "times": [], "values": []}
-        for t in line["times"] or [analysis["end_time"]]:
-            e = states.get(round(float(t), 12))
-            if e is not None:                  # None: the integration stopped before t
-                lines[line["name"]]["times"].append(t)
-                lines[line["name"]]["values"].append([probe(beam, e, p, line["quantity"]) for p in points])
+        s, _ = line_points(line["start"], line["end"], line["points"])
+        lines[line["name"]] = {"s": s.tolist(), **at_times(states, line, analysis, line_values)}
     result = {
         "converged": trajectory.converged, "message": trajectory.message,
         "integrator": analysis["integrator"], "final_time": trajectory.final_time,
@@ -73,9 +68,25 @@ def run_dynamic(scene: dict, bar) -> dict:
         "lines": lines, "time_series": series,
         "timings": {"setup_s": setup, "solve_s": trajectory.wall_time_s},
     }
+    if sections:
+        def resultants(state, sec):
+            return section_values(state, sec, scene)
+        result["sections"] = {sec["name"]: at_times(states, sec, analysis, resultants) for sec in sections}
     if scene["output"]["vtk"] and scene["output"]["directory"]:
         result["files"] = write_vtk(scene, model, list(zip(trajectory.t, trajectory.q)))
     return complete(result, model, scene, start)
+
+
+def at_times(states: dict, item: dict, analysis: dict, values) -> dict:
+    """``{"times": [...], "values": [...]}`` of a line or section at its ``times`` (the
+    final time if empty) that the integration reached; ``values(state, item)``."""
+    out = {"times": [], "values": []}
+    for t in item["times"] or [analysis["end_time"]]:
+        state = states.get(round(float(t), 12))
+        if state is not None:                  # None: the integration stopped before t
+            out["times"].append(t)
+            out["values"].append(values(state, item))
+    return out
 
 
 def _not_solved(model, scene, start, setup, message) -> dict:
@@ -84,4 +95,6 @@ def _not_solved(model, scene, start, setup, message) -> dict:
               "final_time": None, "tip_displacement": None, "newton_iterations": None, "steps": None,
               "rejected_steps": None, "factorizations": None, "probes": {}, "lines": {},
               "time_series": None, "timings": {"setup_s": setup, "solve_s": time.perf_counter() - start - setup}}
+    if scene["sections"]:
+        result["sections"] = {}
     return complete(result, model, scene, start)

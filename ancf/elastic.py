@@ -88,12 +88,15 @@ class ElasticEnergy:
         U_v, Q_v, K_v, constraint = self.volumetric.evaluate(E, kin, W_x, W_xx, W_x_tangent, order,
                                                              pressure)
         U += U_v
-        Q = kin.force(W_x) if order >= 1 else None
+        Q = K = None
+        if order >= 2:
+            Q, K = kin.force_and_tangent(W_x, W_x_tangent, W_xx)
+        elif order == 1:
+            Q = kin.force(W_x)
         if Q_v is not None:
-            Q = Q + Q_v
-        K = kin.tangent(W_x_tangent, W_xx) if order >= 2 else None
+            Q += Q_v                          # (Q and K are new arrays of this call)
         if K_v is not None:
-            K = K + K_v
+            K += K_v
         return U, Q, K, constraint
 
     def energy(self, u) -> float:

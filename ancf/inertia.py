@@ -1,9 +1,20 @@
-"""Mass matrix, gravity and point forces (SPEC sections 1 and 5).
+"""Mass matrix and the dead loads: gravity, point forces, the end traction (SPEC sections 1 and 5).
 
 M = int_V rho S^T S dV and Q_g = int_V rho S^T g dV are constant.  Because
 S = [s1 I, ..., s8 I], both are slot-level objects times the identity:
 M = m (x) I_3 with m_kl = int_V rho s_k s_l dV.  The 4 x 2 x 2 rule is exact
 for both (see :mod:`ancf.quadrature`).
+
+The end load (scene key ``end_load``) is a dead traction over the X = L face,
+the field both solvers integrate (docs/ancf.md, "End loads"): for a
+resultant F and a couple M about the face's centre (L, 0, 0),
+
+    t(Y, Z) = F / A + (M_y Z / I_y - M_z Y / I_z,  -M_x Z / I_p,  M_x Y / I_p),
+
+A = h w, I_y = h w^3 / 12, I_z = w h^3 / 12, I_p = I_y + I_z; its resultant
+and moment about the centre are F and M exactly.  Q_t = int_A S(L, Y, Z)^T t dA:
+S is linear in Y and Z on each layer, t too, so 2 x 2 Gauss points per layer
+face are exact.
 """
 from __future__ import annotations
 
@@ -12,7 +23,7 @@ import scipy.sparse as sp
 
 from .beam import LayeredBeam
 from .assembly import SparseAssembler
-from .quadrature import box_rule
+from .quadrature import box_rule, gauss_legendre
 from .shape import shape_values
 
 MASS_RULE = (4, 2)
@@ -47,4 +58,33 @@ def point_force(beam: LayeredBeam, at, force) -> np.ndarray:
     slots, weights = beam.point_operator(at)
     Q = np.zeros((beam.n_slots, 3))
     np.add.at(Q, slots, np.outer(weights, np.asarray(force, float)))
+    return Q.ravel()
+
+
+def end_traction_field(height: float, width: float, force, moment):
+    """t(Y, Z) of the end load (module docstring): a function of arrays Y, Z -> (..., 3)."""
+    force, moment = np.asarray(force, float), np.asarray(moment, float)
+    area, I_y, I_z = height * width, height * width**3 / 12, width * height**3 / 12
+    I_p = I_y + I_z
+
+    def traction(Y, Z):
+        linear = np.stack([moment[1] * Z / I_y - moment[2] * Y / I_z,
+                           -moment[0] * Z / I_p, moment[0] * Y / I_p], axis=-1)
+        return force / area + linear
+    return traction
+
+
+def end_traction(beam: LayeredBeam, force, moment) -> np.ndarray:
+    """Q_t = int_{X = L} S^T t dA over the end face of every layer (a coordinate vector)."""
+    traction = end_traction_field(beam.height, beam.width, force, moment)
+    l, N = beam.element_length, beam.elements
+    y, wy = gauss_legendre(2, -beam.layer_height / 2, beam.layer_height / 2)
+    z, wz = gauss_legendre(2, -beam.layer_width / 2, beam.layer_width / 2)
+    y, z = (a.ravel() for a in np.meshgrid(y, z, indexing="ij"))
+    w = np.outer(wy, wz).ravel()
+    s = shape_values(np.full_like(y, l), y, z, l)                               # (4, 8)
+    Q = np.zeros((beam.n_slots, 3))
+    for b, (cy, cz) in enumerate(beam.centres):
+        t = traction(cy + y, cz + z)                                            # (4, 3)
+        np.add.at(Q, beam.element_slots(b * N + N - 1), (s * w[:, None]).T @ t)
     return Q.ravel()

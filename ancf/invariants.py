@@ -17,8 +17,11 @@ which depend on the point only and are computed once:
                        + 2 (I1 G_k . G_l - G_k^T C G_l) delta_ab - 2 B_ab G_k . G_l
 
 (f_k = F G_k, C = F^T F, B = F F^T; b_I1 = 2 f, so the first I2 term is
-W_2 b_I1 b_I1^T).  No fourth-order moduli tensor is ever formed, and every
-contraction over the points is one matrix product for all elements.
+W_2 b_I1 b_I1^T).  No fourth-order moduli tensor is ever formed.  Two
+implementations of these sums, behind one switch (:data:`ancf.kernels.BACKEND`):
+the compiled kernels of :mod:`ancf.kernels` (the default) loop over the points
+of each element; the NumPy code below, the reference they are tested against,
+does every contraction over the points as one matrix product for all elements.
 """
 from __future__ import annotations
 
@@ -27,6 +30,7 @@ from functools import cached_property
 
 import numpy as np
 
+from . import kernels
 from .materials import Invariants
 from .shape import deformation_gradient, shape_gradients
 
@@ -79,16 +83,35 @@ class Kinematics:
     Built from the element *displacements* U = E - E_ref: for the straight
     reference E_ref^T G = I exactly, so H = U^T G = F - I is formed without
     the cancellation that k (J - 1) would amplify (1e9 x 1e-15 is a force).
+
+    ``backend`` (default :data:`ancf.kernels.BACKEND`): ``"compiled"`` sums per
+    element in :mod:`ancf.kernels`, ``"numpy"`` for all elements at once below;
+    the same mathematics.
     """
 
-    def __init__(self, U, points: PointSet, need_I2: bool, only_J: bool = False):
+    def __init__(self, U, points: PointSet, need_I2: bool, only_J: bool = False, backend=None):
         self.points, self.need_I2, self.only_J = points, need_I2 and not only_J, only_J
-        H = deformation_gradient(U, points.G)                               # (n, q, 3, 3)
-        F = self.F = H + np.eye(3)
-        self.cof = cofactor(F)
-        self.C = np.swapaxes(F, -1, -2) @ F
-        self.x = Invariants.of(H, need_I2)
+        self.compiled = (kernels.BACKEND if backend is None else backend) == "compiled"
+        if self.compiled:
+            self.H, d1, d2, dJ = kernels.kinematics(_array(U), points.G, bool(need_I2))
+            self.x = Invariants(3.0 + d1, 3.0 + d2 if need_I2 else None, 1.0 + dJ, d1,
+                                d2 if need_I2 else None, dJ)
+        else:
+            self.H = deformation_gradient(U, points.G)                      # (n, q, 3, 3)
+            self.x = Invariants.of(self.H, need_I2)
         self.I1, self.I2, self.J = self.x.I1, self.x.I2, self.x.J
+
+    @cached_property
+    def F(self):
+        return self.H + np.eye(3)
+
+    @cached_property
+    def cof(self):
+        return cofactor(self.F)
+
+    @cached_property
+    def C(self):
+        return np.swapaxes(self.F, -1, -2) @ self.F
 
     @property
     def used(self):
@@ -98,6 +121,8 @@ class Kinematics:
     @cached_property
     def b(self):
         """dx/de for the used invariants: (n, q, len(used), 24)."""
+        if self.compiled:
+            return kernels.gradients(self.H, self.points.G, self.I1, not self.only_J, self.need_I2)
         dx_dF = ([] if self.only_J else [2.0 * self.F]) + (
             [2.0 * (self.I1[..., None, None] * self.F - self.F @ self.C)] if self.need_I2 else []) + [self.cof]
         n, q, m = self.F.shape[0], self.points.size, len(dx_dF)
@@ -108,13 +133,33 @@ class Kinematics:
 
     def force(self, W_x):
         """sum_q sum_a W_a b_a -> (n, 24), for W_x (n, q, 3) with the weights included."""
+        if self.compiled:
+            return kernels.forces(self.H, self.points.G, self.I1, _array(W_x), not self.only_J, self.need_I2)
         n, q, m, _ = self.b.shape
         return (W_x[..., self.used].reshape(n, 1, q * m) @ self.b.reshape(n, q * m, 24))[:, 0]
 
     def tangent(self, W_x, W_xx):
         """sum_q [sum_ab W_ab b_a b_b^T + sum_a W_a d2x_a/de2] -> (n, 24, 24)."""
+        if self.compiled:
+            return self.force_and_tangent(W_x, W_x, W_xx)[1]
         used = list(self.used)
         return rank_one_terms(self.b, W_xx[..., used, :][..., used]) + self.hessian_terms(W_x)
+
+    def force_and_tangent(self, W_x, W_x_tangent, W_xx):
+        """(:meth:`force` of W_x, :meth:`tangent` of W_x_tangent and W_xx), in one pass over
+        the points when compiled."""
+        if not self.compiled:
+            return self.force(W_x), self.tangent(W_x_tangent, W_xx)
+        p, has_I1 = self.points, not self.only_J
+        Q, K, Rd, Rp, Rc, S = kernels.forces_and_tangents(self.H, p.G, self.I1, _array(W_x),
+                                                          _array(W_x_tangent), _array(W_xx),
+                                                          has_I1, self.need_I2)
+        # the point sums of the Hessian terms: one matrix product for all elements each
+        n = K.shape[0]
+        Hd = (Rd.reshape(-1, p.size) @ p.dots).reshape(n, -1, 64) if has_I1 else Rd
+        Hp = Rp @ p.products if self.need_I2 else Rp
+        Z = (Rc.reshape(3 * n, 3 * p.size) @ p.crosses).reshape(n, 3, 64)
+        return Q, kernels.add_hessian_terms(K, Hd, Hp, Z, S, has_I1, self.need_I2)
 
     def hessian_terms(self, W_x):
         """sum_q sum_a W_a d2x_a/de2 for per-point coefficients W_x (n, q, 3) (weights included)."""
@@ -144,6 +189,11 @@ class Kinematics:
             S = np.swapaxes(c2[..., None] * b1, 1, 2) @ b1
             K += S - 0.5 * S.reshape(n, 8, 3, 8, 3).transpose(0, 3, 2, 1, 4).reshape(n, 24, 24)
         return K
+
+
+def _array(x):
+    """What the compiled kernels take: a contiguous float array."""
+    return np.ascontiguousarray(x, float)
 
 
 def rank_one_terms(b, W_xx):

@@ -3,9 +3,10 @@
 The reduced tangents T^T K T (and M, and Newmark/Radau iteration matrices
 g M + K) of a beam are banded once their unknowns are ordered along the
 beam.  Reverse Cuthill-McKee finds that order from the pattern, once per
-pattern; the matrix is then factored by LAPACK's banded LU with partial
-pivoting (gbtrf/gbtrs, real or complex), which costs n b^2 for bandwidth b:
-about a millisecond for the 3-layer cantilever, where SuperLU needs several.
+pattern, and so are the places of the entries in LAPACK's band storage; the
+matrix is then factored by LAPACK's banded LU with partial pivoting
+(gbtrf/gbtrs, real or complex), which costs n b^2 for bandwidth b: a few
+milliseconds for the 3-layer cantilever (n = 1440, b = 56).
 Small matrices (n <= 200, e.g. the 4-element pendulum) are factored dense,
 where SuperLU's set-up costs more than the factorization; matrices whose
 ordered bandwidth is not small (b > n/8) go to SuperLU.
@@ -17,6 +18,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.linalg import get_lapack_funcs, lu_factor, lu_solve
 from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+from .assembly import canonical_csr, same_pattern
 
 
 DENSE_SIZE = 200
@@ -39,15 +42,20 @@ class SparseSolver:
         self._spd, self._since_cholesky = True, 0
 
     def _ordering(self, K: sp.csr_matrix):
-        key = (K.shape[0], K.nnz)
-        if self._pattern is None or self._pattern[0] != key:
+        """perm, inverse, bandwidth and where K's entries go in the band storages (LU, and
+        the lower triangle for Cholesky), computed once per sparsity pattern."""
+        if self._pattern is None or not same_pattern(K, self._pattern[0], self._pattern[1]):
             perm = (self._given if self._given is not None and self._given.size == K.shape[0]
                     else reverse_cuthill_mckee(K, symmetric_mode=True))
             inverse = np.argsort(perm)
-            coo = K.tocoo()
-            bandwidth = int(np.abs(inverse[coo.row] - inverse[coo.col]).max(initial=0))
-            self._pattern = (key, perm, inverse, bandwidth)
-        return self._pattern[1:]
+            rows = inverse[np.repeat(np.arange(K.shape[0]), np.diff(K.indptr))]
+            cols = inverse[K.indices]
+            b = int(np.abs(rows - cols).max(initial=0))
+            lower = rows >= cols
+            places = (_band_places(2 * b + rows - cols, cols, 3 * b + 1),           # kl = ku = b
+                      lower, _band_places(rows[lower] - cols[lower], cols[lower], b + 1))
+            self._pattern = (K.indptr, K.indices, perm, inverse, b, places)
+        return self._pattern[2:]
 
     def factor(self, K: sp.spmatrix):
         n = K.shape[0]
@@ -56,22 +64,20 @@ class SparseSolver:
             if np.any(np.diag(lu[0]) == 0.0):
                 raise RuntimeError("singular matrix")
             return lambda rhs: lu_solve(lu, rhs, check_finite=False)
-        K = sp.csr_matrix(K)
-        perm, inverse, bandwidth = self._ordering(K)
+        K = canonical_csr(K)
+        perm, inverse, bandwidth, (lu_places, lower, cholesky_places) = self._ordering(K)
         if bandwidth > max(n // 8, 8):
             lu = spla.splu(K.tocsc())
             return lu.solve
-        coo = K.tocoo()
-        rows, cols = inverse[coo.row], inverse[coo.col]
         factors = None
         # Cholesky when the last one worked or every few factorizations (Newton tangents of
         # a rotating beam are often indefinite, and a failed attempt is wasted time)
         if self.symmetric and (self._spd or self._since_cholesky >= 4):
-            factors = _banded_cholesky(rows, cols, coo.data, n, bandwidth, K.dtype)
+            factors = _banded_cholesky(cholesky_places, K.data[lower], n, bandwidth, K.dtype)
             self._spd, self._since_cholesky = factors is not None, 0
         if factors is None:
             self._since_cholesky += 1
-            factors = _banded_lu(rows, cols, coo.data, n, bandwidth, K.dtype)
+            factors = _banded_lu(lu_places, K.data, n, bandwidth, K.dtype)
         dtype, solve_permuted = factors
 
         def solve_real(rhs):
@@ -85,25 +91,27 @@ class SparseSolver:
         return solve
 
 
-def _band_storage(band_rows, cols, values, shape, dtype):
-    """LAPACK band storage ab[band_row, col] = sum of the entries (duplicates added),
-    built column-major as LAPACK wants it."""
-    flat, size = cols * shape[0] + band_rows, shape[0] * shape[1]
-    if np.issubdtype(dtype, np.complexfloating):
-        ab = np.bincount(flat, values.real, size) + 1j * np.bincount(flat, values.imag, size)
-    else:
-        ab = np.bincount(flat, values, size)
-    return ab.astype(dtype, copy=False).reshape(shape[1], shape[0]).T
+def _band_places(band_rows, cols, band_height):
+    """Flat places of entries in LAPACK band storage ab[band_row, col], column-major as
+    LAPACK wants it."""
+    return cols * band_height + band_rows
 
 
-def _banded_cholesky(rows, cols, values, n, b, dtype):
-    """pbtrf/pbtrs of a symmetric positive definite banded matrix (lower storage), or None
-    if the matrix is not (numerically) SPD: the tangents usually are, at a quarter of
-    the cost of the LU."""
+def _band_storage(places, values, shape, dtype):
+    """The band storage with the (unique) entries ``values`` at ``places``."""
+    ab = np.zeros(shape[0] * shape[1], dtype)
+    ab[places] = values
+    return ab.reshape(shape[1], shape[0]).T
+
+
+def _banded_cholesky(places, values, n, b, dtype):
+    """pbtrf/pbtrs of a symmetric positive definite banded matrix (lower storage: the
+    entries on and below the diagonal at ``places``), or None if the matrix is not
+    (numerically) SPD, at about a quarter of the cost of the LU.  (Static tangents of
+    position-tied layers are often not: docs/ancf.md, "Performance".)"""
     if np.issubdtype(dtype, np.complexfloating):
         return None
-    lower = rows >= cols
-    ab = _band_storage(rows[lower] - cols[lower], cols[lower], values[lower], (b + 1, n), dtype)
+    ab = _band_storage(places, values, (b + 1, n), dtype)
     pbtrf, pbtrs = get_lapack_funcs(("pbtrf", "pbtrs"), (ab,))
     c, info = pbtrf(ab, lower=1, overwrite_ab=True)
     if info != 0:
@@ -117,9 +125,9 @@ def _banded_cholesky(rows, cols, values, n, b, dtype):
     return dtype, solve
 
 
-def _banded_lu(rows, cols, values, n, b, dtype):
-    """gbtrf/gbtrs with partial pivoting (any nonsingular banded matrix)."""
-    ab = _band_storage(2 * b + rows - cols, cols, values, (3 * b + 1, n), dtype)   # kl = ku = b
+def _banded_lu(places, values, n, b, dtype):
+    """gbtrf/gbtrs with partial pivoting (any nonsingular banded matrix; kl = ku = b)."""
+    ab = _band_storage(places, values, (3 * b + 1, n), dtype)
     gbtrf, gbtrs = get_lapack_funcs(("gbtrf", "gbtrs"), (ab,))
     lu, piv, info = gbtrf(ab, b, b, overwrite_ab=True)
     if info != 0:

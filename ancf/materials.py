@@ -95,6 +95,21 @@ def first_piola(energies, F):
 # Models
 
 
+def _sum(*products):
+    """sum of the products of the factors in each tuple, without those whose first factor
+    is an exact scalar zero: the derivatives of absent Mooney-Rivlin terms (Neo-Hookean's
+    d/dI2, the second derivatives of linear terms) cost no array arithmetic."""
+    total = 0.0
+    for factors in products:
+        if np.isscalar(factors[0]) and factors[0] == 0:
+            continue
+        product = factors[0]
+        for f in factors[1:]:
+            product = product * f
+        total = total + product
+    return total
+
+
 def _stack_x(d1, d2, dJ):
     """Gradient in x = (I1, I2, J) from its three components (scalars broadcast)."""
     return np.stack(np.broadcast_arrays(d1, d2, dJ), axis=-1)
@@ -153,21 +168,22 @@ class MooneyRivlin:
             return psi, None, None
         pa, pb = first
         y1_J, y2_J = -2.0 / 3.0 * I1bar / J, -4.0 / 3.0 * I2bar / J   # dy/dJ
+        Jm43 = Jm23 * Jm23
         Wx = np.empty(J.shape + (3,))
-        Wx[..., 0] = pa * Jm23
-        Wx[..., 1] = pb * Jm23**2
-        Wx[..., 2] = pa * y1_J + pb * y2_J
+        Wx[..., 0] = _sum((pa, Jm23))
+        Wx[..., 1] = _sum((pb, Jm43))
+        Wx[..., 2] = _sum((pa, y1_J), (pb, y2_J))
         if order == 1:
             return psi, Wx, None
         paa, pab, pbb = second
         Wxx = np.empty(J.shape + (3, 3))
-        Wxx[..., 0, 0] = paa * Jm23**2
-        Wxx[..., 0, 1] = pab * Jm23**3
-        Wxx[..., 1, 1] = pbb * Jm23**4
-        Wxx[..., 0, 2] = Jm23 * (paa * y1_J + pab * y2_J) - 2.0 / 3.0 * pa * Jm23 / J
-        Wxx[..., 1, 2] = Jm23**2 * (pab * y1_J + pbb * y2_J) - 4.0 / 3.0 * pb * Jm23**2 / J
-        Wxx[..., 2, 2] = (paa * y1_J**2 + 2.0 * pab * y1_J * y2_J + pbb * y2_J**2
-                          + (10.0 / 9.0 * pa * I1bar + 28.0 / 9.0 * pb * I2bar) / J**2)
+        Wxx[..., 0, 0] = _sum((paa, Jm43))
+        Wxx[..., 0, 1] = _sum((pab, Jm43, Jm23))
+        Wxx[..., 1, 1] = _sum((pbb, Jm43, Jm43))
+        Wxx[..., 0, 2] = Jm23 * _sum((paa, y1_J), (pab, y2_J)) - 2.0 / 3.0 * pa * Jm23 / J
+        Wxx[..., 1, 2] = Jm43 * _sum((pab, y1_J), (pbb, y2_J)) - _sum((4.0 / 3.0 * pb, Jm43)) / J
+        Wxx[..., 2, 2] = (_sum((paa, y1_J, y1_J), (2.0 * pab, y1_J, y2_J), (pbb, y2_J, y2_J))
+                          + (10.0 / 9.0 * pa * I1bar + _sum((28.0 / 9.0 * pb, I2bar))) / (J * J))
         Wxx[..., 1, 0] = Wxx[..., 0, 1]
         Wxx[..., 2, 0] = Wxx[..., 0, 2]
         Wxx[..., 2, 1] = Wxx[..., 1, 2]

@@ -6,7 +6,7 @@ e = T q + e_p(t),
     T^T M T q'' + T^T Q_s(e) = T^T (Q_e - M e_p''),
 
 are assembled from the terms the scene calls for: elasticity always; the
-dead load Q_e only if gravity or point forces act; the mass matrix only for
+dead load Q_e only if gravity, point forces or an end load act; the mass matrix only for
 dynamics; e_p(t) only with prescribed base motion; layer ties only with more
 than one layer.  ``Model.effects`` lists what was composed, and the result
 files report it.
@@ -21,7 +21,7 @@ import scipy.sparse as sp
 from .beam import LayeredBeam
 from .constraints import Constraints, NullSpace, clamp, layer_ties, spherical_joint
 from .elastic import ElasticEnergy, Quadrature, material_energies
-from .inertia import gravity_force, mass_matrix, point_force
+from .inertia import end_traction, gravity_force, mass_matrix, point_force
 from .admissible import InadmissibleState
 
 
@@ -86,6 +86,11 @@ def build_model(scene: dict, dynamic: bool | None = None) -> Model:
         f = point_force(beam, load["at"], load["force"])
         external = f if external is None else external + f
         effects.append("point force")
+    end = scene.get("end_load")             # absent from the modal view (SPEC 9 reads no load)
+    if end and (any(end["force"]) or any(end["moment"])):
+        f = end_traction(beam, end["force"], end["moment"])
+        external = f if external is None else external + f
+        effects.append("end load")
     mass = None
     if dynamic:
         mass = mass_matrix(beam, m["density"])

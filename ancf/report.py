@@ -17,7 +17,7 @@ from scene.files import finite
 from scene.provenance import git_state, library_versions, machine, now
 
 from . import __version__
-from .probes import line_points, probe
+from .probes import State, line_points, probe, section
 
 
 def jacobian_statistics(model, u) -> dict:
@@ -29,23 +29,43 @@ def jacobian_statistics(model, u) -> dict:
 
 
 def configuration(model, scene, q, t=0.0) -> dict:
-    """Tip displacement (SPEC section 4), probes, lines and J statistics of one state."""
-    beam, e = model.beam, model.coordinates(q, t)
-    out = {"tip_displacement": probe(beam, e, tip_point(scene), "displacement"),
-           "probes": {p["name"]: probe(beam, e, p["at"], p["quantity"]) for p in scene["probes"]},
+    """Tip displacement (SPEC section 4), probes, lines, J statistics and, if the scene
+    asks for them, section resultants (SPEC 10) of one state."""
+    state = State(model, q, t)
+    out = {"tip_displacement": probe(state, tip_point(scene), "displacement"),
+           "probes": {p["name"]: probe_value(state, p) for p in scene["probes"]},
            "lines": {}, "J": jacobian_statistics(model, model.displacements(q, t))}
     for line in scene["lines"]:
-        s, points = line_points(line["start"], line["end"], line["points"])
-        out["lines"][line["name"]] = {"s": s.tolist(),
-                                      "values": [probe(beam, e, p, line["quantity"]) for p in points]}
+        s, _ = line_points(line["start"], line["end"], line["points"])
+        out["lines"][line["name"]] = {"s": s.tolist(), "values": line_values(state, line)}
+    if scene["sections"]:
+        out["sections"] = {sec["name"]: section_values(state, sec, scene) for sec in scene["sections"]}
     return out
+
+
+def probe_value(state: State, probe_item: dict):
+    """The value of one of the scene's ``[[probes]]`` in a state."""
+    return probe(state, probe_item["at"], probe_item["quantity"], probe_item["side"])
+
+
+def line_values(state: State, line: dict) -> list:
+    """The values of one of the scene's ``[[lines]]`` at its points in a state."""
+    _, points = line_points(line["start"], line["end"], line["points"])
+    side = line["side"]
+    return [probe(state, p, line["quantity"], side) for p in points]
+
+
+def section_values(state: State, sec: dict, scene: dict) -> dict:
+    """The resultants of one of the scene's ``[[sections]]`` in a state (:func:`ancf.probes.section`)."""
+    return section(state, sec["x"], sec["side"], scene["material"]["density"])
 
 
 def provenance() -> dict:
     """Where a result came from (:mod:`scene.provenance`): code version, commit, libraries, machine, date."""
     git = git_state()
+    from .kernels import BACKEND
     return {"ancf": __version__, "git_commit": git["commit"], "git_dirty": git["dirty"], "date": now(),
-            "versions": library_versions(), "machine": machine()}
+            "versions": library_versions(), "machine": machine(), "kernels": BACKEND}
 
 
 def complete(result: dict, model, scene: dict, start: float) -> dict:

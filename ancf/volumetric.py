@@ -30,7 +30,9 @@ layer, so Jbar is discontinuous across elements and layers.
 of :mod:`ancf.elastic` calls, so that sum has no branch on the name:
 ``volume_energies`` (point energies integrated with the deviatoric one: the
 penalty itself for ``full``), ``weights`` (the c_p of U_p = k/2 sum_p c_p g_p^2)
-and ``evaluate`` (its share of U, Q, K and the constraint).
+and ``evaluate`` (its share of U, Q, K and the constraint).  For the stresses
+(:mod:`ancf.stress`, SPEC 10) each also states ``pressure_at``: the pressure
+U_p'(J*) = k (J* - 1) of its own penalty at given points of the elements.
 """
 from __future__ import annotations
 
@@ -134,12 +136,17 @@ class NoPenalty:
     def evaluate(self, E, kin, W_x, W_xx, W_x_tangent, order, pressure=None):
         return 0.0, None, None, None
 
+    def pressure_at(self, U, local, kin):
+        """None: no penalty, no pressure of its own."""
+        return None
+
 
 class FullPenalty:
     """``full``: U_p integrated at the volume points, like the deviatoric energy."""
 
     def __init__(self, penalty, volume: PointSet):
         self.volume_energies, self.k, self.weights = (penalty,), penalty.k, volume.w
+        self.penalty = penalty
 
     def evaluate(self, E, kin, W_x, W_xx, W_x_tangent, order, pressure=None):
         """Nothing to add to U and Q (the penalty is one of the volume energies); at order
@@ -151,6 +158,11 @@ class FullPenalty:
             W_x_tangent[..., J] += (pressure - self.k * kin.x.dJ) * self.weights
         return 0.0, None, None, VolumetricConstraint(self.k, kin.x.dJ, kin.b[..., -1, :])
 
+    def pressure_at(self, U, local, kin):
+        """k (J - 1) with the local J of ``kin`` (the :class:`Kinematics` of the element
+        displacements U (n, 8, 3) at the points ``local`` (q, 3)): (n, q)."""
+        return self.penalty.of_excess(kin.x.dJ, 1)[1]
+
 
 class ReducedPenalty:
     """``sri``: the penalty on the centre line, A int_0^l U_p(J(x, 0, 0)) dx."""
@@ -158,7 +170,7 @@ class ReducedPenalty:
     def __init__(self, penalty, l, area, n_points):
         points, weights = line_rule(n_points, l)
         self.points = PointSet.at(points, area * weights, l)
-        self.penalty, self.weights = penalty, self.points.w
+        self.penalty, self.weights, self.l = penalty, self.points.w, l
 
     volume_energies = ()
 
@@ -185,6 +197,14 @@ class ReducedPenalty:
         constraint = VolumetricConstraint(self.penalty.k, line.x.dJ, line.b[..., 0, :])
         return U, Q, line.tangent(line_x, line_xx), constraint
 
+    def pressure_at(self, U, local, kin):
+        """k (J(x, 0, 0) - 1): the J that the line integral penalizes, on the centre line of
+        the same element at the x of each of the points ``local`` (q, 3): (n, q)."""
+        centre = np.zeros_like(np.asarray(local, float))
+        centre[:, 0] = np.asarray(local, float)[:, 0]
+        line = Kinematics(U, PointSet.at(centre, np.ones(len(centre)), self.l), need_I2=False, only_J=True)
+        return self.penalty.of_excess(line.x.dJ, 1)[1]
+
 
 class ProjectedPenalty:
     """``fbar-*``: the penalty of the projected Jbar^(1/3), integrated on the centre line."""
@@ -197,6 +217,7 @@ class ProjectedPenalty:
         self.R = projection_basis(degree, line_x[:, 0] / l, l) @ projection        # (p, q)
         self.c = self.weights = area * line_w
         self.k = penalty.k
+        self.degree, self.l, self.volume, self.projection = degree, l, volume, projection
 
     volume_energies = ()
 
@@ -207,12 +228,10 @@ class ProjectedPenalty:
 
         For the tangent, ``W_x_tangent`` receives the first derivatives with the carried
         ``pressure`` (n, p) in place of k (Jbar - 1) (when it is W_x itself, nothing more)."""
-        # theta - 1 = R (phi - 1) (the bases reproduce constants), without cancellation
-        phi_excess = np.expm1(np.log1p(kin.x.dJ) / 3.0)
-        theta_excess = phi_excess @ self.R.T
+        phi_excess, theta_excess = projected_excess(kin.x.dJ, self.R)
         phi, theta = 1.0 + phi_excess, 1.0 + theta_excess
         check_admissible(theta, "Jbar")
-        theta3_excess = theta_excess * (3.0 + theta_excess * (3.0 + theta_excess))   # theta^3 - 1
+        theta3_excess = cube_excess(theta_excess)
         U = 0.5 * self.k * float(np.sum(theta3_excess**2 * self.c))
         if order == 0:
             return U, None, None, None
@@ -232,3 +251,24 @@ class ProjectedPenalty:
         d2u = (9.0 * self.k * theta**4 + 6.0 * theta * m) * self.c
         constraint = VolumetricConstraint(self.k, theta3_excess, 3.0 * theta[..., None]**2 * beta)
         return U, None, np.swapaxes(beta * d2u[..., None], 1, 2) @ beta, constraint
+
+    def pressure_at(self, U, local, kin):
+        """k (Jbar - 1) at the x of each of the points ``local`` (q, 3) from the element's own
+        projection of its volume points' J^(1/3) (what :meth:`evaluate` penalizes, there at the
+        line points): (n, q).  Jbar depends on x only, not on y, z."""
+        volume = Kinematics(U, self.volume, need_I2=False, only_J=True)
+        R = projection_basis(self.degree, np.asarray(local, float)[:, 0] / self.l, self.l) @ self.projection
+        return self.k * cube_excess(projected_excess(volume.x.dJ, R)[1])
+
+
+def projected_excess(dJ, R):
+    """(phi - 1, theta - 1): phi = J^(1/3) at the volume points from their dJ = J - 1 (n, q),
+    theta = R phi its projection at the points of R (p, q); theta - 1 = R (phi - 1) because
+    the bases reproduce constants, so neither loses the digits of a small volume change."""
+    phi_excess = np.expm1(np.log1p(dJ) / 3.0)
+    return phi_excess, phi_excess @ R.T
+
+
+def cube_excess(t):
+    """(1 + t)^3 - 1 without cancellation."""
+    return t * (3.0 + t * (3.0 + t))

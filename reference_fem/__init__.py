@@ -4,7 +4,8 @@ Modules, in the order a run uses them: :mod:`.jit` (compile cache),
 :mod:`.mesh` (gmsh box), :mod:`.materials` (UFL strain energies),
 :mod:`.formulation` (element technologies, constraints), :mod:`.newton`,
 :mod:`.scene_checks` and :mod:`.memory` (what is refused before meshing), :mod:`.statics`,
-:mod:`.dynamics`, :mod:`.probes`, :mod:`.output` (JSON, provenance),
+:mod:`.dynamics`, :mod:`.modal`, :mod:`.stress` (P, sigma, p at a point, SPEC 10),
+:mod:`.probes`, :mod:`.sections` (section resultants), :mod:`.output` (JSON, provenance),
 :mod:`.fields` (VTK), :mod:`.run` (``run_scene``), :mod:`.convergence`,
 :mod:`.cli`.
 

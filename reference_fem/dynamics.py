@@ -69,10 +69,11 @@ class DynamicResult:
     probes: dict           # the probes' series alone
     lines: dict
     statistics: dict = field(default_factory=dict)
+    sections: dict = field(default_factory=dict)     # {name: {"times", "values"}} of the scene's sections
 
 
 class DynamicSolver:
-    def __init__(self, disc, bcs, gravity, analysis, reference, prescribe):
+    def __init__(self, disc, bcs, load, analysis, reference, prescribe):
         self.disc, self.bcs, self.analysis, self.prescribe = disc, bcs, analysis, prescribe
         self.adaptive = reference["adaptive"]
         rho_inf = reference["rho_inf"]
@@ -97,19 +98,19 @@ class DynamicSolver:
         v = ufl.TestFunctions(W)[0] if disc.mixed else test
         rho = disc.material.density
         internal = (1 / (1 - af)) * ufl.derivative(disc.energy_density_of(u_af, p_af) * disc.dx, w, test)
-        residual = internal + rho * ufl.dot(a_m, v) * disc.dx - rho * ufl.dot(ufl.as_vector(gravity), v) * disc.dx
+        residual = internal + rho * ufl.dot(a_m, v) * disc.dx - disc.load_work(v, load)
         self.newton = Newton(disc, residual, bcs, tolerance=analysis["tolerance"],
                              max_iterations=analysis["max_iterations"])
-        f = compile_form(rho * ufl.dot(ufl.as_vector(gravity), v) * disc.dx)
+        f = compile_form(disc.load_work(v, load))
         vec = fem_petsc.assemble_vector(f)
         vec.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
         fem_petsc.set_bc(vec, bcs, scale=0.0)
         u_owned = self.newton.u_owned
         self.f_scale = float(np.sqrt(disc.mesh.comm.allreduce(float(np.sum(vec.array_r[u_owned] ** 2)))))
-        self._initial_acceleration(gravity)
+        self._initial_acceleration(load)
         self.smallest_J = SmallestVolumeRatio(disc)
 
-    def _initial_acceleration(self, gravity):
+    def _initial_acceleration(self, load):
         """``M a_0 = f_ext`` with zero acceleration on the supports.
 
         Posed on the mixed space itself, with a pressure mass matrix on the
@@ -127,7 +128,7 @@ class DynamicSolver:
             mass = rho * ufl.inner(a, v) * disc.dx
         M = fem_petsc.assemble_matrix(compile_form(mass), bcs=self.bcs)   # rows and columns of the supports: identity
         M.assemble()
-        b = fem_petsc.assemble_vector(compile_form(rho * ufl.dot(ufl.as_vector(gravity), v) * disc.dx))
+        b = fem_petsc.assemble_vector(compile_form(disc.load_work(v, load)))
         b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
         fem_petsc.set_bc(b, self.bcs, scale=0.0)                          # zero acceleration there
         ksp = PETSc.KSP().create(disc.mesh.comm)
@@ -172,14 +173,18 @@ class DynamicSolver:
         if out_times[-1] < end - 1e-12:
             out_times.append(end)
         line_times = {ln["name"]: sorted(ln["times"] or [end]) for ln in probes.lines}
+        section_times = {sec["name"]: sorted(sec["times"] or [end]) for sec in probes.sections}
+        timed = {**line_times, **section_times}          # names are unique over probes, lines and sections
         series = {name: [] for name in RESERVED_SERIES}
         probe_series = {p["name"]: [] for p in probes.probes}
         lines = {name: {"s": None, "times": [], "values": []} for name in line_times}
+        sections = {name: {"times": [], "values": []} for name in section_times}
         stats = {"steps": 0, "rejected_steps": 0, "newton_iterations": 0, "min_step": np.inf, "max_step": 0.0,
                  "rejections": []}     # [t, dt, why] of every rejected step
 
         def record(t):
-            values = probes.evaluate()
+            due = {name for name, times in timed.items() if any(abs(t - s) < 1e-9 for s in times)}
+            values = probes.evaluate(due)       # the lines and sections of other times are not computed
             series["t"].append(t)
             series["tip_displacement"].append(values["tip"])
             min_J, where = self.smallest_J()
@@ -187,11 +192,15 @@ class DynamicSolver:
             series["min_J_at"].append(where)
             for name, value in values["probes"].items():
                 probe_series[name].append(value)
-            for name, times in line_times.items():
-                if any(abs(t - s) < 1e-9 for s in times):
+            for name in line_times:
+                if name in due:
                     lines[name]["s"] = values["lines"][name]["s"]
                     lines[name]["times"].append(t)
                     lines[name]["values"].append(values["lines"][name]["values"])
+            for name in section_times:
+                if name in due:
+                    sections[name]["times"].append(t)
+                    sections[name]["values"].append(values["sections"][name])
             if fields:
                 fields.write(t)
 
@@ -203,7 +212,7 @@ class DynamicSolver:
         record(0.0)
         t, dt, message = 0.0, self.dt0, ""
         # the line probes may ask for times between output times: stop there too
-        stops = sorted(set(out_times[1:]) | {s for ts in line_times.values() for s in ts if 0 < s <= end})
+        stops = sorted(set(out_times[1:]) | {s for ts in timed.values() for s in ts if 0 < s <= end})
         stop_index = 0
         while stop_index < len(stops):
             target = stops[stop_index]
@@ -230,7 +239,7 @@ class DynamicSolver:
                     self.w_n.x.array[:] = disc.w.x.array
                     if last:
                         if any(abs(t - s) < 1e-9 for s in out_times) or any(
-                                abs(t - s) < 1e-9 for ts in line_times.values() for s in ts):
+                                abs(t - s) < 1e-9 for ts in timed.values() for s in ts):
                             record(t)
                         stop_index += 1
                         t = target
@@ -257,17 +266,17 @@ class DynamicSolver:
         stats["min_step"] = stats["min_step"] if stats["steps"] else None
         stats["end_time_reached"] = t
         return DynamicResult(converged, "" if converged else message, {**series, **probe_series},
-                             probe_series, lines, stats)
+                             probe_series, lines, stats, sections)
 
 
 def write_time_series(path, series) -> None:
     """CSV: ``t, tip_dx, tip_dy, tip_dz`` (m), ``min_J, min_J_at_x, _y, _z`` and one column (or
-    ``NAME_x, _y, _z``) per probe."""
+    ``NAME_x, _y, _z``, or ``NAME_xx, _xy, ..., _zz`` of a stress) per probe."""
     header, columns = ["t"], [series["t"]]
     for name, values in series.items():
         if name == "t":
             continue
         values = np.asarray(values, dtype=float)
-        header += csv_columns(name, values.ndim == 2)
-        columns += list(values.T) if values.ndim == 2 else [values]
+        header += csv_columns(name, values.ndim == 2, tensor=values.ndim == 3)
+        columns += list(values.reshape(len(values), -1).T) if values.ndim > 1 else [values]
     write_csv_atomic(path, header, [list(row) for row in zip(*columns)])

@@ -43,7 +43,47 @@ from scene import SceneError
 
 from .jit import FORM_PARAMS, JIT_PARAMS
 from .materials import Material, mixed_energy, split_energy, strain_energy
-from .mesh import CLAMP
+from .mesh import CLAMP, TIP
+
+
+@dataclass(frozen=True)
+class DeadLoad:
+    """The external loads of a loaded run (SPEC section 5): gravity and the end load.
+
+    The end load (scene ``end_load``) is the dead traction over the X = L face
+    with resultant F and couple M about the face's centre (L, 0, 0),
+
+        t(Y, Z) = F / A + (M_y Z / I_y - M_z Y / I_z,  -M_x Z / I_p,  M_x Y / I_p),
+
+    A = h w, I_y = h w^3 / 12, I_z = w h^3 / 12, I_p = I_y + I_z: the field the
+    ANCF solver integrates too (docs/reference_fem.md, "End loads").  Its
+    directions do not follow the deformation.
+    """
+
+    gravity: tuple                       # the acceleration; zero when gravity is off
+    end_force: tuple = (0.0, 0.0, 0.0)
+    end_moment: tuple = (0.0, 0.0, 0.0)
+
+    @classmethod
+    def from_scene(cls, scene: dict) -> "DeadLoad":
+        gravity = scene["gravity"]["acceleration"] if scene["gravity"]["enabled"] else [0.0, 0.0, 0.0]
+        end = scene["end_load"]
+        return cls(tuple(gravity), tuple(end["force"]), tuple(end["moment"]))
+
+    @property
+    def has_end_load(self) -> bool:
+        return any(self.end_force) or any(self.end_moment)
+
+    def traction(self, x, beam_mesh):
+        """t at the reference points ``x`` (a UFL SpatialCoordinate) of the end face."""
+        h, w = beam_mesh.height, beam_mesh.width
+        area, I_y, I_z = h * w, h * w**3 / 12, w * h**3 / 12
+        I_p = I_y + I_z
+        (Fx, Fy, Fz), (Mx, My, Mz) = self.end_force, self.end_moment
+        Y, Z = x[1], x[2]
+        return ufl.as_vector([Fx / area + My * Z / I_y - Mz * Y / I_z,
+                              Fy / area - Mx * Z / I_p,
+                              Fz / area + Mx * Y / I_p])
 
 
 @dataclass(frozen=True)
@@ -138,9 +178,15 @@ class Discretization:
         """``theta`` (``J - 1`` for the Mooney-Rivlin family)."""
         return split_energy(self.material, self.deformation_gradient(w))[1]
 
-    def gravity_work(self, w, g):
-        u, _ = self.split(w)
-        return self.material.density * ufl.dot(ufl.as_vector(g), u)
+    def load_work(self, v, load: "DeadLoad"):
+        """The dead load's work on a displacement (or test function) ``v``:
+        int_V rho g . v dV, plus int_{X=L} t . v dA for an end load (see :class:`DeadLoad`)."""
+        work = self.material.density * ufl.dot(ufl.as_vector(load.gravity), v) * self.dx
+        if load.has_end_load:
+            tip = ufl.ds(domain=self.mesh, subdomain_data=self.beam_mesh.facet_tags,
+                         metadata={"quadrature_degree": self.quadrature_degree})(TIP)
+            work += ufl.dot(load.traction(ufl.SpatialCoordinate(self.mesh), self.beam_mesh), v) * tip
+        return work
 
     # -- constraints ------------------------------------------------------------
     def clamp(self):

@@ -1,5 +1,5 @@
-"""Probes: the displacement and ``J = det F`` at material points and lines, and the
-smallest ``det F`` of the mesh (:class:`SmallestVolumeRatio`).
+"""Probes: the displacement, ``J = det F``, the stresses and the pressure at material
+points and lines, and the smallest ``det F`` of the mesh (:class:`SmallestVolumeRatio`).
 
 A probe point is a *material* point ``X`` of the reference configuration (the
 tip ``(L, 0, 0)``, point ``A = (L/2, h/2, 0)``, ...).  Its displacement is
@@ -8,11 +8,22 @@ finite-element fields themselves (no smoothing): ``u`` with dolfinx's point
 evaluation; ``J`` of a mixed element as ``1 + p/k`` from its pressure field
 (see :meth:`PointSet.volume_ratio`), of a displacement-only element as
 ``det F`` by a compiled UFL expression at the point's reference coordinates in
-its cell.  A point on a face between cells takes the cell found first.
+its cell.  The stresses (SPEC section 10) are compiled the same way
+(:func:`.stress.piola_and_pressure`): ``P = dW/dF`` of the run's own energy density at
+``(u, p)``, ``sigma = J^-1 P F^T``, exact at the point (no projection).
 
-In parallel each point is evaluated by the lowest rank that holds a cell
-containing it, and the values are summed over the ranks, so every rank gets
-every value and the result does not depend on the partition.
+A point on a face between cells takes the cell found first, unless its
+``side`` asks for the cell below (``"minus"``, smaller X) or above
+(``"plus"``) a face normal to X (at the beam's ends, where only one cell
+exists, that one).  A point with a side or a stress quantity takes, among the
+cells containing it (on its side), the one with the lowest centre (X, then Y,
+then Z): ``grad u`` jumps across every face, also those normal to Y and Z
+(a line across the section crosses them), and "the first found" depends on
+the partition.
+
+In parallel each point is evaluated by the lowest rank that holds its cell,
+and the values are summed over the ranks, so every rank gets every value and
+the result does not depend on the partition.
 """
 from __future__ import annotations
 
@@ -25,37 +36,25 @@ from mpi4py import MPI
 from scene import SceneError, tip_point
 
 from .jit import FORM_PARAMS, JIT_PARAMS
-
-# the reference cell's vertices used to pull a point back (box cells are affine)
-_AXES = {"hexahedron": (1, 2, 4), "tetrahedron": (1, 2, 3)}
-
+from .stress import STRESS_QUANTITIES, STRESS_SIZE, TENSORS, TOUCH, reference_coordinates, stress_vector
 
 class PointSet:
-    """Evaluate ``u`` and ``J`` at fixed material points of a :class:`Discretization`."""
+    """Evaluate ``u``, ``J`` and the stresses at fixed material points of a :class:`Discretization`.
 
-    def __init__(self, disc, points, key="probes"):
+    ``sides``: per point "", "minus" or "plus" (default ""); ``keys``: per point
+    the scene key named by an error (default ``key``); ``stressed``: indices of
+    the points whose stresses are wanted (a compiled expression is built for
+    them only)."""
+
+    def __init__(self, disc, points, key="probes", sides=None, keys=None, stressed=()):
         self.disc = disc
         mesh = disc.mesh
         comm = mesh.comm
         self.points = np.asarray(points, dtype=float).reshape(-1, 3)
         n = len(self.points)
-        tree = geometry.BoundingBoxTree(mesh, mesh.topology.dim)
-        colliding = geometry.compute_colliding_cells(
-            mesh, geometry.compute_collisions(tree, self.points), self.points)
-        cells = np.full(n, -1, dtype=np.int32)
-        for i in range(n):
-            links = colliding.links(i)
-            if len(links):
-                cells[i] = links[0]
-        # owner: the lowest rank holding the point
-        rank_or_size = np.where(cells >= 0, comm.rank, comm.size)
-        owner = np.empty_like(rank_or_size)
-        comm.Allreduce(rank_or_size, owner, op=MPI.MIN)
-        if np.any(owner == comm.size):
-            i = int(np.argmax(owner == comm.size))
-            raise SceneError(key, f"point {tuple(self.points[i])} is not in the mesh")
-        self.mine = np.flatnonzero(owner == comm.rank)
-        self.cells = cells[self.mine]
+        sides = [""] * n if sides is None else list(sides)
+        self.stressed = np.asarray(sorted(set(stressed)), dtype=int)
+        self.mine, self.cells = self._choose_cells(sides, [key] * n if keys is None else keys)
         reference = np.zeros((n, 3))
         for i, c in zip(self.mine, self.cells):
             reference[i] = self._pull_back(c, self.points[i])
@@ -65,15 +64,67 @@ class PointSet:
         # collective: every rank compiles the same expression at all reference points
         self.J_expression = fem.Expression(J, reference, form_compiler_params=FORM_PARAMS,
                                            jit_params=JIT_PARAMS)
+        # u and J are evaluated at the other points only: dolfinx's batched point evaluation may round
+        # a point's value differently with other points in the batch, and stresses must change nothing
+        keep = ~np.isin(self.mine, self.stressed)
+        self.plain_points, self.plain_cells = self.mine[keep], self.cells[keep]
+        self.stress_expression = None
+        if len(self.stressed):       # only when asked for: a run without stresses compiles nothing new
+            self.stress_expression = fem.Expression(stress_vector(disc), reference[self.stressed],
+                                                    form_compiler_params=FORM_PARAMS, jit_params=JIT_PARAMS)
         self.comm = comm
 
-    def _pull_back(self, cell, x):
+    def _choose_cells(self, sides, keys):
+        """``(mine, cells)``: the points this rank evaluates and their cells (module docstring).
+
+        A side looks a hair (``TOUCH L``) past the face normal to X, and the point itself
+        where nothing is there (the beam's ends).  A point with a side or a stress takes the
+        candidate cell with the lowest centre (X, then Y, then Z), so that a value that jumps
+        across a face does not depend on the partition; any other point the first cell found
+        (as before sides and stresses existed).  The owner is the lowest rank holding the
+        chosen cell."""
+        mesh, comm, n = self.disc.mesh, self.disc.mesh.comm, len(self.points)
+        step = TOUCH * self.disc.beam_mesh.length * np.array([{"minus": -1.0, "plus": 1.0}.get(s, 0.0)
+                                                               for s in sides])
+        grid = TOUCH * self.disc.beam_mesh.length
+        tree = geometry.BoundingBoxTree(mesh, mesh.topology.dim)
+        plain = self._links(tree, self.points)
+        shifted = self._links(tree, self.points + np.outer(step, [1.0, 0.0, 0.0])) if np.any(step) else plain
+        first_found = [not side for side in sides]
+        for i in self.stressed:
+            first_found[i] = False
+        rank_key = np.full((n, 4), np.inf)        # (score, centre): score 0 on the side, 1 off it, 2 absent
+        rank_key[:, 0] = 2
+        cells = np.full(n, -1, dtype=np.int32)
+        for i in range(n):
+            links, score = (shifted[i], 0) if len(shifted[i]) else (plain[i], 1)
+            if not len(links):
+                continue
+            if first_found[i]:
+                cells[i], rank_key[i] = links[0], (score, 0.0, 0.0, 0.0)
+                continue
+            centres = mesh.geometry.x[np.array([mesh.geometry.dofmap.links(c) for c in links])].mean(axis=1)
+            centres = np.round(centres / grid) * grid     # the cells of one layer tie in X: Y, Z decide
+            j = np.lexsort(centres.T[::-1])[0]
+            cells[i], rank_key[i] = links[j], (score, *centres[j])
+        every = np.array(comm.allgather(rank_key))                    # (ranks, n, 4)
+        owner = np.array([min(range(comm.size), key=lambda r: (tuple(every[r, i]), r)) for i in range(n)],
+                         dtype=int)
+        absent = every[owner, np.arange(n), 0] == 2
+        if np.any(absent):
+            i = int(np.argmax(absent))
+            raise SceneError(keys[i], f"point {tuple(self.points[i])} is not in the mesh")
+        mine = np.flatnonzero(owner == comm.rank)
+        return mine, cells[mine]
+
+    def _links(self, tree, points):
+        """The local cells containing each point, in the order dolfinx finds them (a list of arrays)."""
         mesh = self.disc.mesh
-        nodes = mesh.geometry.x[mesh.geometry.dofmap.links(cell)]
-        x0 = nodes[0]
-        A = np.column_stack([nodes[a] - x0 for a in _AXES[self.disc.beam_mesh.cell]])
-        X = np.linalg.solve(A, x - x0)
-        return np.clip(X, 0.0, 1.0)
+        colliding = geometry.compute_colliding_cells(mesh, geometry.compute_collisions(tree, points), points)
+        return [colliding.links(i) for i in range(len(points))]
+
+    def _pull_back(self, cell, x):
+        return reference_coordinates(self.disc.mesh, self.disc.beam_mesh.cell, cell, x)
 
     def _sum(self, local):
         out = np.zeros_like(local)
@@ -81,11 +132,11 @@ class PointSet:
         return out
 
     def displacement(self, u=None) -> np.ndarray:
-        """``u`` at every point, shape ``(n, 3)``; pass a collapsed ``u`` to reuse it."""
+        """``u`` at every point but the stressed ones, shape ``(n, 3)``; pass a collapsed ``u`` to reuse it."""
         u = self.disc.displacement() if u is None else u
         local = np.zeros((len(self.points), 3))
-        if len(self.mine):
-            local[self.mine] = u.eval(self.points[self.mine], self.cells)
+        if len(self.plain_points):
+            local[self.plain_points] = u.eval(self.points[self.plain_points], self.plain_cells)
         return self._sum(local)
 
     def volume_ratio(self) -> np.ndarray:
@@ -99,8 +150,8 @@ class PointSet:
             return self.J()
         pressure = disc.pressure()          # collective (collapse): on every rank, not only the owners
         local = np.zeros(len(self.points))
-        if len(self.mine):
-            local[self.mine] = pressure.eval(self.points[self.mine], self.cells)[:, 0]
+        if len(self.plain_points):
+            local[self.plain_points] = pressure.eval(self.points[self.plain_points], self.plain_cells)[:, 0]
         return 1.0 + self._sum(local) / disc.material.k
 
     def J(self) -> np.ndarray:
@@ -110,6 +161,19 @@ class PointSet:
             values = self.J_expression.eval(self.cells).reshape(len(self.mine), len(self.points))
             local[self.mine] = values[np.arange(len(self.mine)), self.mine]
         return self._sum(local)
+
+    def stresses(self, indices) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(P, sigma, p)`` at the points ``indices`` (a subset of ``stressed``), shapes
+        ``(m, 3, 3)``, ``(m, 3, 3)``, ``(m,)``; collective (call it on every rank)."""
+        indices = np.asarray(indices, dtype=int)
+        local = np.zeros((len(indices), STRESS_SIZE))
+        owned = np.flatnonzero(np.isin(indices, self.mine))
+        if len(owned):
+            cells = self.cells[np.searchsorted(self.mine, indices[owned])]
+            values = self.stress_expression.eval(cells).reshape(len(owned), len(self.stressed), STRESS_SIZE)
+            local[owned] = values[np.arange(len(owned)), np.searchsorted(self.stressed, indices[owned])]
+        values = self._sum(local)
+        return values[:, :9].reshape(-1, 3, 3), values[:, 9:18].reshape(-1, 3, 3), values[:, 18]
 
 
 class SmallestVolumeRatio:
@@ -142,28 +206,52 @@ class SmallestVolumeRatio:
 
 
 class Probes:
-    """The tip, the scene's ``[[probes]]`` and ``[[lines]]``, evaluated together.
+    """The tip, the scene's ``[[probes]]``, ``[[lines]]`` and ``[[sections]]``, evaluated together.
 
     The tip is the material point ``scene.tip_point`` = (L, 0, 0) and its value
     is always a displacement (SPEC section 4); the probes are kept apart from
     it (under ``"probes"``), so a probe of any name or quantity, e.g. the
-    pendulum's ``tip`` position, can never stand in for it."""
+    pendulum's ``tip`` position, can never stand in for it.  The sections
+    (:mod:`.sections`) exist only when the scene has some."""
 
     def __init__(self, disc, scene):
+        self.disc = disc
         self.probes, self.lines = scene["probes"], scene["lines"]
+        self.sections = scene.get("sections", [])
         points = [list(tip_point(scene))] + [p["at"] for p in self.probes]
-        self.line_s = []
-        for line in self.lines:
+        sides = [""] + [p.get("side", "") for p in self.probes]
+        keys = ["probes"] + [f"probes.{n}.at" for n in range(len(self.probes))]
+        stressed = [n for n, p in enumerate(self.probes, start=1) if p["quantity"] in STRESS_QUANTITIES]
+        self.line_s, self.line_points = [], []
+        for n, line in enumerate(self.lines):
             start, end = np.array(line["start"]), np.array(line["end"])
             s = np.linspace(0.0, 1.0, line["points"])
+            block = np.arange(len(points), len(points) + len(s))
+            if line["quantity"] in STRESS_QUANTITIES:
+                stressed += list(block)
             points += list(start + s[:, None] * (end - start))
+            sides += [line.get("side", "")] * len(s)
+            keys += [f"lines.{n}"] * len(s)
             self.line_s.append(s * np.linalg.norm(end - start))
-        self.set = PointSet(disc, points)
+            self.line_points.append(block)
+        self.set = PointSet(disc, points, sides=sides, keys=keys, stressed=stressed)
+        self.cuts = None
+        if self.sections:
+            from .sections import Sections      # here: sections.py builds on this module
+            self.cuts = Sections(disc, self.sections)
 
-    def evaluate(self) -> dict:
-        """``{"tip": [dx, dy, dz], "probes": {name: value}, "lines": {name: {s, values}}}``."""
-        u = self.set.displacement()
+    def evaluate(self, due=None) -> dict:
+        """``{"tip": [dx, dy, dz], "probes": {name: value}, "lines": {name: {s, values}}}``, and
+        ``"sections": {name: {...}}`` when the scene has sections.  ``due``: the names of
+        the lines and sections wanted now (None: all); the probes are always evaluated."""
+        u_field = self.disc.displacement()
+        u = self.set.displacement(u_field)
         J = self.set.volume_ratio() if self._needs_J() else None
+        wanted = [n for n, p in enumerate(self.probes, start=1) if p["quantity"] in STRESS_QUANTITIES]
+        lines = [(line, s, block) for line, s, block in zip(self.lines, self.line_s, self.line_points)
+                 if due is None or line["name"] in due]
+        wanted += [i for line, _, block in lines if line["quantity"] in STRESS_QUANTITIES for i in block]
+        stress = self._stresses(wanted)
         probes = {}
         for n, probe in enumerate(self.probes, start=1):
             q = probe["quantity"]
@@ -171,16 +259,34 @@ class Probes:
                 probes[probe["name"]] = float(J[n])
             elif q == "position":
                 probes[probe["name"]] = (np.asarray(probe["at"]) + u[n]).tolist()
+            elif q in STRESS_QUANTITIES:
+                probes[probe["name"]] = stress[q][n]
             else:
                 probes[probe["name"]] = u[n].tolist()
-        start = 1 + len(self.probes)
-        lines = {}
-        for line, s in zip(self.lines, self.line_s):
-            block = slice(start, start + len(s))
-            values = J[block].tolist() if line["quantity"] == "J" else u[block].tolist()
-            lines[line["name"]] = {"s": s.tolist(), "values": values}
-            start += len(s)
-        return {"tip": u[0].tolist(), "probes": probes, "lines": lines}
+        out_lines = {}
+        for line, s, block in lines:
+            q = line["quantity"]
+            if q == "J":
+                values = J[block].tolist()
+            elif q in STRESS_QUANTITIES:
+                values = [stress[q][i] for i in block]
+            else:
+                values = u[block].tolist()
+            out_lines[line["name"]] = {"s": s.tolist(), "values": values}
+        result = {"tip": u[0].tolist(), "probes": probes, "lines": out_lines}
+        if self.cuts is not None:
+            names = [sec["name"] for sec in self.sections if due is None or sec["name"] in due]
+            result["sections"] = self.cuts.evaluate(u_field, names)
+        return result
+
+    def _stresses(self, indices) -> dict:
+        """``{quantity: {point index: JSON value}}`` of the stress quantities at ``indices``."""
+        if not len(indices):
+            return {q: {} for q in STRESS_QUANTITIES}
+        P, sigma, p = self.set.stresses(indices)
+        return {"piola": {i: v.tolist() for i, v in zip(indices, P)},
+                "stress": {i: v.tolist() for i, v in zip(indices, sigma)},
+                "pressure": {i: float(v) for i, v in zip(indices, p)}}
 
     def _needs_J(self):
         return any(p["quantity"] == "J" for p in self.probes) or any(

@@ -5,9 +5,9 @@ This is the interface the studies code against (see ``docs/reference_fem.md``):
     run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress=False) -> dict
 
 The scene is the resolved dict of :func:`scene.load_scene`.  The solid
-reads ``beam.length/height/width``, ``material.*``, ``gravity.*``,
+reads ``beam.length/height/width``, ``material.*``, ``gravity.*``, ``end_load.*``,
 ``supports.clamp``, ``joints``, ``analysis.*``, ``probes``, ``lines``,
-``output.*`` and ``reference.*``; the ANCF-only keys (elements, layers,
+``sections``, ``output.*`` and ``reference.*``; the ANCF-only keys (elements, layers,
 locking, quadrature) do not concern it.  A modal run (``analysis.type =
 "modal"``, SPEC 9, :mod:`.modal`) reads no gravity, base motion, probe, line
 or VTK switch: it vibrates about the unloaded reference and reports
@@ -17,7 +17,9 @@ or VTK switch: it vibrates about the unloaded reference and reports
 ``scene.tip_point`` = (L, 0, 0) (SPEC section 4), the final value and, in
 dynamics, ``time_series["tip_displacement"]``; the probes are under
 ``probes`` (and, in dynamics, beside the solid's own series in
-``time_series``, whose names they may not take).  The returned dict is the
+``time_series``, whose names they may not take); stresses and pressures at
+probes and lines and the section resultants (``sections``, present only when
+the scene has sections) are :mod:`.probes` and :mod:`.sections` (SPEC 10).  The returned dict is the
 JSON written (strict: see :func:`.output.strict`).  ``progress=True`` draws a
 bar on stderr (rank 0) for a run longer than a few seconds; the study
 runner's in-process call stays silent.
@@ -34,7 +36,7 @@ from scene import SceneError
 from scene.progress import bar
 
 from . import jit
-from .formulation import Discretization, set_constant
+from .formulation import DeadLoad, Discretization, set_constant
 from .materials import Material
 from .mesh import beam_mesh
 from .output import check_output_directory, on_rank0, provenance, strict, write_json
@@ -86,7 +88,7 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False) -> di
     name = scene["scene"]["name"]
     modal = analysis["type"] == "modal"     # reads no effect, probe, line or VTK switch (SPEC 9)
     if not modal:
-        gravity = scene["gravity"]["acceleration"] if scene["gravity"]["enabled"] else [0.0, 0.0, 0.0]
+        load = DeadLoad.from_scene(scene)
     material = Material.from_scene(scene["material"])
 
     with jit.compile_lock(comm):
@@ -100,12 +102,12 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False) -> di
             from .modal import ModalAnalysis
             solver = ModalAnalysis(disc, bcs, analysis["modes"])
         elif analysis["type"] == "static":
-            solver = StaticSolver(disc, bcs, gravity, analysis, ref["load_steps"])
+            solver = StaticSolver(disc, bcs, load, analysis, ref["load_steps"])
         else:
             def prescribe(t):
                 for value, motion in moving:
                     set_constant(value, base_displacement(motion, t))
-            solver = DynamicSolver(disc, bcs, gravity, analysis, ref, prescribe)
+            solver = DynamicSolver(disc, bcs, load, analysis, ref, prescribe)
         if not modal:
             probes = Probes(disc, scene)
         if out_dir and not modal and scene["output"]["vtk"]:
@@ -141,10 +143,14 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False) -> di
         if outcome.converged:
             values = probes.evaluate()
             result.update(tip_displacement=values["tip"], probes=values["probes"], lines=values["lines"])
+            if "sections" in values:            # only a scene with [[sections]] has the key
+                result["sections"] = values["sections"]
             if fields:
                 fields.write(1.0)
         else:
             result.update(tip_displacement=None, probes={}, lines={})
+            if probes.sections:
+                result["sections"] = {}
     else:
         shown = bar(analysis["end_time"], f"{name}: simulated time", "s", draw)
         try:
@@ -157,6 +163,8 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False) -> di
                       statistics=outcome.statistics, time_series=outcome.time_series,
                       lines=outcome.lines, probes=outcome.probes,
                       tip_displacement=outcome.time_series["tip_displacement"][-1] if outcome.converged else None)
+        if probes.sections:
+            result["sections"] = outcome.sections
     if fields:
         fields.close()
     t4 = time.perf_counter()

@@ -1,4 +1,4 @@
-"""Statics: gravity ramped by load steps with adaptive increments (SPEC 7, 8).
+"""Statics: the dead loads (gravity, end load) ramped by load steps with adaptive increments (SPEC 7, 8).
 
 Equilibrium at load factor ``lam`` is the stationary point of
 
@@ -49,18 +49,18 @@ class StaticResult:
 class StaticSolver:
     """Load stepping for one :class:`Discretization` with conditions ``bcs``."""
 
-    def __init__(self, disc, bcs, gravity, analysis: dict, load_steps: int):
+    def __init__(self, disc, bcs, load, analysis: dict, load_steps: int):
         self.disc, self.analysis = disc, analysis
         self.load_steps = load_steps
         self.lam_c = fem.Constant(disc.mesh, PETSc.ScalarType(0.0))
         w = disc.w
-        self.energy = disc.energy_density(w) * disc.dx - self.lam_c * disc.gravity_work(w, gravity) * disc.dx
+        self.energy = disc.energy_density(w) * disc.dx - self.lam_c * disc.load_work(disc.split(w)[0], load)
         residual = ufl.derivative(self.energy, w, ufl.TestFunction(disc.W))
         self.newton = Newton(disc, residual, bcs, tolerance=analysis["tolerance"],
                              max_iterations=analysis["max_iterations"])
         # |f_ext| at full load: the force scale of the convergence test
         v = ufl.TestFunctions(disc.W)[0] if disc.mixed else ufl.TestFunction(disc.W)
-        f = compile_form(disc.material.density * ufl.dot(ufl.as_vector(gravity), v) * disc.dx)
+        f = compile_form(disc.load_work(v, load))
         vec = fem_petsc.assemble_vector(f)
         vec.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
         fem_petsc.set_bc(vec, bcs, scale=0.0)

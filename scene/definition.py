@@ -40,13 +40,16 @@ from scene.schema import (Leaf, SceneError, Table, TableList, apply_override as 
 from scene.schema import float_leaf as _f, int_leaf as _i
 
 TREATMENTS = ("full", "sri", "fbar-constant", "fbar-linear", "fbar-quadratic", "fbar-cubic")
-CONTINUITY = ("position", "slope", "slope-ends")
+CONTINUITY = ("position", "slope", "slope-ends", "surface", "surface-shear")
 MATERIAL_MODELS = ("neo-hookean", "mooney-rivlin", "saint-venant-kirchhoff")
 INTEGRATORS = ("generalized-alpha", "radau")
 REFERENCE_ELEMENTS = ("q2-q1", "q2-dpc1", "s2-dpc1", "q1-dg0", "q1", "q2")
 
 
 ANALYSIS_TYPES = ("static", "dynamic", "modal")
+PROBE_QUANTITIES = ("position", "displacement", "J", "stress", "piola", "pressure")
+LINE_QUANTITIES = ("J", "displacement", "stress", "piola", "pressure")
+SIDES = ("", "minus", "plus")
 SOLVERS = ("ancf", "reference_fem")
 
 # Who reads a key (:func:`identity_view`).  A tag is a claim that the solver's
@@ -73,8 +76,9 @@ SCHEMA = Table({
         "layers": _i(1, low=1, doc="NoL: ANCF layers across the height (Y)", readers=_ANCF),
         "layers_z": _i(1, low=1, doc="ANCF layers across the width (Z): a layer grid", readers=_ANCF),
         "continuity": Leaf("str", "position", choices=CONTINUITY, readers=_ANCF,
-                           doc="what neighbouring layers share: position, position and slope, or "
-                               "slope at the ends only (SPEC section 4)"),
+                           doc="what neighbouring layers share: position, position and slope, "
+                               "slope at the ends only (SPEC section 4), position and the slope across "
+                               "the interface (surface) or its shear parts (surface-shear; docs/ancf.md)"),
     }),
     "material": Table({
         "model": Leaf("str", choices=MATERIAL_MODELS, doc="strain energy (SPEC section 2)"),
@@ -115,6 +119,16 @@ SCHEMA = Table({
         "at": Leaf("point", unit="m", doc="material point where a dead point force acts"),
         "force": Leaf("vec3", unit="N", doc="the force (scaled by the load factor in statics)"),
     }, readers=_ANCF), analyses=_LOADED),
+    # a dead traction over the X = L face (SPEC section 5): both solvers integrate the same field
+    "end_load": Table({
+        "force": Leaf("vec3", [0.0, 0.0, 0.0], unit="N",
+                      doc="resultant F of a uniform traction F / A over the X = L face"),
+        "moment": Leaf("vec3", [0.0, 0.0, 0.0], unit="N m",
+                       doc="couple M about the face's centre (L, 0, 0): traction (M_y z / I_y - M_z y / I_z, "
+                           "-M_x z / I_p, M_x y / I_p) at the face's material points"),
+    }, analyses=_LOADED, omit_default=True,
+        doc="dead end traction (fixed directions, scaled by the load factor in statics); "
+            "zero: not assembled"),
     "analysis": Table({
         "type": Leaf("str", "static", choices=ANALYSIS_TYPES,
                      doc="static equilibrium, dynamics, or modal: the lowest natural frequencies and "
@@ -157,18 +171,35 @@ SCHEMA = Table({
     "probes": TableList(Table({
         "name": Leaf("str", doc="the probe's field in the result (not a reserved result field)"),
         "at": Leaf("point", unit="m", doc="material point probed"),
-        "quantity": Leaf("str", "displacement", choices=("position", "displacement", "J"),
-                         doc="what is reported there"),
+        "quantity": Leaf("str", "displacement", choices=PROBE_QUANTITIES,
+                         doc="what is reported there (stress: Cauchy sigma, piola: first Piola-Kirchhoff P, "
+                             "both 3 x 3 in the global frame; pressure: the run's own p, SPEC section 10)"),
+        "side": Leaf("str", "", choices=SIDES, omit_default=True,
+                     doc="where the point is on an element boundary along X: the element below (minus) "
+                         "or above (plus) it; empty: the solver's choice"),
     }), analyses=_LOADED),
     "lines": TableList(Table({
         "name": Leaf("str", doc="the line's field in the result's lines"),
         "start": Leaf("point", unit="m", doc="first material point of the line"),
         "end": Leaf("point", unit="m", doc="last material point of the line"),
         "points": _i(21, low=2, doc="evenly spaced points on the line"),
-        "quantity": Leaf("str", "J", choices=("J", "displacement"), doc="what is reported at each point"),
+        "quantity": Leaf("str", "J", choices=LINE_QUANTITIES, doc="what is reported at each point "
+                                                                  "(as for probes)"),
+        "side": Leaf("str", "", choices=SIDES, omit_default=True,
+                     doc="as probes.N.side, for every point of the line"),
         "times": Leaf("floats", [], unit="s", analyses=_DYNAMIC,
                       doc="when (in [0, analysis.end_time]); empty: the final time"),
     }), analyses=_LOADED),
+    # section resultants N, M at reference stations X = x (SPEC section 10)
+    "sections": TableList(Table({
+        "name": Leaf("str", doc="the section's field in the result's sections"),
+        "x": Leaf("coordinate", unit="m", doc="station X = x of the reference cross-section"),
+        "side": Leaf("str", "", choices=SIDES, omit_default=True,
+                     doc="as probes.N.side, where x is on an element boundary"),
+        "times": Leaf("floats", [], unit="s", analyses=_DYNAMIC,
+                      doc="when (in [0, analysis.end_time]); empty: the final time"),
+    }), analyses=_LOADED, omit_default=True,
+        doc="force N and moment M (about the deformed centroid) of the stress over a section"),
     "output": Table({
         "directory": Leaf("str", "", doc="folder of the result files (NAME.json, VTK); empty: none"),
         "vtk": Leaf("bool", False, doc="also write the deformed body as VTK into output.directory",
@@ -251,8 +282,11 @@ def _check_consistency(scene: dict) -> None:
     for n, line in enumerate(scene["lines"]):
         for end in ("start", "end"):
             line[end] = _resolve_point(line[end], beam, f"lines.{n}.{end}")
+    for n, section in enumerate(scene["sections"]):
+        section["x"] = _resolve_point([section["x"], 0.0, 0.0], beam, f"sections.{n}.x")[0]
     named = [(f"probes.{n}.name", p["name"]) for n, p in enumerate(scene["probes"])]
     named += [(f"lines.{n}.name", ln["name"]) for n, ln in enumerate(scene["lines"])]
+    named += [(f"sections.{n}.name", sec["name"]) for n, sec in enumerate(scene["sections"])]
     seen = set()
     for key, name in named:
         if not name:
@@ -264,12 +298,13 @@ def _check_consistency(scene: dict) -> None:
         seen.add(name)
     if scene["analysis"]["type"] == "dynamic":
         end = scene["analysis"]["end_time"]
-        for n, line in enumerate(scene["lines"]):
-            outside = [t for t in line["times"] if not 0.0 <= t <= end]
-            if outside:
-                raise SceneError(f"lines.{n}.times", f"{outside[0]!r} is outside [0, analysis.end_time] "
-                                                     f"= [0, {end:g}] (set lines.{n}.times too; [] is the "
-                                                     "final time)")
+        for group in ("lines", "sections"):
+            for n, item in enumerate(scene[group]):
+                outside = [t for t in item["times"] if not 0.0 <= t <= end]
+                if outside:
+                    raise SceneError(f"{group}.{n}.times", f"{outside[0]!r} is outside [0, analysis.end_time] "
+                                                           f"= [0, {end:g}] (set {group}.{n}.times too; [] is "
+                                                           "the final time)")
 
 
 # File names come from scene.name: refuse anything that could leave output.directory
@@ -286,7 +321,7 @@ RESERVED_NAMES = frozenset({
     "wall_time_s", "provenance", "resolved_scene", "integrator", "final_time", "steps",
     "factorizations", "time_series", "element", "cell", "divisions", "quadrature_degree", "material",
     "statistics", "nonfinite", "files", "frequencies_hz", "highest_frequencies_hz", "modes",
-    "eigensolver", "grading"})
+    "eigensolver", "grading", "sections"})
 
 
 def _check_name(name: str) -> None:
@@ -337,7 +372,7 @@ def tip_point(scene: dict) -> tuple[float, float, float]:
 # --------------------------------------------------------------------------
 # What each solver reads: the case identity of the studies, the `keys` command.
 
-def identity_view(scene: dict, solver: str) -> dict:
+def identity_view(scene: dict, solver: str, omit_defaults: bool = True) -> dict:
     """The resolved ``scene`` restricted to what ``solver`` reads for its ``analysis.type``.
 
     Two scenes with equal views give that solver the same result (the keys'
@@ -345,10 +380,13 @@ def identity_view(scene: dict, solver: str) -> dict:
     claim by recording what each solver reads).  A table with no read field is
     dropped; a list of tables keeps its items with their read fields.  A
     solver the schema does not know (a test double) gets the whole scene.
+    Keys marked ``omit_default`` are left out at their default (their effect
+    is off); ``omit_defaults=False`` keeps them, i.e. everything the solver
+    may read.
     """
     if solver not in SOLVERS:
         return copy.deepcopy(scene)
-    view = restrict(SCHEMA, scene, solver, scene["analysis"]["type"], None, None)
+    view = restrict(SCHEMA, scene, solver, scene["analysis"]["type"], None, None, omit_defaults)
     return view if isinstance(view, dict) else {}
 
 
@@ -390,4 +428,4 @@ def _literal(value) -> str:
 __all__ = ["SceneError", "load_scene", "resolve_scene", "read_toml", "parse_override",
            "parse_value", "schema_keys", "tip_point", "identity_view", "describe_keys", "TREATMENTS",
            "CONTINUITY", "MATERIAL_MODELS", "INTEGRATORS", "REFERENCE_ELEMENTS", "ANALYSIS_TYPES",
-           "SOLVERS", "RESERVED_NAMES"]
+           "SOLVERS", "RESERVED_NAMES", "PROBE_QUANTITIES", "LINE_QUANTITIES", "SIDES"]

@@ -37,7 +37,7 @@ class SceneError(ValueError):
 
 @dataclass(frozen=True)
 class Leaf:
-    kind: str                    # 'float', 'int', 'bool', 'str', 'vec3', 'ivec3', 'point', 'floats'
+    kind: str                    # 'float', 'int', 'bool', 'str', 'vec3', 'ivec3', 'point', 'coordinate', 'floats'
     default: Any = None          # None: required (unless optional)
     choices: tuple = ()
     low: float | None = None     # inclusive lower bound
@@ -48,6 +48,7 @@ class Leaf:
     unit: str = ""               # SI unit ("" for a number without one or a non-number)
     readers: frozenset | None = None
     analyses: frozenset | None = None
+    omit_default: bool = False   # left out of the identity at its default (see restrict)
 
 
 @dataclass(frozen=True)
@@ -58,6 +59,7 @@ class Table:
     doc: str = ""
     readers: frozenset | None = None
     analyses: frozenset | None = None
+    omit_default: bool = False
 
 
 @dataclass(frozen=True)
@@ -66,6 +68,7 @@ class TableList:
     doc: str = ""
     readers: frozenset | None = None
     analyses: frozenset | None = None
+    omit_default: bool = False
 
 
 def float_leaf(default=None, **kw):
@@ -126,6 +129,9 @@ def check_leaf(leaf: Leaf, value, key: str):
     elif kind == "str":
         if not isinstance(value, str):
             raise SceneError(key, f"must be a string (got {value!r})")
+    elif kind == "coordinate":
+        if not (is_number(value) or isinstance(value, str)) or (is_number(value) and not math.isfinite(value)):
+            raise SceneError(key, f"must be a number or an expression of L, h, w (got {value!r})")
     elif kind in ("vec3", "ivec3", "point"):
         ok = isinstance(value, list) and len(value) == 3
         allowed = (lambda v: is_number(v) or isinstance(v, str)) if kind == "point" else is_number
@@ -278,6 +284,7 @@ def kind_text(leaf: Leaf) -> str:
     """The type of a leaf as a reader of ``keys`` wants it (``int >= 1``, ``one of: a, b``)."""
     names = {"float": "number", "int": "integer", "bool": "true/false", "str": "string",
              "vec3": "[x, y, z]", "ivec3": "[nx, ny, nz] integers", "point": "[X, Y, Z] (numbers or L, h, w)",
+             "coordinate": "number or expression of L, h, w",
              "floats": "[numbers]"}
     text = names[leaf.kind]
     if leaf.choices:
@@ -309,29 +316,47 @@ def describe(node, prefix="", readers=None, analyses=None):
     return rows
 
 
-def restrict(node, value, solver: str, analysis: str, readers, analyses):
+def restrict(node, value, solver: str, analysis: str, readers, analyses, omit_defaults: bool = True):
     """The part of a resolved ``value`` that ``solver`` reads in an ``analysis``, or ``_NOTHING``.
 
     A table keeps its read fields and is dropped when none is left; a list of
     tables keeps every item with its read fields (the count of loads or probes
     is itself read); a leaf, a free-key table and an absent optional table
-    (None) are kept whole.
+    (None) are kept whole.  A node marked ``omit_default`` is dropped while it
+    has its default value (a zero end load, no sections, a probe's default
+    side): that value switches its effect off, and the mark lets a new key join
+    the schema without changing the identity of any earlier case.
     """
     readers = node.readers if node.readers is not None else readers
     analyses = node.analyses if node.analyses is not None else analyses
     if solver not in readers or analysis not in analyses:
         return _NOTHING
+    if omit_defaults and node.omit_default and value == default_value(node):
+        return _NOTHING
     if isinstance(node, Leaf) or value is None or (isinstance(node, Table) and node.free_keys is not None):
         return copy.deepcopy(value)
     if isinstance(node, TableList):
-        items = [restrict(node.item, item, solver, analysis, readers, analyses) for item in value]
+        items = [restrict(node.item, item, solver, analysis, readers, analyses, omit_defaults) for item in value]
         return [{} if item is _NOTHING else item for item in items]
     kept = {}
     for name, sub in node.fields.items():
-        part = restrict(sub, value.get(name), solver, analysis, readers, analyses)
+        part = restrict(sub, value.get(name), solver, analysis, readers, analyses, omit_defaults)
         if part is not _NOTHING:
             kept[name] = part
     return kept if kept else _NOTHING
 
 
 _NOTHING = object()
+
+
+def default_value(node):
+    """What ``node`` resolves to when the document does not mention it."""
+    if isinstance(node, Leaf):
+        return None if node.optional and node.default is None else copy.deepcopy(node.default)
+    if isinstance(node, TableList):
+        return []
+    if node.optional:
+        return None
+    if node.free_keys is not None:
+        return {}
+    return {name: default_value(sub) for name, sub in node.fields.items()}

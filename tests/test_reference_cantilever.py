@@ -67,7 +67,7 @@ def test_mixed_form_has_the_penalty_energy_and_pressure():
     import ufl
     from scene import load_scene
     from dolfinx import fem
-    from reference_fem.formulation import Discretization
+    from reference_fem.formulation import DeadLoad, Discretization
     from reference_fem.materials import Material
     from reference_fem.mesh import beam_mesh
     from reference_fem.run import supports
@@ -79,7 +79,7 @@ def test_mixed_form_has_the_penalty_energy_and_pressure():
                                         f"reference.element={element}"])
         disc = Discretization(beam_mesh(scene), element, Material.from_scene(scene["material"]), 4)
         bcs, _ = supports(disc, scene)
-        solver = StaticSolver(disc, bcs, scene["gravity"]["acceleration"], scene["analysis"], 5)
+        solver = StaticSolver(disc, bcs, DeadLoad.from_scene(scene), scene["analysis"], 5)
         assert solver.solve().converged
         comm = disc.mesh.comm
         energies[element] = comm.allreduce(fem.assemble_scalar(fem.form(solver.energy)))

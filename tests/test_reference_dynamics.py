@@ -66,7 +66,7 @@ def test_initial_acceleration_solves_the_mass_system_with_the_supports_at_rest(s
 
     from scene import load_scene
     from reference_fem.dynamics import DynamicSolver
-    from reference_fem.formulation import Discretization, compile_form
+    from reference_fem.formulation import DeadLoad, Discretization, compile_form
     from reference_fem.materials import Material
     from reference_fem.mesh import beam_mesh
     from reference_fem.run import supports
@@ -75,7 +75,8 @@ def test_initial_acceleration_solves_the_mass_system_with_the_supports_at_rest(s
     disc = Discretization(beam_mesh(scene, MPI.COMM_SELF), "q2-q1", Material.from_scene(scene["material"]), 4)
     bcs, _ = supports(disc, scene)
     g = scene["gravity"]["acceleration"]
-    solver = DynamicSolver(disc, bcs, g, scene["analysis"], scene["reference"], lambda t: None)
+    solver = DynamicSolver(disc, bcs, DeadLoad.from_scene(scene), scene["analysis"], scene["reference"],
+                           lambda t: None)
     (a, _), (v, _) = ufl.TrialFunctions(disc.W), ufl.TestFunctions(disc.W)
     rho = disc.material.density
     M = fem_petsc.assemble_matrix(compile_form(rho * ufl.inner(a, v) * disc.dx))

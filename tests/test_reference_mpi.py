@@ -23,7 +23,14 @@ def run_cli(prefix, *overrides, scene="cantilever.toml"):
 
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun is not installed")
 def test_serial_and_two_ranks_agree():
-    overrides = ("reference.divisions=[8,2,2]",)
+    """... and so do the stresses at a point on faces between cells (a side given, and the line's
+    points on the Y and Z faces with none) and the section resultants."""
+    face = (1.06 ** 4 - 1) / (1.06 ** 8 - 1)          # a node station of cantilever.toml's grading
+    overrides = ("reference.divisions=[8,2,2]", 'probes.0.name="P"', f"probes.0.at=[{face!r}, 0.01, 0.0]",
+                 'probes.0.quantity="piola"', 'probes.0.side="plus"', 'lines.0.name="s"',
+                 "lines.0.start=[0.3, -0.02, 0.0]", "lines.0.end=[0.3, 0.02, 0.0]", "lines.0.points=5",
+                 'lines.0.quantity="stress"', 'sections.0.name="S"', f"sections.0.x={face!r}",
+                 'sections.0.side="minus"')
     serial = run_cli([], *overrides)
     parallel = run_cli(["mpirun", "-n", "2", "--oversubscribe"], *overrides)
     assert serial["converged"] and parallel["converged"]
@@ -32,6 +39,13 @@ def test_serial_and_two_ranks_agree():
     for a, b in zip(serial["tip_displacement"][:2], parallel["tip_displacement"][:2]):
         assert a == pytest.approx(b, rel=1e-7)
     assert -1.0 < serial["tip_displacement"][1] < -0.5
+    # the tip's bound (the solver tolerance); measured: below 1e-12 of the largest value of each
+    P, s = np.array(serial["probes"]["P"]), np.array(serial["lines"]["s"]["values"])
+    assert np.abs(P - parallel["probes"]["P"]).max() < 1e-7 * np.abs(P).max()
+    assert np.abs(s - parallel["lines"]["s"]["values"]).max() < 1e-7 * np.abs(s).max()
+    for field in ("force", "moment", "centroid", "centre_of_mass_beyond"):
+        a, b = np.array(serial["sections"]["S"][field]), np.array(parallel["sections"]["S"][field])
+        assert np.abs(a - b).max() < 1e-7 * np.abs(a).max(), field
 
 
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun is not installed")

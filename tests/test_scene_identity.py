@@ -71,7 +71,9 @@ def assert_reads_are_in_view(scene, solver, run):
     recording = Recording(scene)
     result = run(recording)
     view = identity_view(scene, solver)
-    missing = sorted(".".join(map(str, path)) for path in recording._log if not _in_view(view, path))
+    # a key left out at its neutral default (omit_default) may be read: its value switches its effect off
+    readable = identity_view(scene, solver, omit_defaults=False)
+    missing = sorted(".".join(map(str, path)) for path in recording._log if not _in_view(readable, path))
     assert not missing, f"{solver} reads keys its identity view leaves out: {missing}"
     assert recording._log, "nothing was recorded"
     return result, view
@@ -172,3 +174,20 @@ def test_the_solid_reads_only_keys_in_its_view_in_a_modal_run():
                                                     "reference.divisions=[4,1,1]"])
     result, _ = assert_reads_are_in_view(scene, "reference_fem", _solid)
     _reserved(result, scene)
+
+
+def test_keys_at_their_neutral_default_are_left_out_of_the_identity():
+    """``omit_default`` keys (end_load, sections, side) join the view only when they act."""
+    from studies.runner.plan import case_id
+    base = load_scene(os.path.join(SCENES, "cantilever.toml"))
+    for solver in ("ancf", "reference_fem"):
+        view = identity_view(base, solver)
+        assert "end_load" not in view and "sections" not in view
+        loaded = load_scene(os.path.join(SCENES, "cantilever.toml"), ["end_load.moment=[0.1, 0, 0]"])
+        assert identity_view(loaded, solver)["end_load"]["moment"] == [0.1, 0.0, 0.0]
+        assert case_id(loaded, solver) != case_id(base, solver)
+        cut = load_scene(os.path.join(SCENES, "cantilever.toml"), ["sections.0.name=s", "sections.0.x=L/2"])
+        assert identity_view(cut, solver)["sections"] == [{"name": "s", "x": 0.5}]
+        sided = load_scene(os.path.join(SCENES, "cantilever.toml"),
+                           ["probes.0.name=p", "probes.0.at=[0.5, 0, 0]", "probes.0.side=plus"])
+        assert identity_view(sided, solver)["probes"][0]["side"] == "plus"

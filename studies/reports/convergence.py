@@ -10,9 +10,10 @@
   elements per layer: whether the layered beam tends to the solid when both
   are refined (``layers.png``, ``layers.md``).
 * ``continuity``: the layer tie rules ``position``, ``slope``, ``slope-ends``
-  (SPEC 4) against the number of layers, NoL = 1 ... 5 at 48 elements per
-  layer: which rule converges to the solid as layers are added, and which
-  locks (``continuity.png``, ``continuity.md``).
+  (SPEC 4), ``surface``, ``surface-shear`` (docs/ancf.md) against the number
+  of layers, NoL = 1 ... 5 at 48 elements per layer: which rule converges to
+  the solid as layers are added, and which locks (``continuity.png``,
+  ``continuity.md``).
 * the solid tip versus the mesh for each element technology, with the
   change per level and the Richardson value, from the solid reference's
   stored runs (:mod:`studies.reports.solid_convergence`; ``solid.png``, ``solid.md``).
@@ -153,7 +154,7 @@ def continuity_table(results, reference) -> tuple[Table, list]:
 def continuity_figure(results, reference):
     treatments = results.labels("continuity", "treatment")
     fig, axes = plots.figure(1, len(treatments), width=5.6, height=4.4)
-    rules = {"position": "-", "slope": "--", "slope-ends": ":"}
+    rules = {"position": "-", "slope": "--", "slope-ends": ":", "surface": "-.", "surface-shear": (0, (1, 3))}
     for ax, treatment in zip(axes, treatments):
         for rule, dash in rules.items():
             cases = results.converged("continuity", treatment=treatment, continuity=rule)

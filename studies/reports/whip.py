@@ -52,9 +52,11 @@ def pairs(results) -> list[tuple[str, Run, Run | None]]:
     found = []
     for case in results.converged("ancf"):
         treatment, layers = model_label(case)
-        grid = case.scene["beam"]["layers_z"]
-        twin = rubber.one("ancf", treatment=treatment, layers=layers) if rubber and grid == 1 else None
-        label = f"ANCF {treatment}, NoL {layers}" + (f" x {grid} across the width" if grid > 1 else "")
+        grid, ties = case.scene["beam"]["layers_z"], case.scene["beam"]["continuity"]
+        plain = rubber and grid == 1 and (ties == "position" or layers == 1)   # the rubber study's ties
+        twin = rubber.one("ancf", treatment=treatment, layers=layers) if plain else None
+        label = (f"ANCF {treatment}, NoL {layers}" + (f" x {grid} across the width" if grid > 1 else "")
+                 + (f", {ties} ties" if ties != "position" and layers * grid > 1 else ""))
         found.append((label, from_case(case, "seeded"), from_case(twin, "no seed") if twin else None))
     for case in results.converged("solid"):
         twin = reference.one("rubber", mesh=case.label("mesh")) if reference else None

@@ -1,0 +1,227 @@
+"""Report of the ``stresses`` study: what the treatments and the layers do to the stresses (issue 13).
+
+The static cantilever (SPEC 6 scene 2).  Along the height (z = 0) at the
+stations of the study both solvers report the Cauchy stress sigma (global
+frame), the displacement (which gives the deformed section's frame,
+:func:`section_frame`) and their own pressure p (SPEC 10; for ANCF the treatment's p = k (J* - 1), for the solid
+the pressure field of its mixed form).  Against the solid's finest q2-q1
+mesh, at the same 21 material points, each profile's error is
+
+    e_f = max_points |f - f_solid| / max_points |f_solid|,
+
+for f = sigma_nn (bending: the normal stress on the deformed section, n its
+normal), sigma_nt (the shear stress on it) and p, per station and side
+(``profiles.csv``), and its worst over the stations away from the clamp,
+and at the clamp station apart (the solid's stress is singular at the
+clamped edges, so there it is a mesh-dependent number, not a reference):
+``profiles.md``.  ``solid.md``: the solid's own meshes against its finest at
+the same points.  ``equilibrium.md``: the section resultants of every run
+against statics of its own deformed beam (SPEC 10),
+
+    |N - m g| / (m g),   |M - (c - r_c) x m g| / |(c - r_c) x m g|,
+
+c the deformed centre of mass of the part beyond the station, r_c the
+section's deformed centroid.  ``profiles_*.png`` draw sigma_nn, sigma_nt, p
+against the height.  The rubber cantilever: the fibre stress (sigma_xx of the
+straight beam, :func:`rubber_series`) at the top and bottom surface at
+x = 0.1 L over time (``rubber.md``, ``rubber.png``).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from studies.reports import plots
+from studies.reports.reporting import Table, not_shown, provenance, stamp
+
+REFERENCE_MESH = "q2-q1 48x4x4"
+CLAMP = "clamp_0p02L"
+QUANTITIES = ("sigma_nn", "sigma_nt", "p")
+SPANS = (0.3, 1.0)      # s: the rubber's differences up to these times (the whip starts after 0.6 s)
+
+
+def stations(result) -> list[str]:
+    """The stations of a result's stress lines, in declaration order (``0p1L``, ``0p25L_minus``, ...)."""
+    return [name[len("stress_"):] for name in result["lines"] if name.startswith("stress_")]
+
+
+def section_frame(result, station) -> tuple[np.ndarray, np.ndarray]:
+    """(n, t): the deformed section's normal and its fibre direction in the X-Y plane.
+
+    t is the chord from the bottom to the top point of the deformed section line
+    (the run's own displacements), n = t turned by -90 degrees about Z.  The beam
+    turns by up to 60 degrees here, so global sigma_xx and sigma_xy would mix the
+    bending and the shear stress; n . sigma n and t . sigma n are the section's."""
+    line = result["lines"][f"displacement_{station}"]
+    u = np.asarray(line["values"], float)
+    s = np.asarray(line["s"], float)
+    chord = (u[-1] - u[0]) + [0.0, s[-1], 0.0]
+    t = chord / np.linalg.norm(chord)
+    return np.array([t[1], -t[0], 0.0]), t
+
+
+def profile(result, station) -> dict[str, np.ndarray]:
+    """sigma_nn, sigma_nt (section frame) and p at the line's points, and the height y of each point."""
+    stress = np.asarray(result["lines"][f"stress_{station}"]["values"], float)      # (points, 3, 3)
+    s = np.asarray(result["lines"][f"stress_{station}"]["s"], float)
+    n, t = section_frame(result, station)
+    return {"y": s - s[-1] / 2, "sigma_nn": stress @ n @ n, "sigma_nt": stress @ n @ t,
+            "p": np.asarray(result["lines"][f"pressure_{station}"]["values"], float)}
+
+
+def errors(result, reference, station) -> dict[str, float]:
+    mine, ref = profile(result, station), profile(reference, station)
+    return {q: float(np.max(np.abs(mine[q] - ref[q])) / np.max(np.abs(ref[q]))) for q in QUANTITIES}
+
+
+def ancf_label(case) -> str:
+    return f"{case.label('treatment')}, NoL {case.label('layers')}"
+
+
+def profile_tables(results, reference):
+    """(summary Table, per-station Table) of the ANCF profile errors against the solid."""
+    summary = Table(["model", *(f"max e_{q} away from the clamp" for q in QUANTITIES), "worst station",
+                     *(f"e_{q} at x = 0.02 L" for q in QUANTITIES), "wall (s)"],
+                    title="Cantilever stresses: ANCF profiles through the height against the solid "
+                          f"({REFERENCE_MESH})")
+    detail = Table(["model", "station", *(f"e_{q}" for q in QUANTITIES)],
+                   title="Profile errors per station and side")
+    for case in results.converged("ancf"):
+        per = {st: errors(case.result, reference.result, st) for st in stations(case.result)}
+        away = {st: e for st, e in per.items() if st != CLAMP}
+        worst = max(away, key=lambda st: max(away[st].values()))
+        summary.add([ancf_label(case), *(max(e[q] for e in away.values()) for q in QUANTITIES), worst,
+                     *(per[CLAMP][q] for q in QUANTITIES), case.wall_time_s])
+        for st, e in per.items():
+            detail.add([ancf_label(case), st, *(e[q] for q in QUANTITIES)])
+    return summary, detail
+
+
+def solid_table(results, reference) -> Table:
+    t = Table(["mesh", "DOFs", *(f"max e_{q} away from the clamp" for q in QUANTITIES),
+               *(f"e_{q} at x = 0.02 L" for q in QUANTITIES), "wall (s)"],
+              title=f"The solid's own convergence at the same points (against {REFERENCE_MESH})")
+    for case in results.converged("solid"):
+        per = {st: errors(case.result, reference.result, st) for st in stations(case.result)}
+        away = [e for st, e in per.items() if st != CLAMP]
+        t.add([case.label("mesh"), case.result.get("dofs"), *(max(e[q] for e in away) for q in QUANTITIES),
+               *(per[CLAMP][q] for q in QUANTITIES), case.wall_time_s])
+    return t
+
+
+def equilibrium(section: dict, gravity) -> tuple[float, float]:
+    """Relative residuals of the section's force and moment against statics of the part beyond."""
+    weight = section["mass_beyond"] * np.asarray(gravity, float)
+    arm = np.subtract(section["centre_of_mass_beyond"], section["centroid"])
+    moment = np.cross(arm, weight)
+    return (float(np.linalg.norm(np.subtract(section["force"], weight)) / np.linalg.norm(weight)),
+            float(np.linalg.norm(np.subtract(section["moment"], moment)) / np.linalg.norm(moment)))
+
+
+def equilibrium_table(results) -> Table:
+    t = Table(["model", "section", "x (m)", "|N - m g| / m g", "|M - (c - r_c) x m g| / |M|", "M_z (N m)"],
+              title="Section resultants against statics of the deformed beam (SPEC 10)")
+    for sweep in ("solid", "ancf"):
+        for case in results.converged(sweep):
+            gravity = case.scene["gravity"]["acceleration"]
+            label = f"solid {case.label('mesh')}" if sweep == "solid" else f"ANCF {ancf_label(case)}"
+            for name, section in case.result.get("sections", {}).items():
+                force, moment = equilibrium(section, gravity)
+                t.add([label, name, section["x"], force, moment, section["moment"][2]])
+    return t
+
+
+def profile_figure(results, reference, station, title):
+    fig, axes = plots.figure(1, 3, width=4.2, height=4.6)
+    shown = [c for c in results.converged("ancf") if c.label("layers") in ("1", "3", "5")
+             and c.label("treatment") in ("sri", "fbar-constant")]
+    names = {"sigma_nn": "sigma_nn (Pa)", "sigma_nt": "sigma_nt (Pa)", "p": "p (Pa)"}
+    for ax, q in zip(axes, QUANTITIES):
+        for case in shown:
+            prof = profile(case.result, station)
+            ax.plot(prof[q], prof["y"], label=f"ANCF {ancf_label(case)}",
+                    **plots.style(case.label("treatment"), case.label("layers")))
+        for n, case in enumerate(results.converged("solid")):
+            prof = profile(case.result, station)
+            ax.plot(prof[q], prof["y"], label=f"solid {case.label('mesh')}", **plots.solid_style(
+                0 if case is reference else n + 1))
+        plots.decorate(ax, names[q], "y (m)", f"{q} at {title}", legend=False)
+    plots.figure_legend(fig, axes, ncol=4)
+    return fig
+
+
+def rubber_series(case, probe):
+    """t and the fibre stress sigma_xx + sigma_yy at a surface probe.
+
+    At the free top or bottom surface the stress on the surface vanishes, so in
+    the X-Y plane only the stress along the surface fibre is left and the
+    in-plane trace is that fibre stress, whatever the beam's rotation (it is
+    sigma_xx while the beam is straight, as the issue names it)."""
+    series = case.result["time_series"]
+    stress = np.asarray(series[probe], float)
+    return np.asarray(series["t"], float), stress[:, 0, 0] + stress[:, 1, 1]
+
+
+def rubber_table(results) -> Table:
+    header = ["model", "surface", "max |sigma_f| (Pa)"]
+    header += [f"max |d sigma_f| over 0-{t:g} s / max |solid|" for t in SPANS]
+    t = Table(header, title="Rubber cantilever: the fibre stress sigma_f at x = 0.1 L, top and bottom surface, "
+                            "against the solid")
+    solid = next(iter(results.converged("rubber-solid")), None)
+    for case in [*results.converged("rubber-solid"), *results.converged("rubber-ancf")]:
+        label = f"ANCF {case.label('model')}" if case.sweep == "rubber-ancf" else f"solid {case.label('mesh')}"
+        for probe in ("stress_top", "stress_bottom"):
+            time, sigma = rubber_series(case, probe)
+            row = [label, probe.split("_")[1], float(np.max(np.abs(sigma)))]
+            for until in SPANS:
+                if solid is None or case is solid:
+                    row.append(None)
+                    continue
+                ts, ss = rubber_series(solid, probe)
+                keep = time <= min(until, ts[-1]) + 1e-12
+                row.append(float(np.max(np.abs(sigma[keep] - np.interp(time[keep], ts, ss))) /
+                           np.max(np.abs(ss[ts <= until + 1e-12]))))
+            t.add(row)
+    return t
+
+
+def rubber_figure(results):
+    fig, axes = plots.figure(1, 2, width=6.0, height=4.4)
+    for ax, probe in zip(axes, ("stress_top", "stress_bottom")):
+        for case in results.converged("rubber-solid"):
+            ax.plot(*rubber_series(case, probe), label=f"solid {case.label('mesh')}", **plots.solid_style(0))
+        for case in results.converged("rubber-ancf"):
+            treatment, _, layers = case.label("model").rpartition(" NoL ")
+            ax.plot(*rubber_series(case, probe), label=f"ANCF {case.label('model')}",
+                    **plots.style(treatment, layers))
+        plots.decorate(ax, "t (s)", "sigma_f = sigma_xx + sigma_yy (Pa)",
+                       f"fibre stress at x = 0.1 L, {probe.split('_')[1]} surface",
+                       legend=False)
+    plots.figure_legend(fig, axes, ncol=4)
+    return fig
+
+
+def report(results):
+    out = results.output_dir
+    reference = results.one("solid", mesh=REFERENCE_MESH)
+    written, shown = [], [*results.converged("ancf"), *results.converged("solid")]
+    footer = provenance(results, shown)
+    missing = not_shown(results)
+    if reference is not None:
+        summary, detail = profile_tables(results, reference)
+        notes = ["e_f = max over the 21 points of |f - f_solid| / max |f_solid| (module docstring). Stations "
+                 "0.25, 0.5, 0.75 L are nodes of the 48-element ANCF mesh: minus and plus are the elements "
+                 "below and above. ANCF p is the treatment's own k (J* - 1) (docs/ancf.md, \"Stresses and "
+                 "section resultants\"), the solid's p its mixed pressure field.", "", *missing]
+        written += summary.write(out / "profiles", notes=notes, footer=footer)
+        written += detail.write(out / "profiles_by_station", footer=footer)
+        written += solid_table(results, reference).write(out / "solid", footer=footer)
+        for station, title in (("0p1L", "x = 0.1 L"), ("0p5L_minus", "x = 0.5 L (minus side)"),
+                               (CLAMP, "x = 0.02 L (clamp region)")):
+            written.append(plots.save(profile_figure(results, reference, station, title),
+                                      out / f"profiles_{station}.png", stamp(results)))
+    written += equilibrium_table(results).write(out / "equilibrium", footer=footer)
+    rubber = [*results.converged("rubber-ancf"), *results.converged("rubber-solid")]
+    if rubber:
+        written += rubber_table(results).write(out / "rubber", footer=provenance(results, rubber))
+        written.append(plots.save(rubber_figure(results), out / "rubber.png", stamp(results)))
+    return written
