@@ -132,3 +132,43 @@ def test_rubber_cantilever_first_fall_agrees_with_the_solid():
     assert t_body[-1] == pytest.approx(TIME_RUBBER) and t_beam[-1] == pytest.approx(TIME_RUBBER)
     assert np.all(np.abs(tip_beam - on_beam_times).max(axis=0) < TOL_RUBBER)
     assert abs(tip_body[-1, 1]) > 100 * TOL_RUBBER.max()        # it has really fallen by then (0.23 m)
+
+
+# Stresses through the height (issue 13): ANCF sri NoL 3 against the solid CI
+# mesh at x = 0.5 L (a node of the 48-element beam: its minus side) and
+# x = 0.1 L, with the lines of the `stresses` study (one declaration).
+# Tolerance on the profile error e_f (max over the line of |f - f_solid| /
+# max |f_solid|, studies/reports/stresses.py), the sum of
+# * ANCF's error against the solid q2-q1 [48,4,4] graded (results/stresses/
+#   profiles_by_station.csv): sigma_nn 0.0864 and p 0.1428 at 0.5 L,
+#   sigma_nn 0.3111 and p 0.7090 at 0.1 L;
+# * the CI mesh's own error against [48,4,4] at those points
+#   (results/stresses/solid.csv and the study's per-station numbers): sigma_nn
+#   0.0068 and p 0.0014 at 0.5 L, sigma_nn 0.0075 and p 0.0180 at 0.1 L;
+# * 0.005 for the two maxima the errors are normalized by and the solvers'
+#   tolerances.
+# The bending stress at mid-span is then within 10 %, but the pressure is 14 %
+# off there and 70 % at 0.1 L, where the tip is 0.25 % off: the warning of
+# the source paper, measured.  The lower bounds keep it a finding.
+STRESS_TOLERANCE = {("0p5L_minus", "sigma_nn"): 0.0864 + 0.0068 + 0.005,
+                    ("0p5L_minus", "p"): 0.1428 + 0.0014 + 0.005,
+                    ("0p1L", "sigma_nn"): 0.3111 + 0.0075 + 0.005,
+                    ("0p1L", "p"): 0.7090 + 0.0180 + 0.005}
+
+
+def stress_lines(sweep):
+    from studies.runner.definition import load_study
+    study = load_study("stresses")
+    overrides = next(s.overrides for s in study.sweeps if s.name == sweep)
+    return [f"{key}={json.dumps(value)}" for key, value in overrides]
+
+
+def test_three_layer_stresses_agree_with_the_solid_as_measured():
+    from studies.reports.stresses import errors
+    body = solid(CANTILEVER, *stress_lines("solid"), *SOLID_CI)
+    beam = ancf(CANTILEVER, *stress_lines("ancf"), "beam.layers=3", "locking.treatment=sri")
+    for (station, quantity), bound in STRESS_TOLERANCE.items():
+        e = errors(beam, body, station)[quantity]
+        assert e < bound, f"{quantity} at {station}: {e:.4f} >= {bound:.4f}"
+    assert errors(beam, body, "0p1L")["p"] > 0.5              # the pressure near the clamp is wrong
+    assert tip_distance(beam, body) < TOL_CANTILEVER          # while the tip is right

@@ -10,7 +10,8 @@ mesh, at the same 21 material points, each profile's error is
     e_f = max_points |f - f_solid| / max_points |f_solid|,
 
 for f = sigma_nn (bending: the normal stress on the deformed section, n its
-normal), sigma_nt (the shear stress on it) and p, per station and side
+normal), sigma_nt (the shear stress on it, where it is not negligible:
+SHEAR_FLOOR) and p, per station and side
 (``profiles.csv``), and its worst over the stations away from the clamp,
 and at the clamp station apart (the solid's stress is singular at the
 clamped edges, so there it is a mesh-dependent number, not a reference):
@@ -35,8 +36,13 @@ from studies.reports.reporting import Table, not_shown, provenance, stamp
 
 REFERENCE_MESH = "q2-q1 48x4x4"
 CLAMP = "clamp_0p02L"
+MIDDLE = "0p5L"          # a node of the 48-element mesh: the worse of its two sides
 QUANTITIES = ("sigma_nn", "sigma_nt", "p")
 SPANS = (0.3, 1.0)      # s: the rubber's differences up to these times (the whip starts after 0.6 s)
+# The shear stress is compared where its peak is at least this fraction of the section's peak bending
+# stress: from 0.5 L on it is 1-3 % of it, and there the solid's own meshes differ by 10-60 % in it
+# (solid.md: the C0 solid's pointwise shear near a free surface is not converged at that level).
+SHEAR_FLOOR = 0.05
 
 
 def stations(result) -> list[str]:
@@ -68,9 +74,17 @@ def profile(result, station) -> dict[str, np.ndarray]:
             "p": np.asarray(result["lines"][f"pressure_{station}"]["values"], float)}
 
 
-def errors(result, reference, station) -> dict[str, float]:
+def errors(result, reference, station) -> dict[str, float | None]:
+    """e_f of each quantity at a station; None for a shear stress too small to compare (SHEAR_FLOOR)."""
     mine, ref = profile(result, station), profile(reference, station)
-    return {q: float(np.max(np.abs(mine[q] - ref[q])) / np.max(np.abs(ref[q]))) for q in QUANTITIES}
+    scale = {q: float(np.max(np.abs(ref[q]))) for q in QUANTITIES}
+    return {q: (None if q == "sigma_nt" and scale[q] < SHEAR_FLOOR * scale["sigma_nn"]
+                else float(np.max(np.abs(mine[q] - ref[q])) / scale[q])) for q in QUANTITIES}
+
+
+def worst(values) -> float | None:
+    values = [v for v in values if v is not None]
+    return max(values) if values else None
 
 
 def ancf_label(case) -> str:
@@ -80,6 +94,7 @@ def ancf_label(case) -> str:
 def profile_tables(results, reference):
     """(summary Table, per-station Table) of the ANCF profile errors against the solid."""
     summary = Table(["model", *(f"max e_{q} away from the clamp" for q in QUANTITIES), "worst station",
+                     *(f"e_{q} at x = 0.5 L" for q in ("sigma_nn", "p")),
                      *(f"e_{q} at x = 0.02 L" for q in QUANTITIES), "wall (s)"],
                     title="Cantilever stresses: ANCF profiles through the height against the solid "
                           f"({REFERENCE_MESH})")
@@ -88,8 +103,10 @@ def profile_tables(results, reference):
     for case in results.converged("ancf"):
         per = {st: errors(case.result, reference.result, st) for st in stations(case.result)}
         away = {st: e for st, e in per.items() if st != CLAMP}
-        worst = max(away, key=lambda st: max(away[st].values()))
-        summary.add([ancf_label(case), *(max(e[q] for e in away.values()) for q in QUANTITIES), worst,
+        station = max(away, key=lambda st: worst(away[st].values()))
+        middle = [per[st] for st in (MIDDLE + "_minus", MIDDLE + "_plus")]
+        summary.add([ancf_label(case), *(worst(e[q] for e in away.values()) for q in QUANTITIES), station,
+                     *(worst(e[q] for e in middle) for q in ("sigma_nn", "p")),
                      *(per[CLAMP][q] for q in QUANTITIES), case.wall_time_s])
         for st, e in per.items():
             detail.add([ancf_label(case), st, *(e[q] for q in QUANTITIES)])
@@ -103,7 +120,7 @@ def solid_table(results, reference) -> Table:
     for case in results.converged("solid"):
         per = {st: errors(case.result, reference.result, st) for st in stations(case.result)}
         away = [e for st, e in per.items() if st != CLAMP]
-        t.add([case.label("mesh"), case.result.get("dofs"), *(max(e[q] for e in away) for q in QUANTITIES),
+        t.add([case.label("mesh"), case.result.get("dofs"), *(worst(e[q] for e in away) for q in QUANTITIES),
                *(per[CLAMP][q] for q in QUANTITIES), case.wall_time_s])
     return t
 
@@ -144,6 +161,7 @@ def profile_figure(results, reference, station, title):
             prof = profile(case.result, station)
             ax.plot(prof[q], prof["y"], label=f"solid {case.label('mesh')}", **plots.solid_style(
                 0 if case is reference else n + 1))
+        ax.ticklabel_format(axis="x", style="sci", scilimits=(-3, 3))   # Pa: 1e5, not 750000 per tick
         plots.decorate(ax, names[q], "y (m)", f"{q} at {title}", legend=False)
     plots.figure_legend(fig, axes, ncol=4)
     return fig
@@ -208,7 +226,9 @@ def report(results):
     missing = not_shown(results)
     if reference is not None:
         summary, detail = profile_tables(results, reference)
-        notes = ["e_f = max over the 21 points of |f - f_solid| / max |f_solid| (module docstring). Stations "
+        notes = ["e_f = max over the 21 points of |f - f_solid| / max |f_solid| (module docstring); the shear "
+                 f"stress only where its peak is at least {SHEAR_FLOOR:g} of the peak bending stress (x <= 0.25 L "
+                 "here; beyond, the solid's own meshes disagree on it). Stations "
                  "0.25, 0.5, 0.75 L are nodes of the 48-element ANCF mesh: minus and plus are the elements "
                  "below and above. ANCF p is the treatment's own k (J* - 1) (docs/ancf.md, \"Stresses and "
                  "section resultants\"), the solid's p its mixed pressure field.", "", *missing]

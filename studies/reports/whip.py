@@ -25,7 +25,7 @@ from studies.reports.reference import reference_study
 from studies.reports.reporting import Table, not_shown, other_study, provenance, stamp
 from studies.reports.series import (PLANAR_LIMIT, Run, Z_FLOOR, from_case, model_label, out_of_plane)
 
-TIMES = (0.2, 0.4, 0.6, 0.8, 1.0)          # s: |Z| at these times
+TIMES = (0.2, 0.4, 0.6, 0.8, 1.0, 1.25, 1.5)   # s: |Z| at these times (the scene's second; one run goes on)
 WINDOW = (1e-10, 1e-3)                    # m: the range of |Z| the growth rate is fitted on
 
 
@@ -53,10 +53,13 @@ def pairs(results) -> list[tuple[str, Run, Run | None]]:
     for case in results.converged("ancf"):
         treatment, layers = model_label(case)
         grid, ties = case.scene["beam"]["layers_z"], case.scene["beam"]["continuity"]
-        plain = rubber and grid == 1 and (ties == "position" or layers == 1)   # the rubber study's ties
+        plain = (rubber and grid == 1 and (ties == "position" or layers == 1)   # the rubber study's ties
+                 and case.scene["analysis"]["end_time"] == 1.0)
         twin = rubber.one("ancf", treatment=treatment, layers=layers) if plain else None
         label = (f"ANCF {treatment}, NoL {layers}" + (f" x {grid} across the width" if grid > 1 else "")
-                 + (f", {ties} ties" if ties != "position" and layers * grid > 1 else ""))
+                 + (f", {ties} ties" if ties != "position" and layers * grid > 1 else "")
+                 + (f", to {case.scene['analysis']['end_time']:g} s" if case.scene["analysis"]["end_time"] != 1.0
+                    else ""))
         found.append((label, from_case(case, "seeded"), from_case(twin, "no seed") if twin else None))
     for case in results.converged("solid"):
         twin = reference.one("rubber", mesh=case.label("mesh")) if reference else None
