@@ -5,9 +5,13 @@ leaves the plane of the motion, |Z|(t) on a log axis (``tip_z.png``; the
 table flags a run whose tip leaves it by more than 1 mm), J at the
 point A = (L/2, h/2, 0) over time (``J_A.png``) and J across the thickness
 from A to B = (L/2, -h/2, 0) at t = 0.2 s (``J_AB.png``), for ``full``
-against ``fbar-constant`` with 1 and 3 layers and ``sri``, beside the solid.
-``pendulum.md``/``.csv`` tabulates the maximum and RMS differences of tip Y
-from the solid over 0 <= t <= 1 s and the range of J.
+against ``fbar-constant``, ``fbar-linear`` and ``fbar-cubic`` with 1 and 3
+layers and ``sri``, beside the solid.  ``pendulum.md``/``.csv`` tabulates the
+maximum and RMS differences of tip Y from the solid over 0 <= t <= 1 s and
+the range of J.  With the scene's 4 elements A lies on a node station, where
+the ANCF field, and so J, is two-valued: ``J_A`` is the element below A
+(``side = "minus"``, the one the figures draw), ``J_A_plus`` the element above;
+the table gives both ranges.
 
 What J means differs by design: ANCF reports det F of the element's own
 field (before any F-bar projection), so a one-layer F-bar or sri element,
@@ -56,20 +60,29 @@ def refined(results, material) -> list:
             for c in results.converged("refined") if c.scene["material"]["model"] == model]
 
 
+def J_range(run, probe: str) -> tuple:
+    """(min, max) of a J probe over time; (None, None) for a run without it (the solid's stored runs
+    have one J_A: its pressure field is continuous, there is no other side)."""
+    if probe not in run.result["time_series"]:
+        return None, None
+    j = run.values(probe)
+    return float(j.min()), float(j.max())
+
+
 def _row(material, run, ref, reference: str, steps, status: str) -> list:
     """A table row: ``run``'s tip Y against ``ref`` (none against itself) and its range of J."""
     dy = difference(run, ref, "tip", 1) if ref is not None and ref is not run else None
     line = run.line("J_AB", LINE_TIME)
-    j_a = run.values("J_A")
     return [material, run.label, reference, dy and f"{dy['span'][0]:g}-{dy['span'][1]:g}",
-            dy and dy["max"], dy and dy["rms"], dy and dy["t_max"], float(j_a.min()), float(j_a.max()),
+            dy and dy["max"], dy and dy["rms"], dy and dy["t_max"], *J_range(run, "J_A"), *J_range(run, "J_A_plus"),
             None if line is None else float(line[1].min()), None if line is None else float(line[1].max()),
             *plane_columns(run), steps, run.result.get("newton_iterations"), run.result.get("wall_time_s"), status]
 
 
 def table(results, materials) -> tuple[Table, list]:
     table = Table(["material", "model", "reference", "span (s)", "max |dY_tip| (m)", "RMS dY_tip (m)",
-                   "t of max (s)", "J_A min", "J_A max", f"J_AB min at {LINE_TIME} s",
+                   "t of max (s)", "J_A min", "J_A max", "J_A min (element above A)",
+                   "J_A max (element above A)", f"J_AB min at {LINE_TIME} s",
                    f"J_AB max at {LINE_TIME} s", *PLANE_HEADER, "steps", "Newton it.", "wall (s)", "status"],
                   title="Pendulum: ANCF tip Y(t) against the solid, and the range of J")
     shown = []
@@ -80,7 +93,7 @@ def table(results, materials) -> tuple[Table, list]:
             case, status = outcome(results, "ancf", material=material, model=model)
             if case is None:
                 if status:
-                    table.add([material, f"ANCF {model}"] + [None] * (12 + len(PLANE_HEADER)) + [status])
+                    table.add([material, f"ANCF {model}"] + [None] * (14 + len(PLANE_HEADER)) + [status])
                 continue
             run = next(r for r in ancf if r.case.case_id == case.case_id)
             table.add(_row(material, run, ref, ref.label if ref else "none (no solid run for this material)",
