@@ -153,7 +153,7 @@ def check_leaf(leaf: Leaf, value, key: str):
             raise SceneError(key, f"must be finite numbers (got {value!r})")
         value = [float(v) for v in value]
     if leaf.choices and value not in leaf.choices:
-        raise SceneError(key, f"unknown value {value!r}; allowed: {', '.join(leaf.choices)}")
+        raise SceneError(key, f"unknown value {value!r}; allowed: {choices_text(leaf.choices)}")
     if kind in ("float", "int"):
         if leaf.low is not None and value < leaf.low:
             raise SceneError(key, f"must be >= {leaf.low:g} (got {value!r})")
@@ -280,6 +280,11 @@ def schema_keys(node, prefix="") -> list[str]:
 # Describing and restricting: what the `keys` command prints, what a case's
 # identity covers.
 
+def choices_text(choices) -> str:
+    """The allowed values for a reader: ``a, b`` (an empty string shown as ``""``)."""
+    return ", ".join(c if c != "" else '""' for c in choices)
+
+
 def kind_text(leaf: Leaf) -> str:
     """The type of a leaf as a reader of ``keys`` wants it (``int >= 1``, ``one of: a, b``)."""
     names = {"float": "number", "int": "integer", "bool": "true/false", "str": "string",
@@ -288,7 +293,7 @@ def kind_text(leaf: Leaf) -> str:
              "floats": "[numbers]"}
     text = names[leaf.kind]
     if leaf.choices:
-        return "one of: " + ", ".join(leaf.choices)
+        return "one of: " + choices_text(leaf.choices)
     low = f"[{leaf.low:g}" if leaf.low is not None else (f"({leaf.above:g}" if leaf.above is not None else "")
     if low and leaf.high is not None:
         return f"{text} in {low}, {leaf.high:g}]"
