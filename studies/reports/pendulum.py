@@ -35,7 +35,8 @@ at A, is the coarse mesh.  The ``elements`` sweep (NH, 4 / 8 / 16 / 32
 elements) is the convergence in the elements (``elements.md``,
 :func:`convergence_table`): each run's largest distance from its model's
 32-element run and from the solid reference over 0-0.2, 0-0.5, 0-0.8 and
-0-1 s, per tip component.
+0-1 s, per tip component; the ``tolerances`` sweep (16 elements, rtol 1e-4,
+1e-5, 1e-6) the same in time (``tolerances.md``).
 """
 from __future__ import annotations
 
@@ -166,18 +167,24 @@ def _line_at(ax, ancf, solids):
             ax.plot(y, values, label=run.label, **plots.SOLID)
 
 
-def convergence_table(results) -> tuple[Table, list]:
-    """Each ``elements`` run against its model's finest run and against the solid, per component."""
-    header = ["model", "elements", "component"]
+# the refinement sweeps: (what is refined, how finely: larger is finer, as a column)
+REFINEMENTS = {"elements": ("elements", lambda scene: scene["beam"]["elements"]),
+               "tolerances": ("rtol", lambda scene: -scene["analysis"]["rtol"])}
+
+
+def convergence_table(results, sweep: str) -> tuple[Table, list]:
+    """Each run of a refinement sweep against its model's finest run and against the solid, per component."""
+    column, fineness = REFINEMENTS[sweep]
+    header = ["model", column, "component"]
     header += [f"max |d| to the finest, 0-{t:g} s (m)" for t in CONVERGENCE_SPANS]
     header += [f"max |d| to the solid, 0-{t:g} s (m)" for t in CONVERGENCE_SPANS]
     t = Table(header + ["steps", "wall (s)"],
-              title="Pendulum (NH): the tip against the elements per layer -- to the finest ANCF run and to the solid")
+              title=f"Pendulum (NH): the tip against the {column} -- to the finest ANCF run and to the solid")
     solids = stored_solid_runs("pendulum", "neo-hookean")
     solid = solids[0] if solids else None
     shown = []
-    for model in results.labels("elements", "model"):
-        cases = sorted(results.converged("elements", model=model), key=lambda c: c.scene["beam"]["elements"])
+    for model in results.labels(sweep, "model"):
+        cases = sorted(results.converged(sweep, model=model), key=lambda c: fineness(c.scene))
         if not cases:
             continue
         finest = from_case(cases[-1], "finest")
@@ -189,7 +196,7 @@ def convergence_table(results) -> tuple[Table, list]:
                                                   for until in CONVERGENCE_SPANS)]
                 cells += [d and d["max"] for d in (difference(run, solid, "tip", i, until=until) if solid else None
                                                    for until in CONVERGENCE_SPANS)]
-                t.add([f"ANCF {model}", case.scene["beam"]["elements"], component, *cells,
+                t.add([f"ANCF {model}", abs(fineness(case.scene)), component, *cells,
                        case.result.get("steps"), case.wall_time_s])
             shown.append(case)
     return t, shown
@@ -203,12 +210,12 @@ def report(results):
              "times, the solid interpolated). J: det F of the ANCF field at A and along A-B (before any F-bar "
              "projection); the solid's J is its volume change 1 + p/k (docs/reference_fem.md).", ""] + not_shown(results)
     written = t.write(out / "pendulum", notes=notes, footer=provenance(results, shown))
-    if "elements" in results.sweeps:
-        convergence, cases = convergence_table(results)
-        written += convergence.write(out / "elements", footer=provenance(results, cases), notes=[
-            "The tip is the position of (L, 0, 0); the finest run is each model's 32-element run (its own "
-            "row is empty), the solid the reference of the study `reference` (NH q2-q1 [40,2,2], line pin). "
-            "Z: the motion out of the plane Z = 0 (the scene is symmetric about it).", ""])
+    for sweep in (s for s in REFINEMENTS if s in results.sweeps):
+        convergence, cases = convergence_table(results, sweep)
+        written += convergence.write(out / sweep, footer=provenance(results, cases), notes=[
+            "The tip is the position of (L, 0, 0); the finest run is each model's last (32 elements; "
+            "rtol 1e-6), its own row empty; the solid is the reference of the study `reference` (NH q2-q1 "
+            "[40,2,2], line pin). Z: the motion out of the plane Z = 0 (the scene is symmetric about it).", ""])
     figures = {
         "tip_y.png": (lambda ax, a, s: plot_runs(ax, a, s, "tip", 1), "tip Y (m)", "t (s)"),
         "tip_z.png": (plot_out_of_plane, "|tip Z| (m), log; dotted: 1 mm", "t (s)"),
