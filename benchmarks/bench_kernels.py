@@ -53,13 +53,8 @@ def scene(material, treatment, layers):
 
 
 def median_ms(fn, repeat):
-    fn()
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return 1e3 * statistics.median(times)
+    from benchmarks.bench_ancf import median_time    # imports ancf: that of the tree being measured
+    return 1e3 * median_time(fn, repeat)
 
 
 def force_tangent_times(repeat=25):
@@ -243,23 +238,19 @@ def markdown(data) -> str:
     def worst(rows, key, material="NH"):
         return max(r[key] for r in rows if r.get("material", "NH") == material)
 
+    def goal_row(what, now, value, goal, unit, digits):
+        return {"what": what, "now": f"{now:.{digits}f} {unit}", "new": f"{value:.{digits}f} {unit}",
+                "ratio": now / value, "goal": f"< {goal:g} {unit}", "reached": value < goal}
+
     goal_rows = [
-        {"what": "force + tangent, 3 layers x 48 elements, NH (sri, fbar-constant; worse of the two)",
-         "now": f"{worst(old['force_tangent'], 'force_tangent_ms'):.1f} ms",
-         "new": f"{worst(new['force_tangent'], 'force_tangent_ms'):.1f} ms",
-         "ratio": worst(old["force_tangent"], "force_tangent_ms") / worst(new["force_tangent"], "force_tangent_ms"),
-         "goal": f"< {GOALS['force_tangent_ms']:g} ms",
-         "reached": worst(new["force_tangent"], "force_tangent_ms") < GOALS["force_tangent_ms"]},
-        {"what": "3-layer static cantilever, NH (sri, fbar-constant; worse of the two, median of 3)",
-         "now": f"{worst(old['static_3_layers'], 'wall_time_s'):.2f} s",
-         "new": f"{worst(new['static_3_layers'], 'wall_time_s'):.2f} s",
-         "ratio": worst(old["static_3_layers"], "wall_time_s") / worst(new["static_3_layers"], "wall_time_s"),
-         "goal": f"< {GOALS['static_3_layers_s']:g} s",
-         "reached": worst(new["static_3_layers"], "wall_time_s") < GOALS["static_3_layers_s"]},
-        {"what": "all 30 Table-1 cases, one after another",
-         "now": f"{old['table1_s']:.1f} s", "new": f"{new['table1_s']:.1f} s",
-         "ratio": old["table1_s"] / new["table1_s"], "goal": f"< {GOALS['table1_s']:g} s",
-         "reached": new["table1_s"] < GOALS["table1_s"]},
+        goal_row("force + tangent, 3 layers x 48 elements, NH (sri, fbar-constant; worse of the two)",
+                 worst(old["force_tangent"], "force_tangent_ms"), worst(new["force_tangent"], "force_tangent_ms"),
+                 GOALS["force_tangent_ms"], "ms", 1),
+        goal_row("3-layer static cantilever, NH (sri, fbar-constant; worse of the two, median of 3)",
+                 worst(old["static_3_layers"], "wall_time_s"), worst(new["static_3_layers"], "wall_time_s"),
+                 GOALS["static_3_layers_s"], "s", 2),
+        goal_row("all 30 Table-1 cases, one after another", old["table1_s"], new["table1_s"],
+                 GOALS["table1_s"], "s", 1),
     ]
     ft = [dict(n, now_ms=o["force_tangent_ms"], now_reduced_ms=o["reduced_system_ms"])
           for n, o in zip(new["force_tangent"], old["force_tangent"])]
