@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .admissible import InadmissibleState, check_admissible
+from .error_norm import ErrorNorm
 from .linear import SparseSolver
 
 
@@ -43,7 +44,7 @@ class DynamicOptions:
     end_time: float
     time_step: float                 # initial step (the step, when not adaptive)
     adaptive: bool
-    rtol: float                      # local error tolerances on q (weighted RMS norm)
+    rtol: float                      # local error tolerances (ancf.error_norm)
     atol: float
     rho_inf: float                   # generalized-alpha spectral radius at infinity
     output_times: tuple = ()         # where the trajectory is reported (end_time if empty)
@@ -89,13 +90,6 @@ def output_grid(options: DynamicOptions) -> np.ndarray:
     if times.size == 0:
         times = np.array([options.end_time])
     return np.unique(np.clip(times, 0.0, options.end_time))
-
-
-def error_norm(error, magnitude, options: DynamicOptions) -> float:
-    """Weighted RMS norm of a local error estimate; ``magnitude`` is
-    ``problem.magnitude(q)``, the size of the absolute coordinates."""
-    scale = options.atol + options.rtol * magnitude
-    return float(np.sqrt(np.mean((error / scale) ** 2)))
 
 
 def hermite(t0, q0, v0, t1, q1, v1, t):
@@ -188,7 +182,8 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions, monito
 
     solved for q1 by Newton with the tangent (1 - am)/(beta h^2) M + (1 - af) K.
     Local error estimate (Zienkiewicz & Xie): h^2 (beta - 1/6) (a1 - a0), and
-    for beta = 1/6 the step is fixed.
+    for beta = 1/6 the step is fixed; its size is :class:`ancf.error_norm.ErrorNorm`'s,
+    the RMS error of the material points' positions.
     """
     start = time.perf_counter()
     rho = options.rho_inf
@@ -206,6 +201,7 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions, monito
         return stopped_at_start(q, v, reason, start)
     recorder = _Recorder(output_grid(options), q, v)
     check = admissibility(problem)
+    norm = ErrorNorm(problem, options.rtol, options.atol)
     stats = dict(steps=0, rejected_steps=0, newton_iterations=0, factorizations=0)
     t, h = 0.0, min(options.time_step, options.end_time)
     message, converged, sizes = "converged", True, []
@@ -217,11 +213,11 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions, monito
         h = min(h, options.end_time - t, options.max_step)
         try:
             q1, a1, iterations, pressure1 = _alpha_step(problem, solver, q, v, a, t, h, am, af, gamma,
-                                                        beta, M, options, pressure)
+                                                        beta, M, options, norm, pressure)
             stats["newton_iterations"] += iterations
             stats["factorizations"] += iterations
             error = h**2 * (beta - 1.0 / 6.0) * (a1 - a)
-            err = error_norm(error, problem.magnitude(q1), options) if options.adaptive else 0.0
+            err = norm(error, norm.scale(q1)) if options.adaptive else 0.0
             if not np.isfinite(err):
                 raise StepFailed("non-finite error estimate")
             if err <= 1.0:
@@ -260,7 +256,7 @@ def _check_step(check, recorder, t, q, v, h, q1, v1):
         raise StepFailed(f"state inside or at the end of the step: {err}") from None
 
 
-def _alpha_step(problem, solver, q0, v0, a0, t0, h, am, af, gamma, beta, M, options, pressure=None):
+def _alpha_step(problem, solver, q0, v0, a0, t0, h, am, af, gamma, beta, M, options, norm, pressure=None):
     """Newton solve of one generalized-alpha step; returns q1, a1, the iterations and the
     penalty's pressure at the balance point.
 
@@ -295,7 +291,7 @@ def _alpha_step(problem, solver, q0, v0, a0, t0, h, am, af, gamma, beta, M, opti
         if constraint is not None:
             pressure = constraint.pressure(problem.element_increments((1 - af) * dq))
         # converged when the correction is far below the integration tolerance
-        size = error_norm(dq, problem.magnitude(q1), options)
+        size = norm(dq, norm.scale(q1))
         scale = size if scale is None else scale
         if size <= 1e-3 or (iteration > 1 and size <= 1e-12 * max(scale, 1.0)):
             return q1, (q1 - predictor) / (beta * h * h), iteration, pressure

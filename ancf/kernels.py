@@ -42,12 +42,16 @@ try:
 except ImportError:                       # pragma: no cover - numba is in run.sh's packages
     njit = None
 
+class BackendError(ImportError):
+    """ANCF_KERNELS names no usable backend (the CLI reports it in one line, exit status 2)."""
+
+
 BACKENDS = ("compiled", "numpy")
 BACKEND = os.environ.get("ANCF_KERNELS", "compiled" if njit is not None else "numpy")
 if BACKEND not in BACKENDS:
-    raise ImportError(f"ANCF_KERNELS={BACKEND!r}: allowed {', '.join(BACKENDS)}")
+    raise BackendError(f"ANCF_KERNELS={BACKEND!r}: allowed {', '.join(BACKENDS)}")
 if BACKEND == "compiled" and njit is None:
-    raise ImportError("ANCF_KERNELS=compiled needs numba (Debian's python3-numba, run.sh)")
+    raise BackendError("ANCF_KERNELS=compiled needs numba (Debian's python3-numba, run.sh)")
 
 
 def _jit(fn):
@@ -166,6 +170,12 @@ def gradients(Hs, G, I1, has_I1, has_I2):
 
 
 @_jit
+def _force_weights(W, has_I1, has_I2):
+    """(W_1, W_2, W_J) of one point, zero for an invariant the energy does not use."""
+    return (W[0] if has_I1 else 0.0), (W[1] if has_I2 else 0.0), W[2]
+
+
+@_jit
 def forces(Hs, G, I1, W_x, has_I1, has_I2):
     """sum_q sum_a W_a b_a (n, 24) for W_x (n, q, 3) with the weights included."""
     n, q = Hs.shape[0], Hs.shape[1]
@@ -173,9 +183,7 @@ def forces(Hs, G, I1, W_x, has_I1, has_I2):
     for e in range(n):
         for p in range(q):
             _, D1, D2, DJ = _gradient_factors(Hs[e, p], I1[e, p], has_I2)
-            f1 = W_x[e, p, 0] if has_I1 else 0.0
-            f2 = W_x[e, p, 1] if has_I2 else 0.0
-            fJ = W_x[e, p, 2]
+            f1, f2, fJ = _force_weights(W_x[e, p], has_I1, has_I2)
             for k in range(8):
                 g0, g1, g2 = G[p, k, 0], G[p, k, 1], G[p, k, 2]
                 for i in range(3):
@@ -209,9 +217,7 @@ def forces_and_tangents(Hs, G, I1, W_x, W_x_tangent, W_xx, has_I1, has_I2):
     for e in range(n):
         for p in range(q):
             F, D1, D2, DJ = _gradient_factors(Hs[e, p], I1[e, p], has_I2)
-            f1 = W_x[e, p, 0] if has_I1 else 0.0
-            f2 = W_x[e, p, 1] if has_I2 else 0.0
-            fJ = W_x[e, p, 2]
+            f1, f2, fJ = _force_weights(W_x[e, p], has_I1, has_I2)
             c1, c2, cJ = W_x_tangent[e, p, 0], W_x_tangent[e, p, 1], W_x_tangent[e, p, 2]
             if has_I1:
                 W[i1, i1], W[i1, iJ] = W_xx[e, p, 0, 0], W_xx[e, p, 0, 2]

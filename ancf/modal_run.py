@@ -29,6 +29,7 @@ def unloaded(scene: dict) -> dict:
     view = {key: scene[key] for key in ("beam", "material", "locking", "quadrature", "supports")}
     view["joints"] = [{"at": joint["at"], "base_motion": None} for joint in scene["joints"]]
     view["gravity"], view["loads"] = {"enabled": False}, []
+    view["end_load"] = {"force": [0.0, 0.0, 0.0], "moment": [0.0, 0.0, 0.0]}
     return view
 
 

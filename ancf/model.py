@@ -86,8 +86,8 @@ def build_model(scene: dict, dynamic: bool | None = None) -> Model:
         f = point_force(beam, load["at"], load["force"])
         external = f if external is None else external + f
         effects.append("point force")
-    end = scene.get("end_load")             # absent from the modal view (SPEC 9 reads no load)
-    if end and (any(end["force"]) or any(end["moment"])):
+    end = scene["end_load"]
+    if any(end["force"]) or any(end["moment"]):
         f = end_traction(beam, end["force"], end["moment"])
         external = f if external is None else external + f
         effects.append("end load")
@@ -97,6 +97,15 @@ def build_model(scene: dict, dynamic: bool | None = None) -> Model:
         effects.append("inertia")
     null_space = NullSpace(constraints, beam.n_slots, reference=beam.reference_slots())
     return Model(beam, elastic, null_space, external, mass, tuple(effects))
+
+
+def body_mass(model: Model) -> float:
+    """m = u^T M u for the unit translation u along X (every node's r, no slope): the
+    beam's mass, the weight of the error norm (:mod:`ancf.error_norm`)."""
+    translation = np.zeros((model.beam.n_slots, 3))
+    translation[0::4, 0] = 1.0                   # slot 4 n + 0 is node n's position r
+    u = translation.ravel()
+    return float(u @ (model.mass @ u))
 
 
 class _ReducedProblem:
@@ -172,13 +181,9 @@ class DynamicProblem(_ReducedProblem):
         self.n = self.mass.shape[0]
         self.external = model.external if model.external is not None else np.zeros(ns.T.shape[0])
         self._static_load = ns.reduce(self.external)
-        self._reference = ns.free_values(model.beam.reference_slots().ravel())
+        self.reference = ns.free_values(model.beam.reference_slots().ravel())
+        self.body_mass = body_mass(model)
         self.ordering = model.station_ordering()
-
-    def magnitude(self, q):
-        """|e| at the free coordinates (positions and slopes, not displacements): what
-        relative error tolerances refer to, as in ANCF practice."""
-        return np.abs(q + self._reference)
 
     def _load(self, t):
         ns = self.model.null_space

@@ -70,11 +70,12 @@ in four, for 15-30 % less work.  It never binds on (nearly) linear problems.
 
 Tolerances.  Like RADAU5 (ITOL = 0), the user tolerances are converted to
 rtol' = 0.1 rtol^(2/3), atol' = atol rtol'/rtol, because the estimate is of
-order 3 while the method is of order 5; then err is the RMS norm over the 2n
-components of y with weights sc_q = atol' + rtol' |q| and
-sc_v = atol' / t_v + rtol' |v|: a velocity error counts like the position
-error it produces over the time ``velocity_scale`` = t_v, default 1 ms.  The
-plain RADAU5 norm (t_v = 1 s: atol in m and in m/s alike) makes the
+order 3 while the method is of order 5.  The norm is generalized-alpha's
+(:mod:`ancf.error_norm`): the RMS error of the material points' positions
+against atol' + rtol' ||e||, a velocity error counting like the position
+error it produces over the time ``velocity_scale`` = t_v, default 1 ms.
+RADAU5's own norm, an RMS over the 2n components of y weighted by
+atol' + rtol' |y_i| (t_v = 1 s: atol in m and in m/s alike), makes the
 velocities of the volumetric modes (omega ~ 1e5 rad/s, amplitudes far below
 any position tolerance) dominate, and the pendulum then needs steps of 1e-5 s;
 t_v should be about 1/omega of the fastest motion one wants resolved (the
@@ -109,6 +110,7 @@ import numpy as np
 from .dynamics import (DynamicOptions, StepFailed, Trajectory, _Recorder, initial_state_problem, output_grid,
                        stopped_at_start)
 from .admissible import InadmissibleState
+from .error_norm import ErrorNorm
 from .linear import SparseSolver
 
 from .radau_tableau import ALPHA, BETA, C, E, GAMMA, LAMBDA, TI, T, collocation_weights
@@ -135,25 +137,22 @@ class _Radau:
     def __init__(self, problem, options: DynamicOptions, velocity_scale: float):
         self.problem, self.M = problem, problem.mass.tocsr()
         self.solver = SparseSolver()
-        self.rtol = 0.1 * options.rtol ** (2.0 / 3.0)
-        self.atol = options.atol * self.rtol / options.rtol
-        self.velocity_scale = velocity_scale
-        self.fnewt = max(10 * UROUND / self.rtol, min(0.03, self.rtol ** 0.5))
+        rtol = 0.1 * options.rtol ** (2.0 / 3.0)
+        self.error_norm = ErrorNorm(problem, rtol, options.atol * rtol / options.rtol, velocity_scale)
+        self.fnewt = max(10 * UROUND / rtol, min(0.03, rtol ** 0.5))
         self.nit = options.max_iterations
         self.K, self.faccon = None, 1.0
         self.matrices = None        # (h, real (g, solve), complex (g, solve))
         self.counts = dict(newton_iterations=0, factorizations=0, jacobian_evaluations=0)
 
     # -- helpers on y = (q, v) stored as (2, n) arrays --------------------
-    def weights(self, y):
-        """Error weights sc of y (2, n); see the module docstring."""
-        atol_v = self.atol / self.velocity_scale if self.velocity_scale > 0 else np.inf
-        return np.stack([self.atol + self.rtol * np.abs(y[0]), atol_v + self.rtol * np.abs(y[1])])
+    def scale(self, y):
+        """What the errors of a step from y (2, n) are measured against (:mod:`ancf.error_norm`)."""
+        return self.error_norm.scale(y[0])
 
     def norm(self, x, sc):
-        """RMS norm over the weighted components (positions only when t_v = 0)."""
-        share = 1.0 if self.velocity_scale > 0 else 0.5
-        return float(np.sqrt(np.sum((x / sc) ** 2) / (x.size * share)))
+        """The norm of state errors x (..., 2, n) (positions only when t_v = 0)."""
+        return self.error_norm.of_state(x, sc)
 
     def mass_times(self, x):
         """M x for x (..., n), batched over the leading axes."""
@@ -334,7 +333,7 @@ def integrate_radau(problem, q0, v0, options: DynamicOptions, velocity_scale: fl
         if len(sizes) + rejected >= options.max_steps:
             message, converged = f"stopped after {options.max_steps} steps at t = {t:.6g} s", False
             break
-        sc = radau.weights(y)
+        sc = radau.scale(y)
         if previous is None:
             Z = np.zeros((3,) + y.shape)
         else:   # extrapolate the last collocation polynomial: u(t + c_i h) - y

@@ -17,6 +17,7 @@ from scene.files import finite
 from scene.provenance import git_state, library_versions, machine, now
 
 from . import __version__
+from .kernels import BACKEND
 from .probes import State, line_points, probe, section
 
 
@@ -63,7 +64,6 @@ def section_values(state: State, sec: dict, scene: dict) -> dict:
 def provenance() -> dict:
     """Where a result came from (:mod:`scene.provenance`): code version, commit, libraries, machine, date."""
     git = git_state()
-    from .kernels import BACKEND
     return {"ancf": __version__, "git_commit": git["commit"], "git_dirty": git["dirty"], "date": now(),
             "versions": library_versions(), "machine": machine(), "kernels": BACKEND}
 

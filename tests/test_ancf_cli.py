@@ -162,3 +162,11 @@ def test_json_output_has_no_progress_and_run_scene_is_silent(monkeypatch):
     from ancf.statics import solve_static
     if "monitor" in inspect.signature(solve_static).parameters:       # the statics report their steps
         assert bars[1].values[-1][0] == 1.0 and "newton" in bars[1].values[-1][1]
+
+
+def test_an_unknown_kernel_backend_is_one_line_and_exit_2():
+    env = {**os.environ, "ANCF_KERNELS": "bogus"}
+    done = subprocess.run([sys.executable, "-m", "ancf", "run", str(SCENES / "cantilever.toml")],
+                          capture_output=True, text=True, env=env)
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == ["ancf: error: ANCF_KERNELS='bogus': allowed compiled, numpy"]

@@ -136,9 +136,13 @@ def test_a_solve_that_cannot_finish_reports_no_numbers():
 
 def test_ten_seconds_of_pendulum_without_blow_up():
     """One layer of fbar-constant lets the point values of J swing far from 1 (only the
-    element means are constrained, see the pendulum study), but they stay bounded."""
-    result = run("analysis.end_time=10", "analysis.output_step=0.05", "analysis.rtol=1e-3",
-                 "analysis.atol=1e-5", name="pendulum")
+    element means are constrained, see the pendulum study), but they stay bounded.
+
+    At the scene's tolerance (4.4 thousand steps of 2.3 ms on average).  At rtol 1e-3 the
+    material-point norm takes 1.4 thousand steps and generalized-alpha (rho_inf 0.5) gains
+    energy: without base motion the total reaches 25 J, twice m g L/2 (docs/ancf.md "Step
+    control"); the per-coordinate norm it replaced needed 33 thousand steps there."""
+    result = run("analysis.end_time=10", "analysis.output_step=0.05", "analysis.atol=1e-5", name="pendulum")
     assert result["converged"], result["message"]
     series = result["time_series"]
     assert series["t"][-1] == pytest.approx(10.0)

@@ -6,6 +6,7 @@ the time integrators reject a step with a non-finite state like one with
 J <= 0, and a run that cannot go on ends not converged, saying why.  The
 progress hook ``monitor`` of the three solvers is tested here too.
 """
+import dataclasses
 import subprocess
 import sys
 
@@ -13,6 +14,7 @@ import numpy as np
 import pytest
 
 from ancf.dynamics import DynamicOptions, integrate_generalized_alpha
+from ancf.error_norm import ErrorNorm
 from ancf.model import DynamicProblem, StaticProblem, build_model
 from ancf.radau import integrate_radau
 from ancf.statics import StaticOptions, solve_static
@@ -95,13 +97,22 @@ def pendulum(*overrides):
 
 @pytest.mark.parametrize("name", INTEGRATORS)
 def test_a_non_finite_force_once_rejects_the_step_and_the_run_recovers(name):
+    """The recovered run is as accurate as the clean one: both measured against a run at a
+    100 times tighter tolerance, in the integrators' own norm (the material points'
+    positions, :mod:`ancf.error_norm`)."""
     problem, q0, options = pendulum()
-    clean = INTEGRATORS[name](problem, q0, np.zeros_like(q0), options)
+    integrate = INTEGRATORS[name]
+    clean = integrate(problem, q0, np.zeros_like(q0), options)
     spoiled = NonFinite(problem, lambda q, t, calls: calls == 5)
-    run = INTEGRATORS[name](spoiled, q0, np.zeros_like(q0), options)
-    assert clean.converged and run.converged, run.message
+    run = integrate(spoiled, q0, np.zeros_like(q0), options)
+    fine = integrate(problem, q0, np.zeros_like(q0), dataclasses.replace(options, rtol=options.rtol / 100,
+                                                                         atol=options.atol / 100))
+    assert clean.converged and run.converged and fine.converged, run.message
     assert run.rejected_steps > clean.rejected_steps
-    assert np.abs(run.q[-1] - clean.q[-1]).max() < 1e-4 * np.abs(clean.q[-1]).max()
+    norm = ErrorNorm(problem, rtol=1.0, atol=0.0)
+    error_clean, error_run = norm.size(clean.q[-1] - fine.q[-1]), norm.size(run.q[-1] - fine.q[-1])
+    assert error_clean > 0.0
+    assert error_run < 3.0 * error_clean, (error_run, error_clean)
 
 
 @pytest.mark.parametrize("name", INTEGRATORS)

@@ -222,7 +222,7 @@ def pendulum():
     q0 = model.initial_free_coordinates()
     times = tuple(np.linspace(0.0, 0.3, 21))
     run = integrate_radau(problem, q0, np.zeros_like(q0),
-                          dynamic_options(end_time=0.3, rtol=1e-7, atol=1e-7, time_step=1e-4, output_times=times))
+                          dynamic_options(end_time=0.3, rtol=1e-8, atol=1e-8, time_step=1e-4, output_times=times))
     assert run.converged, run.message
 
     def tips(trajectory):
@@ -246,7 +246,7 @@ def test_pendulum_agrees_with_generalized_alpha(pendulum):
     problem, q0, run, tips = pendulum
     times = run.t[run.t <= 0.15 + 1e-12]
     alpha = integrate_generalized_alpha(problem, q0, np.zeros_like(q0), dynamic_options(
-        end_time=0.15, rtol=1e-5, atol=1e-5, time_step=1e-4, rho_inf=1.0, output_times=tuple(times)))
+        end_time=0.15, rtol=1e-6, atol=1e-6, time_step=1e-4, rho_inf=1.0, output_times=tuple(times)))
     assert alpha.converged and np.allclose(alpha.t, times)
     difference = np.abs(tips(alpha) - tips(run)[: times.size]).max()
     assert difference < 5e-5, difference              # the tip moves by ~0.2 m in this time

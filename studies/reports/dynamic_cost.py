@@ -1,0 +1,4 @@
+"""(being written)"""
+
+def report(results):
+    return []
