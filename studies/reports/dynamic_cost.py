@@ -1,4 +1,141 @@
-"""(being written)"""
+"""Report of the ``dynamic_cost`` study: what accuracy costs in time, in the two dynamic scenes.
+
+Like the static ``cost`` study (studies/reports/cost.py), for the falling
+rubber cantilever and the pendulum: every converged ANCF run (NH) of the
+studies ``rubber`` and ``pendulum`` and of this study's own fixed-step
+sweeps, and every stored solid run of the study ``reference``, is one point
+-- its error, the largest distance of the tip from the solid reference in
+the X-Y plane over the whole second (the solid interpolated on the run's
+output times), against the wall time of its solve as its record measured
+it.  A run that stopped before the end has no error over the second: it is
+listed, not drawn.  The solid reference itself (the finest stored run,
+:func:`studies.reports.series.stored_solid_runs`) has no error against
+itself; the distance between it and the next finer-or-equal stored run is
+its own uncertainty, drawn dashed.
+
+``rubber.md``/``pendulum.md`` list every point sorted by time with the Pareto
+front (no other run both faster and closer), ``pareto.png`` draws both scenes.
+The pendulum's 4-element runs (the scene of SPEC 6) are far from the solid
+and slow to compare; they are points like any other.
+"""
+from __future__ import annotations
+
+from studies.reports import plots
+from studies.reports.refinement import distance
+from studies.reports.reporting import Table, not_shown, other_study, provenance, stamp
+from studies.reports.series import from_case, stored_solid_runs
+
+# scene: (studies whose ANCF runs are points, this study's sweep, the tip's key in both solvers' series)
+SCENES = {"rubber_cantilever": (("rubber",), "rubber_fixed", "tip_displacement"),
+          "pendulum": (("pendulum",), "pendulum_fixed", "tip")}
+END = 1.0   # s: the error is over 0-END
+
+
+def ancf_cases(results, scene: str) -> list:
+    """Converged NH ANCF runs of ``scene`` in the source studies and this one, each case id once."""
+    sources, own, _ = SCENES[scene]
+    found = {}
+    for study in [other_study(results, name) for name in sources] + [results]:
+        for case in (study.converged() if study is not None else []):
+            if (case.solver == "ancf" and case.scene["scene"]["name"] == scene
+                    and case.scene["material"]["model"] == "neo-hookean"):
+                found.setdefault(case.case_id, (case, study.name))
+    return list(found.values())
+
+
+def label(case) -> str:
+    beam, a = case.scene["beam"], case.scene["analysis"]
+    ties = "" if beam["layers"] == 1 or beam["continuity"] == "position" else f", {beam['continuity']}"
+    steps = f"rtol {a['rtol']:g}" if a["adaptive"] else f"fixed {1e3 * a['time_step']:g} ms"
+    return f"ANCF {case.scene['locking']['treatment']}, NoL {beam['layers']}, {beam['elements']} el.{ties}, {steps}"
+
+
+def planar_error(run, reference, key) -> float | None:
+    d = [distance(run, reference, key, i, END) for i in (0, 1)]
+    return None if None in d else 1e3 * max(d)
+
+
+def points(results, scene: str) -> tuple[list, list, object]:
+    """(rows with an error and a time, sorted by time and marked on the front; rows without; the reference)."""
+    _, _, key = SCENES[scene]
+    solids = stored_solid_runs(scene, "neo-hookean")
+    reference = solids[0] if solids else None
+    rows = []
+    for case, study in ancf_cases(results, scene):
+        run = from_case(case, label(case))
+        rows.append({"label": run.label, "kind": f"ANCF {case.scene['locking']['treatment']}",
+                     "layers": case.scene["beam"]["layers"], "time": case.wall_time_s, "study": study,
+                     "source": f"case {case.case_id}", "dofs": case.value("dofs"),
+                     "error": planar_error(run, reference, key) if reference else None})
+    for run in solids[1:]:
+        rows.append({"label": run.label, "kind": "solid", "layers": None, "time": run.result.get("wall_time_s"),
+                     "study": "reference", "source": run.source, "dofs": run.result.get("dofs"),
+                     "error": planar_error(run, reference, key) if run.result.get("converged") else None})
+    unusable = [r for r in rows if r["time"] is None or r["error"] is None]
+    rows = sorted((r for r in rows if r not in unusable), key=lambda r: r["time"])
+    front = set(plots.pareto_front([(r["time"], r["error"]) for r in rows]))
+    for n, row in enumerate(rows):
+        row["pareto"] = n in front
+    return rows, unusable, reference
+
+
+def table(rows, scene: str) -> Table:
+    t = Table(["configuration", f"max tip distance from the solid, 0-{END:g} s (mm)", "DOFs", "wall (s)",
+               "Pareto front", "study", "record"],
+              title=f"{scene}: tip error over the second against wall time, every stored configuration")
+    for r in rows:
+        t.add([r["label"], r["error"], r["dofs"], r["time"], "yes" if r["pareto"] else "", r["study"], r["source"]])
+    return t
+
+
+def figure(panels):
+    fig, axes = plots.figure(1, len(panels), width=7.0, height=5.2)
+    for ax, (scene, (rows, reference, floor)) in zip(axes, panels.items()):
+        seen = set()
+        for r in rows:
+            if r["kind"] == "solid":
+                kw = {"color": "black", "marker": "s", "fillstyle": "none"}
+            else:
+                kw = {"color": plots.COLOURS.get(r["kind"][5:]), "marker": plots.MARKERS.get(r["layers"], "o")}
+            name = r["kind"] if r["kind"] == "solid" else f"{r['kind']}, NoL {r['layers']}"
+            ax.plot(r["time"], r["error"], linestyle="none", markersize=5, alpha=0.75,
+                    label=None if name in seen else name, **kw)
+            seen.add(name)
+        front = [r for r in rows if r["pareto"]]
+        ax.step([r["time"] for r in front], [r["error"] for r in front], where="post", color="tab:red",
+                linewidth=1.3, label="Pareto front")
+        if floor:
+            ax.axhline(floor, color="gray", linestyle="--", label="the reference's own uncertainty")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        plots.decorate(ax, "wall time of the solve (s)", f"max tip distance from the solid, 0-{END:g} s (mm)",
+                       f"{scene}: accuracy against time" + (f"\n(reference: {reference.label})" if reference else ""),
+                       legend=True)
+    return fig
+
+
+def uncertainty(rows) -> float | None:
+    """The closest stored solid run's distance from the reference: the reference's own uncertainty (mm)."""
+    solid = [r["error"] for r in rows if r["kind"] == "solid"]
+    return min(solid) if solid else None
+
 
 def report(results):
-    return []
+    out, written, panels, cases = results.output_dir, [], {}, []
+    for scene in SCENES:
+        rows, unusable, reference = points(results, scene)
+        floor = uncertainty(rows)
+        notes = [f"Reference: {reference.label}, {reference.source}." if reference else "No stored solid run.",
+                 "The error is max(|dX|, |dY|) of the tip over the whole second; wall times are those the "
+                 "records measured, on a shared 2-core machine with another case running: compare orders "
+                 "of magnitude.", ""]
+        if unusable:
+            notes += ["Runs without an error over the second or a wall time (not drawn):", ""]
+            notes += [f"- `{r['label']}` ({r['study']}, {r['source']})" for r in unusable] + [""]
+        shown = [c for c, _ in ancf_cases(results, scene)]
+        cases += shown
+        written += table(rows, scene).write(out / scene.split("_")[0], notes=notes + not_shown(results),
+                                            footer=provenance(results, shown))
+        panels[scene] = (rows, reference, floor)
+    written.append(plots.save(figure(panels), out / "pareto.png", stamp(results)))
+    return written

@@ -42,13 +42,13 @@ from __future__ import annotations
 
 from studies.reports import plots
 from studies.reports.reference import model_of
+from studies.reports.refinement import refinement_table
 from studies.reports.reporting import Table, not_shown, outcome, provenance, stamp
 from studies.reports.series import (PLANE_HEADER, SOLID_TABLE_NOTE, difference, from_case, model_label,
                                     plane_columns, plot_out_of_plane, plot_runs, solid_table, stored_solid_runs)
 
 LINE_TIME = 0.2
 SPANS = (0.2, 0.6)   # s: the solid's convergence table also up to these times
-CONVERGENCE_SPANS = (0.2, 0.5, 0.8, 1.0)   # s: the elements table's intervals (issue 11 item 3)
 
 
 def runs(results, material):
@@ -173,33 +173,18 @@ REFINEMENTS = {"elements": ("elements", lambda scene: scene["beam"]["elements"])
 
 
 def convergence_table(results, sweep: str) -> tuple[Table, list]:
-    """Each run of a refinement sweep against its model's finest run and against the solid, per component."""
+    """Each run of a refinement sweep against its model's finest run and against the solid
+    (:func:`studies.reports.refinement.refinement_table`)."""
     column, fineness = REFINEMENTS[sweep]
-    header = ["model", column, "component"]
-    header += [f"max |d| to the finest, 0-{t:g} s (m)" for t in CONVERGENCE_SPANS]
-    header += [f"max |d| to the solid, 0-{t:g} s (m)" for t in CONVERGENCE_SPANS]
-    t = Table(header + ["steps", "wall (s)"],
-              title=f"Pendulum (NH): the tip against the {column} -- to the finest ANCF run and to the solid")
-    solids = stored_solid_runs("pendulum", "neo-hookean")
-    solid = solids[0] if solids else None
-    shown = []
+    models = []
     for model in results.labels(sweep, "model"):
         cases = sorted(results.converged(sweep, model=model), key=lambda c: fineness(c.scene))
-        if not cases:
-            continue
-        finest = from_case(cases[-1], "finest")
-        for case in cases:
-            run = from_case(case, model)
-            for i, component in enumerate("XYZ"):
-                cells = [d and d["max"] for d in (difference(run, finest, "tip", i, until=until)
-                                                  if case is not cases[-1] else None
-                                                  for until in CONVERGENCE_SPANS)]
-                cells += [d and d["max"] for d in (difference(run, solid, "tip", i, until=until) if solid else None
-                                                   for until in CONVERGENCE_SPANS)]
-                t.add([f"ANCF {model}", abs(fineness(case.scene)), component, *cells,
-                       case.result.get("steps"), case.wall_time_s])
-            shown.append(case)
-    return t, shown
+        if cases:
+            models.append((f"ANCF {model}", cases))
+    solids = stored_solid_runs("pendulum", "neo-hookean")
+    return refinement_table(models, solids[0] if solids else None, "tip",
+                            [(column, lambda scene: abs(fineness(scene)))],
+                            f"Pendulum (NH): the tip against the {column} -- to the finest ANCF run and to the solid")
 
 
 def report(results):
@@ -215,7 +200,8 @@ def report(results):
         written += convergence.write(out / sweep, footer=provenance(results, cases), notes=[
             "The tip is the position of (L, 0, 0); the finest run is each model's last (32 elements; "
             "rtol 1e-6), its own row empty; the solid is the reference of the study `reference` (NH q2-q1 "
-            "[40,2,2], line pin). Z: the motion out of the plane Z = 0 (the scene is symmetric about it).", ""])
+            "[40,2,2], line pin). |Z|: the motion out of the plane Z = 0 (the scene is symmetric about it), "
+            "compared as a magnitude (studies/reports/refinement.py). Distances in mm.", ""])
     figures = {
         "tip_y.png": (lambda ax, a, s: plot_runs(ax, a, s, "tip", 1), "tip Y (m)", "t (s)"),
         "tip_z.png": (plot_out_of_plane, "|tip Z| (m), log; dotted: 1 mm", "t (s)"),

@@ -22,10 +22,21 @@ The first 0.2 s (the fall before the whip) is what
 that of the small solid mesh the test runs (the ``short_solid`` sweep, q2-q1
 [15, 1, 1] with 2 ms steps) from the same stored solid, i.e. the CI mesh's
 own error: the numbers behind the test's tolerance.
+
+The ``convergence`` sweeps (issue 11 item 3: NoL 1, 3, 5 x sri, fbar-constant,
+fbar-linear x 30 / 60 / 120 elements per layer x rtol 1e-5 and 1e-6, with
+position ties; ``convergence_ties`` the same with surface-shear ties at rtol
+1e-5) give ``convergence.md`` and ``convergence_ties.md``
+(:func:`studies.reports.refinement.refinement_table`: each run against its
+model's finest run and the solid, per component, over 0-0.2, 0-0.5, 0-0.8 and
+0-1 s) and ``convergence_summary.md``: per model, the largest X-Y distance
+of the tip from the solid at each mesh, from its own finest run, and the
+time error (rtol 1e-5 against 1e-6 on one mesh).
 """
 from __future__ import annotations
 
 from studies.reports import plots
+from studies.reports.refinement import distance, refinement_table
 from studies.reports.reporting import Table, not_shown, provenance, stamp
 from studies.reports.series import (PLANE_HEADER, SOLID_TABLE_NOTE, difference, from_case, plane_columns,
                                     plot_out_of_plane, plot_runs, solid_table, stored_solid_runs)
@@ -95,6 +106,80 @@ def figure(ancf, solids):
     return fig
 
 
+CONVERGENCE = {"convergence": "position ties", "convergence_ties": "surface-shear ties"}
+
+
+def models(results, sweep: str) -> list:
+    """[(label, cases coarse to fine)] of a convergence sweep: one model per treatment and NoL,
+    its runs by elements, then by tolerance (tighter is finer)."""
+    out = []
+    for treatment in results.labels(sweep, "treatment"):
+        for layers in results.labels(sweep, "layers"):
+            cases = sorted(results.converged(sweep, treatment=treatment, layers=layers),
+                           key=lambda c: (c.scene["beam"]["elements"], -c.scene["analysis"]["rtol"]))
+            if cases:
+                ties = f", {CONVERGENCE[sweep]}" if int(layers) > 1 else ""
+                out.append((f"ANCF {treatment}, NoL {layers}{ties}", cases))
+    return out
+
+
+def planar_distance(a, b, until) -> float | None:
+    """max over X and Y of :func:`studies.reports.refinement.distance` (m)."""
+    d = [distance(a, b, "tip_displacement", i, until) for i in (0, 1)]
+    return None if None in d else max(d)
+
+
+def summary_table(groups, solid) -> Table:
+    """Per model: the X-Y distance from the solid at each mesh, from the finest run, and in time."""
+    meshes = sorted({c.scene["beam"]["elements"] for _, cases in groups for c in cases})
+    header = ["model"] + [f"{n} el. to the solid, 0-0.5 / 0-1 s (mm)" for n in meshes]
+    header += [f"{meshes[0]} el. to the finest, 0-0.5 / 0-1 s (mm)", "rtol 1e-5 to 1e-6, finest mesh, 0-1 s (mm)"]
+    table = Table(header, title="Rubber cantilever: does ANCF converge, and to the solid? (max of |dX|, |dY|)")
+
+    def pair(a, b):
+        d = [planar_distance(a, b, t) for t in (0.5, 1.0)]
+        return None if None in d else f"{1e3 * d[0]:.1f} / {1e3 * d[1]:.1f}"
+    for label, cases in groups:
+        runs = {(c.scene["beam"]["elements"], c.scene["analysis"]["rtol"]): from_case(c, label) for c in cases}
+        finest = from_case(cases[-1], label)
+        row = [label]
+        for n in meshes:   # the default tolerance of the sweep (the loosest) on each mesh
+            run = runs.get((n, max(r for m, r in runs if m == n))) if any(m == n for m, _ in runs) else None
+            row.append(pair(run, solid) if run and solid else None)
+        coarse = runs.get((meshes[0], max(r for m, r in runs if m == meshes[0]))) if runs else None
+        row.append(pair(coarse, finest) if coarse and coarse.case is not cases[-1] else None)
+        loose, tight = runs.get((meshes[-1], 1e-5)), runs.get((meshes[-1], 1e-6))
+        d = planar_distance(loose, tight, 1.0) if loose and tight else None
+        row.append(None if d is None else 1e3 * d)
+        table.add(row)
+    return table
+
+
+def convergence(results, solids) -> list:
+    """convergence.md, convergence_ties.md and convergence_summary.md (module docstring)."""
+    out, solid, written, groups, cases = results.output_dir, (solids[0] if solids else None), [], [], []
+    for sweep in (s for s in CONVERGENCE if s in results.sweeps):
+        found = models(results, sweep)
+        table, shown = refinement_table(found, solid, "tip_displacement",
+                                        [("elements", lambda sc: sc["beam"]["elements"]),
+                                         ("rtol", lambda sc: sc["analysis"]["rtol"])],
+                                        f"Rubber cantilever ({CONVERGENCE[sweep]}): the tip against the elements "
+                                        "and the tolerance -- to the finest ANCF run and to the solid")
+        written += table.write(out / sweep, footer=provenance(results, shown), notes=[
+            "The tip displacement of (L, 0, 0); the finest run is each model's last (120 elements per layer at "
+            "the tightest tolerance), its own row empty; the solid is " + (solid.label if solid else "missing")
+            + ". |Z| compared as a magnitude (a beam that leaves its plane by itself picks its side by "
+            "round-off). Distances in mm; empty: the run did not reach the span's end.", ""])
+        groups += [g for g in found if int(g[1][0].scene["beam"]["layers"]) > 1 or sweep == "convergence"]
+        cases += shown
+    if groups:
+        written += summary_table(groups, solid).write(out / "convergence_summary", footer=provenance(results, cases),
+                                                      notes=["Each mesh at the sweep's loosest tolerance (rtol "
+                                                             "1e-5); the finest run: 120 elements at rtol 1e-6 "
+                                                             "(position ties) or 1e-5 (surface-shear ties).", ""])
+    return written
+
+
 def report(results):
     out = results.output_dir
     ancf, solids = runs(results)
@@ -112,4 +197,4 @@ def report(results):
     table_short, cases = short_table(results, ancf, solids)
     written += table_short.write(out / "short", notes=notes + [""] + not_shown(results, "short_solid"),
                                  footer=provenance(results, cases))
-    return written
+    return written + convergence(results, solids)

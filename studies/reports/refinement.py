@@ -1,0 +1,62 @@
+"""Convergence of dynamic runs under refinement (issue 11 item 3), for any dynamic study.
+
+A *model* is a set of runs that differ only in how finely they are resolved
+(elements, tolerance); its finest run is the last of them.  Each run is
+compared with its model's finest run and with the solid reference, per tip
+component, over growing spans 0-t: how far it is from its own limit (ANCF
+self-convergence), and how far from the solid.  If the distance to the solid
+stops falling while the distance to the finest run does, the model converges
+to an answer of its own.
+
+The out-of-plane component is compared as |Z|: every scene is symmetric
+about Z = 0, and a beam that leaves the plane by itself does so on a side
+set by round-off, so two resolutions of the same motion can have Z of
+opposite signs.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from studies.reports.reporting import Table
+from studies.reports.series import Run, from_case
+
+SPANS = (0.2, 0.5, 0.8, 1.0)   # s
+COMPONENTS = (("X", 0), ("Y", 1), ("|Z|", 2))
+
+
+def distance(a: Run, b: Run, key: str, component: int, until: float) -> float | None:
+    """max |a - b| of one tip component (|Z| for the third) over 0-``until`` on a's output
+    times inside the span both cover (b interpolated); None if they share fewer than two."""
+    ta, tb = a.times(), b.times()
+    va, vb = a.values(key, component), b.values(key, component)
+    if component == 2:
+        va, vb = np.abs(va), np.abs(vb)
+    inside = (ta >= tb[0] - 1e-12) & (ta <= min(tb[-1], until) + 1e-12)
+    if inside.sum() < 2 or ta[inside][-1] < until - 1e-9:
+        return None          # the shorter run does not cover the span
+    return float(np.abs(va[inside] - np.interp(ta[inside], tb, vb)).max())
+
+
+def refinement_table(models, solid: Run | None, key: str, columns, title: str,
+                     spans=SPANS) -> tuple[Table, list]:
+    """The table of :func:`distance` for ``models`` = [(label, [cases, coarse to fine])].
+
+    ``columns`` = [(header, scene -> value)]: what tells a model's runs apart
+    (elements, rtol).  Returns the table and the cases shown (for the provenance)."""
+    header = ["model", *(name for name, _ in columns), "component"]
+    header += [f"max |d| to the finest, 0-{t:g} s (mm)" for t in spans]
+    header += [f"max |d| to the solid, 0-{t:g} s (mm)" for t in spans]
+    table = Table(header + ["steps", "Newton it.", "wall (s)"], title=title)
+    shown = []
+    for label, cases in models:
+        finest = from_case(cases[-1], "finest")
+        for case in cases:
+            run = from_case(case, label)
+            for name, i in COMPONENTS:
+                to_finest = [None if case is cases[-1] else distance(run, finest, key, i, t) for t in spans]
+                to_solid = [distance(run, solid, key, i, t) if solid else None for t in spans]
+                table.add([label, *(value(case.scene) for _, value in columns), name,
+                           *(None if d is None else 1e3 * d for d in to_finest + to_solid),
+                           case.result.get("steps"), case.result.get("newton_iterations"), case.wall_time_s])
+            shown.append(case)
+    return table, shown
