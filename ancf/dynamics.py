@@ -7,7 +7,10 @@ are used.  Two are offered, with one interface (:class:`DynamicOptions` in,
 * :func:`integrate_generalized_alpha` (here): Chung & Hulbert (1993), second
   order, numerical dissipation controlled by the spectral radius at infinity
   rho_inf; Newton with the exact tangent; fixed or adaptive steps with the
-  Zienkiewicz-Xie local error estimate.
+  Zienkiewicz-Xie local error estimate.  Adaptive steps end on the output
+  times, so every reported state is a computed one: a state interpolated
+  inside a step carries the unresolved stiff modes' error into J and the
+  stresses (docs/ancf.md "Step control").
 * :func:`ancf.radau.integrate_radau`: Radau IIA of order 5 with error control.
 
 A step in which any integration point reaches J <= 0 (or that produces a
@@ -111,6 +114,12 @@ class _Recorder:
         self.t, self.q, self.v = [], [], []
         self.record(0.0, q0, v0, 0.0, q0, v0)
 
+    def next_after(self, t) -> float:
+        """The first output time later than t (inf if none)."""
+        later = self.times[self.index:]
+        later = later[later > t + 1e-12 * max(1.0, t)]
+        return float(later[0]) if later.size else np.inf
+
     def pending(self, t1) -> np.ndarray:
         """The output times not yet recorded up to ``t1`` (those a step to t1 would record)."""
         later = self.times[self.index:]
@@ -211,6 +220,8 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions, monito
             message, converged = f"stopped after {options.max_steps} steps at t = {t:.6g} s", False
             break
         h = min(h, options.end_time - t, options.max_step)
+        if options.adaptive:        # end on the next output time: outputs are computed states
+            h = min(h, recorder.next_after(t) - t)
         try:
             q1, a1, iterations, pressure1 = _alpha_step(problem, solver, q, v, a, t, h, am, af, gamma,
                                                         beta, M, options, norm, pressure)

@@ -60,7 +60,9 @@ CASES = {
                               "material.model=neo-hookean", "material.mu10=1e6"]),
 }
 FIXED = (2e-3, 1e-3, 5e-4)
-TOLERANCES = (1e-3, 1e-4, 1e-5, 1e-6)
+TOLERANCES = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7)
+GOALS = {"rubber-ss": 20.0, "rubber": 20.0, "rubber-fbar": 20.0, "pendulum": 5.0}   # s (issue 11 item 2)
+ACCURACY = 1.0   # mm over 0-1 s: the goals' "tip within 1 mm of a converged-step run"
 RADAU = (1e-3, 1e-4)
 
 
@@ -180,6 +182,19 @@ def write(results):
         for norm, share in c["median_share"].items():
             lines.append(f"| {r['case']} | 0-{c['end_time_s']:g} | {c['steps']} | {norm} | "
                          + " | ".join(f"{share[k]:.3f}" for k in KINDS) + " |")
+    lines += ["", "## The goals of issue 11 item 2\n",
+              f"The cheapest run of each case's ladder whose tip stays within {ACCURACY:g} mm of the reference over "
+              "the whole second (X-Y; wall time of that one run, see the load average below each case).\n",
+              "| case | goal (s) | cheapest run within 1 mm | steps | Newton | wall (s) | met |", "|---|---|---|---|---|---|---|"]
+    for r in results:
+        within = [x for x in r["rows"][1:] if x["converged"] and x["xy_mm"][-1] <= ACCURACY]
+        best = min(within, key=lambda x: x["wall_s"], default=None)
+        goal = GOALS.get(r["case"])
+        if best is None:
+            lines.append(f"| {r['case']} | {goal:g} | none of the ladder | | | | no |")
+        else:
+            lines.append(f"| {r['case']} | {goal:g} | {best['run']} ({best['xy_mm'][-1]:.2f} mm) | {best['steps']} | "
+                         f"{best['newton']} | {best['wall_s']:.1f} | {'yes' if best['wall_s'] < goal else 'no'} |")
     lines += ["", "## Accuracy against work\n",
               "Largest distance of the tip from the fixed-step reference over each span (X-Y plane; the "
               "last column: |Z| for a beam that leaves its plane by itself, compared as |Z| because "

@@ -101,29 +101,25 @@ def test_one_layer_full_beam_locks_against_the_same_solid(solid_cantilever):
 
 
 # The rubber cantilever over its first TIME_RUBBER seconds (the fall before the
-# whip): ANCF 3 layers fbar-constant with the scene's 30 elements against the
-# solid q2-q1 [15, 1, 1] with 2 ms steps.  Tolerance on
+# whip): ANCF 3 layers fbar-constant with the scene's 30 elements at the studies'
+# rtol 1e-5 against the solid q2-q1 [15, 1, 1] with 2 ms steps.  Tolerance on
 # max_t |tip_ANCF(t) - tip_solid(t)| per component (X, Y), m, the sum of
-# * ANCF's own difference from the stored solid reference (q2-q1 [120, 2, 2],
-#   1 ms; results/rubber/short.md) over this span: 0.41 mm in X, 1.28 mm in Y;
-# * the CI mesh's difference from that stored run over this span: 0.54 mm in
-#   X, 0.39 mm in Y (results/rubber/short.md);
-#   (each stored run bounds the difference by the triangle inequality; the
-#   earlier reference [30, 2, 2], a record of the study `reference` too, gives
-#   0.40 + 0.50 mm in X and 1.32 + 0.35 mm in Y; the test keeps the tighter
-#   bound per component);
-# * 0.1 mm allowance for the solvers' own tolerances (ANCF's adaptive steps at
-#   rtol 1e-4 of positions of ~0.35 m; Newton tolerances), which a change of
-#   either code may use differently.  (The test's 0.2 s ANCF run and the
-#   study's 1 s run differ by 0.004 mm over this span.)
+# * ANCF's own difference from the stored solid reference (q2-q1 [240, 2, 2],
+#   1 ms; results/rubber/short.md) over this span: 0.39 mm in X, 1.46 mm in Y;
+# * the CI mesh's difference from that stored run over this span: 0.53 mm in
+#   X, 0.38 mm in Y (results/rubber/short.md)
+#   (the stored run bounds the difference by the triangle inequality);
+# * 0.1 mm allowance for the solvers' own tolerances (the adaptive steps'
+#   time error over this span is below 0.2 mm at rtol 1e-5,
+#   results/ancf/step_control.md; Newton tolerances), which a change of either
+#   code may use differently.
 TIME_RUBBER = 0.2
-TOL_RUBBER = np.minimum([0.41e-3 + 0.54e-3, 1.28e-3 + 0.39e-3],
-                        [0.40e-3 + 0.50e-3, 1.32e-3 + 0.35e-3]) + 0.1e-3
+TOL_RUBBER = np.array([0.39e-3 + 0.53e-3, 1.46e-3 + 0.38e-3]) + 0.1e-3
 
 
 def test_rubber_cantilever_first_fall_agrees_with_the_solid():
     common = [f"analysis.end_time={TIME_RUBBER}"]
-    beam = ancf(RUBBER, *common, "beam.layers=3", "locking.treatment=fbar-constant")
+    beam = ancf(RUBBER, *common, "beam.layers=3", "locking.treatment=fbar-constant", "analysis.rtol=1e-5")
     body = solid(RUBBER, *common, "reference.element=q2-q1", "reference.divisions=[15,1,1]",
                  "reference.time_step=2e-3")
     t_beam, t_body = (np.asarray(r["time_series"]["t"]) for r in (beam, body))

@@ -29,6 +29,8 @@ from studies.reports.series import from_case, stored_solid_runs
 SCENES = {"rubber_cantilever": (("rubber",), "rubber_fixed", "tip_displacement"),
           "pendulum": (("pendulum",), "pendulum_fixed", "tip")}
 END = 1.0   # s: the error is over 0-END
+TITLES = {"rubber_cantilever": "Rubber cantilever (NH): accuracy against time",
+          "pendulum": "Pendulum (NH): accuracy against time"}
 
 
 def ancf_cases(results, scene: str) -> list:
@@ -89,7 +91,7 @@ def table(rows, scene: str) -> Table:
 
 
 def figure(panels):
-    fig, axes = plots.figure(1, len(panels), width=7.0, height=5.2)
+    fig, axes = plots.figure(1, len(panels), width=7.5, height=6.0)
     for ax, (scene, (rows, reference, floor)) in zip(axes, panels.items()):
         seen = set()
         for r in rows:
@@ -105,12 +107,12 @@ def figure(panels):
         ax.step([r["time"] for r in front], [r["error"] for r in front], where="post", color="tab:red",
                 linewidth=1.3, label="Pareto front")
         if floor:
-            ax.axhline(floor, color="gray", linestyle="--", label="the reference's own uncertainty")
+            ax.axhline(floor, color="gray", linestyle="--", label="nearest solid run (the reference's uncertainty)")
         ax.set_xscale("log")
         ax.set_yscale("log")
         plots.decorate(ax, "wall time of the solve (s)", f"max tip distance from the solid, 0-{END:g} s (mm)",
-                       f"{scene}: accuracy against time" + (f"\n(reference: {reference.label})" if reference else ""),
-                       legend=True)
+                       TITLES[scene], legend=False)
+        ax.legend(fontsize=7, loc="upper right", framealpha=0.85)   # slow and far: the emptiest corner
     return fig
 
 

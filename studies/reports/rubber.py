@@ -23,10 +23,11 @@ that of the small solid mesh the test runs (the ``short_solid`` sweep, q2-q1
 [15, 1, 1] with 2 ms steps) from the same stored solid, i.e. the CI mesh's
 own error: the numbers behind the test's tolerance.
 
-The ``convergence`` sweeps (issue 11 item 3: NoL 1, 3, 5 x sri, fbar-constant,
-fbar-linear x 30 / 60 / 120 elements per layer x rtol 1e-5 and 1e-6, with
-position ties; ``convergence_ties`` the same with surface-shear ties at rtol
-1e-5) give ``convergence.md`` and ``convergence_ties.md``
+The convergence sweeps (issue 11 item 3: NoL 1, 3, 5 x sri, fbar-constant,
+fbar-linear x 30 / 60 / 120 elements per layer at rtol 1e-5, ``convergence``;
+30 and 120 elements again at rtol 1e-6, ``convergence_time``; with position
+ties; ``convergence_ties`` sri and fbar-constant with surface-shear ties, NoL
+3 and 5, at rtol 1e-5) give ``convergence.md`` and ``convergence_ties.md``
 (:func:`studies.reports.refinement.refinement_table`: each run against its
 model's finest run and the solid, per component, over 0-0.2, 0-0.5, 0-0.8 and
 0-1 s) and ``convergence_summary.md``: per model, the largest X-Y distance
@@ -106,20 +107,23 @@ def figure(ancf, solids):
     return fig
 
 
-CONVERGENCE = {"convergence": "position ties", "convergence_ties": "surface-shear ties"}
+# table: (its sweeps, the tie rule they use)
+CONVERGENCE = {"convergence": (("convergence", "convergence_time"), "position ties"),
+               "convergence_ties": (("convergence_ties",), "surface-shear ties")}
 
 
-def models(results, sweep: str) -> list:
-    """[(label, cases coarse to fine)] of a convergence sweep: one model per treatment and NoL,
-    its runs by elements, then by tolerance (tighter is finer)."""
+def models(results, table: str) -> list:
+    """[(label, cases coarse to fine)] of a convergence table: one model per treatment and NoL,
+    its runs (of all the table's sweeps) by elements, then by tolerance (tighter is finer)."""
+    sweeps, ties = CONVERGENCE[table]
+    sweeps = [s for s in sweeps if s in results.sweeps]
     out = []
-    for treatment in results.labels(sweep, "treatment"):
-        for layers in results.labels(sweep, "layers"):
-            cases = sorted(results.converged(sweep, treatment=treatment, layers=layers),
-                           key=lambda c: (c.scene["beam"]["elements"], -c.scene["analysis"]["rtol"]))
+    for treatment in results.labels(sweeps[0], "treatment"):
+        for layers in results.labels(sweeps[0], "layers"):
+            found = {c.case_id: c for s in sweeps for c in results.converged(s, treatment=treatment, layers=layers)}
+            cases = sorted(found.values(), key=lambda c: (c.scene["beam"]["elements"], -c.scene["analysis"]["rtol"]))
             if cases:
-                ties = f", {CONVERGENCE[sweep]}" if int(layers) > 1 else ""
-                out.append((f"ANCF {treatment}, NoL {layers}{ties}", cases))
+                out.append((f"ANCF {treatment}, NoL {layers}" + (f", {ties}" if int(layers) > 1 else ""), cases))
     return out
 
 
@@ -150,27 +154,27 @@ def summary_table(groups, solid) -> Table:
         row.append(pair(coarse, finest) if coarse and coarse.case is not cases[-1] else None)
         loose, tight = runs.get((meshes[-1], 1e-5)), runs.get((meshes[-1], 1e-6))
         d = planar_distance(loose, tight, 1.0) if loose and tight else None
-        row.append(None if d is None else 1e3 * d)
+        row.append(None if d is None else f"{1e3 * d:.1f}")
         table.add(row)
     return table
 
 
-def convergence(results, solids) -> list:
+def convergence_tables(results, solids) -> list:
     """convergence.md, convergence_ties.md and convergence_summary.md (module docstring)."""
     out, solid, written, groups, cases = results.output_dir, (solids[0] if solids else None), [], [], []
-    for sweep in (s for s in CONVERGENCE if s in results.sweeps):
-        found = models(results, sweep)
+    for name in (n for n, (sweeps, _) in CONVERGENCE.items() if sweeps[0] in results.sweeps):
+        found = models(results, name)
         table, shown = refinement_table(found, solid, "tip_displacement",
                                         [("elements", lambda sc: sc["beam"]["elements"]),
                                          ("rtol", lambda sc: sc["analysis"]["rtol"])],
-                                        f"Rubber cantilever ({CONVERGENCE[sweep]}): the tip against the elements "
+                                        f"Rubber cantilever ({CONVERGENCE[name][1]}): the tip against the elements "
                                         "and the tolerance -- to the finest ANCF run and to the solid")
-        written += table.write(out / sweep, footer=provenance(results, shown), notes=[
+        written += table.write(out / name, footer=provenance(results, shown), notes=[
             "The tip displacement of (L, 0, 0); the finest run is each model's last (120 elements per layer at "
             "the tightest tolerance), its own row empty; the solid is " + (solid.label if solid else "missing")
             + ". |Z| compared as a magnitude (a beam that leaves its plane by itself picks its side by "
             "round-off). Distances in mm; empty: the run did not reach the span's end.", ""])
-        groups += [g for g in found if int(g[1][0].scene["beam"]["layers"]) > 1 or sweep == "convergence"]
+        groups += found
         cases += shown
     if groups:
         written += summary_table(groups, solid).write(out / "convergence_summary", footer=provenance(results, cases),
@@ -197,4 +201,4 @@ def report(results):
     table_short, cases = short_table(results, ancf, solids)
     written += table_short.write(out / "short", notes=notes + [""] + not_shown(results, "short_solid"),
                                  footer=provenance(results, cases))
-    return written + convergence(results, solids)
+    return written + convergence_tables(results, solids)
