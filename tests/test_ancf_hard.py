@@ -138,10 +138,10 @@ def test_ten_seconds_of_pendulum_without_blow_up():
     """One layer of fbar-constant lets the point values of J swing far from 1 (only the
     element means are constrained, see the pendulum study), but they stay bounded.
 
-    At the scene's tolerance (4.4 thousand steps of 2.3 ms on average).  At rtol 1e-3 the
-    material-point norm takes 1.4 thousand steps and generalized-alpha (rho_inf 0.5) gains
-    energy: without base motion the total reaches 25 J, twice m g L/2 (docs/ancf.md "Step
-    control"); the per-coordinate norm it replaced needed 33 thousand steps there."""
+    At the default tolerance rtol 1e-4 and the scene's rho_inf 0.  With rho_inf 0.5 at rtol 1e-3
+    the material-point norm's large steps let generalized-alpha gain energy here (without base
+    motion the total reached 25 J, 1.8 times m g L/2; docs/ancf.md "Step control"); the
+    per-coordinate norm it replaced needed 33 thousand steps there."""
     result = run("analysis.end_time=10", "analysis.output_step=0.05", "analysis.atol=1e-5", name="pendulum")
     assert result["converged"], result["message"]
     series = result["time_series"]

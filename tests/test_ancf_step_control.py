@@ -97,7 +97,7 @@ def error(runs, key):
 def test_the_tip_error_falls_with_the_tolerance(runs):
     errors = [error(runs, rtol) for rtol in (1e-4, 1e-5, 1e-6)]
     assert errors[0] > errors[1] > errors[2] > 0.0, errors
-    # measured (10 elements, 0-0.2 s): 0.40, 0.12, 0.08 mm; 1 mm at rtol 1e-4 would be a regression
+    # measured (10 elements, 0-0.2 s, rho_inf 0): 0.52, 0.21, 0.12 mm; 1 mm at rtol 1e-4 would be a regression
     assert errors[0] < 1e-3 and errors[1] < 3e-4
 
 
@@ -106,7 +106,7 @@ def test_tighter_tolerances_take_more_steps_and_fixed_steps_stay_available(runs)
     assert steps[0] < steps[1] < steps[2], steps
     fixed = runs["fixed 1 ms"][0]
     assert fixed.steps == round(END / 1e-3) and fixed.rejected_steps == 0
-    assert error(runs, "fixed 1 ms") < 1e-4        # measured 0.03 mm: second order at 1 ms
+    assert error(runs, "fixed 1 ms") < 1e-4        # measured 0.07 mm (rho_inf 0): second order at 1 ms
 
 
 def test_radau_meets_the_same_tolerance_to_the_same_order(runs):
@@ -119,4 +119,5 @@ def test_radau_meets_the_same_tolerance_to_the_same_order(runs):
     tips = np.array([position(model.beam, model.coordinates(q, t), tip_point(s))
                      for t, q in zip(trajectory.t, trajectory.q)])
     assert np.abs(tips - runs["reference"][1]).max() < 3 * max(error(runs, 1e-5), 1e-5)
+
 

@@ -36,7 +36,7 @@ elements) is the convergence in the elements (``elements.md``,
 :func:`convergence_table`): each run's largest distance from its model's
 32-element run and from the solid reference over 0-0.2, 0-0.5, 0-0.8 and
 0-1 s, per tip component; the ``tolerances`` sweep (16 elements, rtol 1e-4,
-1e-5, 1e-6) the same in time (``tolerances.md``).
+1e-5, 1e-6, 1e-7; the other sweeps run at 1e-6) the same in time (``tolerances.md``).
 """
 from __future__ import annotations
 
@@ -199,7 +199,7 @@ def report(results):
         convergence, cases = convergence_table(results, sweep)
         written += convergence.write(out / sweep, footer=provenance(results, cases), notes=[
             "The tip is the position of (L, 0, 0); the finest run is each model's last (32 elements; "
-            "rtol 1e-6), its own row empty; the solid is the reference of the study `reference` (NH q2-q1 "
+            "rtol 1e-7), its own row empty; the solid is the reference of the study `reference` (NH q2-q1 "
             "[40,2,2], line pin). |Z|: the motion out of the plane Z = 0 (the scene is symmetric about it), "
             "compared as a magnitude (studies/reports/refinement.py). Distances in mm.", ""])
     figures = {
