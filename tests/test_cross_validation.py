@@ -105,7 +105,7 @@ def test_one_layer_full_beam_locks_against_the_same_solid(solid_cantilever):
 # rtol 1e-5 against the solid q2-q1 [15, 1, 1] with 2 ms steps.  Tolerance on
 # max_t |tip_ANCF(t) - tip_solid(t)| per component (X, Y), m, the sum of
 # * ANCF's own difference from the stored solid reference (q2-q1 [240, 2, 2],
-#   1 ms; results/rubber/short.md) over this span: 0.39 mm in X, 1.46 mm in Y;
+#   1 ms; results/rubber/short.md) over this span: 0.36 mm in X, 1.46 mm in Y;
 # * the CI mesh's difference from that stored run over this span: 0.53 mm in
 #   X, 0.38 mm in Y (results/rubber/short.md)
 #   (the stored run bounds the difference by the triangle inequality);
@@ -114,7 +114,7 @@ def test_one_layer_full_beam_locks_against_the_same_solid(solid_cantilever):
 #   results/ancf/step_control.md; Newton tolerances), which a change of either
 #   code may use differently.
 TIME_RUBBER = 0.2
-TOL_RUBBER = np.array([0.39e-3 + 0.53e-3, 1.46e-3 + 0.38e-3]) + 0.1e-3
+TOL_RUBBER = np.array([0.36e-3 + 0.53e-3, 1.46e-3 + 0.38e-3]) + 0.1e-3
 
 
 def test_rubber_cantilever_first_fall_agrees_with_the_solid():

@@ -180,7 +180,8 @@ def convergence_tables(results, solids) -> list:
         written += summary_table(groups, solid).write(out / "convergence_summary", footer=provenance(results, cases),
                                                       notes=["Each mesh at the sweep's loosest tolerance (rtol "
                                                              "1e-5); the finest run: 120 elements at rtol 1e-6 "
-                                                             "(position ties) or 1e-5 (surface-shear ties).", ""])
+                                                             "(NoL 1 and 3 of sri and fbar-constant with "
+                                                             "position ties), else at 1e-5.", ""])
     return written
 
 
