@@ -21,13 +21,13 @@ and slow to compare; they are points like any other.
 from __future__ import annotations
 
 from studies.reports import plots
-from studies.reports.refinement import distance
+from studies.reports.refinement import planar_distance
 from studies.reports.reporting import Table, not_shown, other_study, provenance, stamp
 from studies.reports.series import from_case, stored_solid_runs
 
-# scene: (studies whose ANCF runs are points, this study's sweep, the tip's key in both solvers' series)
-SCENES = {"rubber_cantilever": (("rubber",), "rubber_fixed", "tip_displacement"),
-          "pendulum": (("pendulum",), "pendulum_fixed", "tip")}
+# scene: (the other studies whose ANCF runs are points, the tip's key in both solvers' series)
+SCENES = {"rubber_cantilever": (("rubber",), "tip_displacement"),
+          "pendulum": (("pendulum",), "tip")}
 END = 1.0   # s: the error is over 0-END
 TITLES = {"rubber_cantilever": "Rubber cantilever (NH): accuracy against time",
           "pendulum": "Pendulum (NH): accuracy against time"}
@@ -35,7 +35,7 @@ TITLES = {"rubber_cantilever": "Rubber cantilever (NH): accuracy against time",
 
 def ancf_cases(results, scene: str) -> list:
     """Converged NH ANCF runs of ``scene`` in the source studies and this one, each case id once."""
-    sources, own, _ = SCENES[scene]
+    sources, _ = SCENES[scene]
     found = {}
     for study in [other_study(results, name) for name in sources] + [results]:
         for case in (study.converged() if study is not None else []):
@@ -53,13 +53,14 @@ def label(case) -> str:
 
 
 def planar_error(run, reference, key) -> float | None:
-    d = [distance(run, reference, key, i, END) for i in (0, 1)]
-    return None if None in d else 1e3 * max(d)
+    """The error of a point (mm): :func:`studies.reports.refinement.planar_distance` over 0-END."""
+    d = planar_distance(run, reference, key, END)
+    return None if d is None else 1e3 * d
 
 
 def points(results, scene: str) -> tuple[list, list, object]:
     """(rows with an error and a time, sorted by time and marked on the front; rows without; the reference)."""
-    _, _, key = SCENES[scene]
+    _, key = SCENES[scene]
     solids = stored_solid_runs(scene, "neo-hookean")
     reference = solids[0] if solids else None
     rows = []

@@ -15,26 +15,24 @@ opposite signs.
 """
 from __future__ import annotations
 
-import numpy as np
-
 from studies.reports.reporting import Table
-from studies.reports.series import Run, from_case
+from studies.reports.series import Run, difference, from_case
 
 SPANS = (0.2, 0.5, 0.8, 1.0)   # s
 COMPONENTS = (("X", 0), ("Y", 1), ("|Z|", 2))
 
 
 def distance(a: Run, b: Run, key: str, component: int, until: float) -> float | None:
-    """max |a - b| of one tip component (|Z| for the third) over 0-``until`` on a's output
-    times inside the span both cover (b interpolated); None if they share fewer than two."""
-    ta, tb = a.times(), b.times()
-    va, vb = a.values(key, component), b.values(key, component)
-    if component == 2:
-        va, vb = np.abs(va), np.abs(vb)
-    inside = (ta >= tb[0] - 1e-12) & (ta <= min(tb[-1], until) + 1e-12)
-    if inside.sum() < 2 or ta[inside][-1] < until - 1e-9:
-        return None          # the shorter run does not cover the span
-    return float(np.abs(va[inside] - np.interp(ta[inside], tb, vb)).max())
+    """max |a - b| of one tip component (|Z| for the third) over 0-``until``
+    (:func:`studies.reports.series.difference`); None unless both runs cover the span."""
+    d = difference(a, b, key, component, until=until, magnitude=component == 2)
+    return None if d is None or d["span"][1] < until - 1e-9 else d["max"]
+
+
+def planar_distance(a: Run, b: Run, key: str, until: float) -> float | None:
+    """The larger of the X and Y :func:`distance` (m)."""
+    d = [distance(a, b, key, i, until) for i in (0, 1)]
+    return None if None in d else max(d)
 
 
 def refinement_table(models, solid: Run | None, key: str, columns, title: str,

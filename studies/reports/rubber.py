@@ -37,7 +37,7 @@ time error (rtol 1e-5 against 1e-6 on one mesh).
 from __future__ import annotations
 
 from studies.reports import plots
-from studies.reports.refinement import distance, refinement_table
+from studies.reports.refinement import planar_distance, refinement_table
 from studies.reports.reporting import Table, not_shown, provenance, stamp
 from studies.reports.series import (PLANE_HEADER, SOLID_TABLE_NOTE, difference, from_case, plane_columns,
                                     plot_out_of_plane, plot_runs, solid_table, stored_solid_runs)
@@ -127,12 +127,6 @@ def models(results, table: str) -> list:
     return out
 
 
-def planar_distance(a, b, until) -> float | None:
-    """max over X and Y of :func:`studies.reports.refinement.distance` (m)."""
-    d = [distance(a, b, "tip_displacement", i, until) for i in (0, 1)]
-    return None if None in d else max(d)
-
-
 def summary_table(groups, solid) -> Table:
     """Per model: the X-Y distance from the solid at each mesh, from the finest run, and in time."""
     meshes = sorted({c.scene["beam"]["elements"] for _, cases in groups for c in cases})
@@ -141,19 +135,19 @@ def summary_table(groups, solid) -> Table:
     table = Table(header, title="Rubber cantilever: does ANCF converge, and to the solid? (max of |dX|, |dY|)")
 
     def pair(a, b):
-        d = [planar_distance(a, b, t) for t in (0.5, 1.0)]
+        d = [planar_distance(a, b, "tip_displacement", t) for t in (0.5, 1.0)]
         return None if None in d else f"{1e3 * d[0]:.1f} / {1e3 * d[1]:.1f}"
     for label, cases in groups:
         runs = {(c.scene["beam"]["elements"], c.scene["analysis"]["rtol"]): from_case(c, label) for c in cases}
         finest = from_case(cases[-1], label)
-        row = [label]
-        for n in meshes:   # the default tolerance of the sweep (the loosest) on each mesh
-            run = runs.get((n, max(r for m, r in runs if m == n))) if any(m == n for m, _ in runs) else None
-            row.append(pair(run, solid) if run and solid else None)
-        coarse = runs.get((meshes[0], max(r for m, r in runs if m == meshes[0]))) if runs else None
+
+        def loosest(n):   # the sweep's default tolerance on mesh n, or None
+            return max(((r, run) for (m, r), run in runs.items() if m == n), default=(None, None))[1]
+        row = [label] + [pair(run, solid) if run and solid else None for run in map(loosest, meshes)]
+        coarse = loosest(meshes[0])
         row.append(pair(coarse, finest) if coarse and coarse.case is not cases[-1] else None)
         loose, tight = runs.get((meshes[-1], 1e-5)), runs.get((meshes[-1], 1e-6))
-        d = planar_distance(loose, tight, 1.0) if loose and tight else None
+        d = planar_distance(loose, tight, "tip_displacement", 1.0) if loose and tight else None
         row.append(None if d is None else f"{1e3 * d:.1f}")
         table.add(row)
     return table

@@ -52,10 +52,14 @@ def from_case(case, label: str) -> Run:
     return Run(label, case.result, f"case {case.case_id} ({case.name})", case)
 
 
-def difference(a: Run, b: Run, key: str, component: int | None = None, until: float | None = None) -> dict | None:
-    """``{"max", "rms", "t_max", "span"}`` of a - b over their common time span (up to ``until``)."""
+def difference(a: Run, b: Run, key: str, component: int | None = None, until: float | None = None,
+               magnitude: bool = False) -> dict | None:
+    """``{"max", "rms", "t_max", "span"}`` of a - b over their common time span (up to ``until``);
+    of |a| - |b| with ``magnitude``."""
     ta, tb = a.times(), b.times()
     va, vb = a.values(key, component), b.values(key, component)
+    if magnitude:
+        va, vb = np.abs(va), np.abs(vb)
     inside = (ta >= tb[0] - 1e-12) & (ta <= tb[-1] + 1e-12)
     if until is not None:
         inside &= ta <= until + 1e-12
