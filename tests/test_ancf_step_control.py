@@ -54,8 +54,9 @@ def test_a_slope_error_counts_by_what_it_moves():
     assert norm.size(free_field(model, 2, 0, 1e-4)) == pytest.approx(1e-4 * h / np.sqrt(12.0), rel=1e-10)
 
 
-def test_both_integrators_use_it():
-    """Radau's positions-only norm (t_v = 0) is generalized-alpha's, for rtol' and atol'."""
+def test_a_state_error_counts_velocities_over_velocity_scale():
+    """Radau's positions-only norm (t_v = 0) is generalized-alpha's; with t_v > 0 a velocity
+    error v counts as the position error t_v v."""
     _, model, problem = rubber()
     d = free_field(model, 0, 1, 1e-6)
     alpha = ErrorNorm(problem, 1e-4, 1e-6)
@@ -64,6 +65,20 @@ def test_both_integrators_use_it():
     assert radau.of_state(y, radau.scale(d)) == pytest.approx(alpha(d, alpha.scale(d)), rel=1e-14)
     both = ErrorNorm(problem, 1e-4, 1e-6, velocity_scale=1e-3)
     assert both.of_state(y, 1.0) == pytest.approx(np.sqrt(0.5 * (1 + 0.01)) * alpha.size(d), rel=1e-12)
+
+
+@pytest.mark.parametrize("integrator", ["generalized-alpha", "radau"])
+def test_both_integrators_measure_their_steps_with_it(integrator, monkeypatch):
+    """Every error estimate and Newton test of either integrator goes through ErrorNorm.size."""
+    s, model, problem = rubber(f"analysis.integrator={integrator}", "analysis.end_time=0.01")
+    calls = []
+    size = ErrorNorm.size
+    monkeypatch.setattr(ErrorNorm, "size", lambda self, d: calls.append(1) or size(self, d))
+    integrate = integrate_radau if integrator == "radau" else integrate_generalized_alpha
+    q0 = model.initial_free_coordinates()
+    trajectory = integrate(problem, q0, np.zeros_like(q0), DynamicOptions.from_scene(s))
+    assert trajectory.converged and trajectory.steps > 0
+    assert len(calls) >= 2 * trajectory.steps          # an estimate and a scale per step at least
 
 
 END = 0.2
