@@ -50,3 +50,23 @@ def test_a_scene_computes_only_the_effects_it_calls_for():
     result = run_scene(s)
     assert result["effects"] == ["elasticity", "clamp"]
     assert result["converged"] and np.allclose(result["tip_displacement"], 0.0, atol=1e-15)
+
+
+def test_load_levels_start_from_the_last_state_and_grow_when_newton_is_easy():
+    """The 3-layer Table-1 cantilever (issue 21 item 3): 53 Newton iterations with the
+    secant predictor and doubling only after <= 4 iterations, 35 from the last converged
+    state with doubling after <= 6 (docs/ancf.md "Statics"); the bound leaves room for
+    another CPU's round-off to take another path through a step or two."""
+    _, result = tip("beam.layers=3")
+    assert result["newton_iterations"] <= 45
+    assert result["load_steps"] <= 8
+
+
+def test_the_contraction_estimate_stops_where_the_error_is_below_the_tolerance():
+    """Stopping once theta / (1 - theta) |dq| <= tol s (Deuflhard's estimate) saves the
+    confirming iterations and loses nothing measurable: the tip agrees with a solve at
+    tolerance 1e-12 to 1e-10 m (measured: 5e-14 m, 48 elements, 3 layers)."""
+    default_tip, default = tip("beam.elements=12", "beam.layers=3")
+    tight_tip, tight = tip("beam.elements=12", "beam.layers=3", "analysis.tolerance=1e-12")
+    assert np.abs(default_tip - tight_tip).max() < 1e-10
+    assert default["newton_iterations"] < tight["newton_iterations"]

@@ -187,12 +187,16 @@ def test_the_reported_piola_stress_is_the_one_the_element_equations_balance(over
     # full: P = dW/dF at the volume points; sri: the penalty's pressure at the centre line's
     # 5 Gauss points, which are the volume rule's 5 axial points (r_y x r_z, the first
     # column of cof F, does not depend on y, z); F-bar's P is a reconstruction (3e-3 off here)
-    s = scene("cantilever", "beam.elements=8", *overrides)
+    # solved to tolerance 1e-12, so that the imbalance measures the reported stress and not
+    # where Newton stopped (at the default 1e-8 a stop on the displacement correction leaves
+    # up to 2e-7 of the load in the penalty's stiff directions, 1e-14 m of displacement);
+    # what remains is the penalty forces' round-off floor, k eps |H| A ~ 1e-9 N (ancf/solvers/
+    # statics.py), measured at most 1.0e-10 of the load
+    s = scene("cantilever", "beam.elements=8", "analysis.tolerance=1e-12", *overrides)
     assert s["quadrature"]["axial"] == 5 and s["quadrature"]["penalty"] == 0
     for n in (1, 4, 7):
         internal, external = ramp_balance(s, n)
-        # measured at most 4.2e-11 of the load (the Newton tolerance is 1e-8 of the residual)
-        assert np.abs(internal - external).max() < 2e-10 * np.abs(external).max()
+        assert np.abs(internal - external).max() < 1e-9 * np.abs(external).max()
 
 
 # ---------------------------------------------------------------------------

@@ -16,7 +16,7 @@ stiffly accurate, so the step's end is its last stage, pressures included.
 Why the pressure is an unknown.  Written as a penalty, the stage forces carry
 k g(Q_i) at every Newton iterate, and inside a step a rotating section changes
 g by O(dtheta^2): a spurious pressure k O(dtheta^2) in directions the frozen
-Jacobian (the penalty's rank-one k dg dg^T at the step's start) cannot follow,
+Jacobian (the penalty's rank-one k dg dg^T where it was taken) cannot follow,
 which stalls the simplified Newton iteration at steps far below those the error
 allows (docs/ancf.md "Radau IIA").  As an unknown, the pressure changes only by
 its own Newton update, p <- k (g + dg . dq), so the spurious part enters only as
@@ -24,10 +24,12 @@ a residual of the algebraic equation, scaled as a volume change, not as a force.
 A problem without a penalty (St. Venant-Kirchhoff, the tests' linear chains) is
 the ODE alone.
 
-Simplified Newton.  The Jacobian is frozen at the step's start: the tangent
-K_p = T^T (K_dev + sum_p c_p p0_p d2g_p + k sum_p c_p dg_p dg_p^T) T with the
-carried pressure p0 (:meth:`~ancf.model.problems.DynamicProblem.linearize_pressure`)
-and the constraint gradient G0 = dg(q0).  With W = (T^-1 x I) Z the stage system
+Simplified Newton.  The Jacobian is frozen for the step at the state q0 the
+integrator chooses (the step's predicted middle, :mod:`ancf.solvers.radau`):
+the tangent K_p = T^T (K_dev + sum_p c_p p0_p d2g_p + k sum_p c_p dg_p dg_p^T) T
+with the carried pressure p0 there
+(:meth:`~ancf.model.problems.DynamicProblem.linearize_pressure`) and the
+constraint gradient G0 = dg(q0).  With W = (T^-1 x I) Z the stage system
 decouples into one real and one complex system (eigenvalues gamma, alpha +- i beta
 of A^-1, g = eigenvalue / h), and each condenses to n unknowns: for the residual
 (a, b) of the rows q' = v, M v' = -F and rho of the algebraic rows,

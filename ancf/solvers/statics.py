@@ -24,9 +24,14 @@ independent problem (docs/ancf.md, "Newton").  It takes full steps, halved
 only where J <= 0.  ``carry_pressure=False`` is the plain penalty iteration,
 kept for comparison, with a backtracking (Armijo) line search on Pi.
 
-Both use a secant predictor from the two previous converged load levels and
-adaptive increments: a step that fails (divergence, J <= 0, NaN, too many
-iterations) is cut back and retried, an easy step lets the next one grow.
+Both start a load level from the last converged state and adapt the
+increments: a step that fails (divergence, J <= 0, NaN, too many iterations)
+is cut back and retried, a step that took at most 6 iterations doubles the
+next one (docs/ancf.md "Statics": the measurements behind both rules).  No
+extrapolation: a secant through the two previous levels moves the gradient
+coordinates of a rotating cross-section along straight lines, which stretches
+them, and its first residual is then about 1e6 times that of the last
+converged state (3-layer Table-1 cantilever, 0.1 -> 0.17).
 A load, tolerance or start that is not finite (forces of 1e160 N, whose norm
 overflows, or a density of 1e300) ends the solve before its first step, not
 converged, with the reason: the force criterion below would be infinite.
@@ -40,7 +45,11 @@ k = 2e11 Pa), which no relative force criterion at small load factors gets
 below, while it moves the coordinates by far less than tol s.  A residual
 that stops falling (by half) while the correction is below sqrt(tol) s is at
 that noise floor and also counts as converged, and so does such a correction
-whose decrease of Pi the line search cannot resolve.
+whose decrease of Pi the line search cannot resolve.  Once the corrections
+contract, theta = |dq_k| / |dq_(k-1)| < 1, the error left after the update is
+about theta / (1 - theta) |dq_k| (Deuflhard's estimate, the one the Radau
+iteration uses, :mod:`ancf.solvers.radau`); a step whose estimate is below
+tol s is converged without the linearization that would only confirm it.
 """
 from __future__ import annotations
 
@@ -110,7 +119,6 @@ def solve_static(problem, q0, options: StaticOptions, monitor=None) -> StaticRes
         result.wall_time_s = time.perf_counter() - start
         return result
     increment = 1.0 / options.load_steps
-    previous = None                                   # (lambda, q) before the current one
     pressure = None                                   # the penalty's pressure at result.q
     solver = SparseSolver(getattr(problem, "ordering", None), symmetric=True)
     attempts = 0
@@ -120,9 +128,8 @@ def solve_static(problem, q0, options: StaticOptions, monitor=None) -> StaticRes
             break
         attempts += 1
         lam = min(1.0, result.load_factor + increment)
-        guess = _secant_guess(problem, result.q, result.load_factor, previous, lam)
         try:
-            q, norms, cuts, new_pressure = _newton(problem, guess, lam, lam * load_norm, options,
+            q, norms, cuts, new_pressure = _newton(problem, result.q, lam, lam * load_norm, options,
                                                    solver, pressure)
         except _StepFailed as failure:
             result.rejected_steps += 1
@@ -132,7 +139,6 @@ def solve_static(problem, q0, options: StaticOptions, monitor=None) -> StaticRes
                                   f"{result.load_factor:.6g}: {failure}")
                 break
             continue
-        previous = (result.load_factor, result.q)
         result.q, result.load_factor, pressure = q, lam, new_pressure
         result.load_steps += 1
         result.newton_iterations += len(norms) - 1
@@ -162,14 +168,11 @@ def _inadmissible_input(load, load_norm, tolerance, q) -> str:
 
 
 def _growth(iterations: int) -> float:
-    return 2.0 if iterations <= 4 else 1.25 if iterations <= 8 else 0.7
-
-
-def _secant_guess(problem, q, lam, previous, lam_next):
-    if previous is None or lam == previous[0]:
-        return q
-    guess = q + (lam_next - lam) / (lam - previous[0]) * (q - previous[1])
-    return guess if np.isfinite(problem.potential(guess, lam_next)) else q
+    """The next increment over this one, from this step's Newton iterations.  A step
+    from the last converged state takes about 5 iterations whatever its size
+    (the first correction's linearized rotation stretches the gradients), so
+    up to 6 counts as easy."""
+    return 2.0 if iterations <= 6 else 1.25 if iterations <= 10 else 0.7
 
 
 def _newton(problem, q, lam, load_scale, options, solver, pressure=None):
@@ -183,7 +186,7 @@ def _newton(problem, q, lam, load_scale, options, solver, pressure=None):
     carry = options.carry_pressure
     r, K, constraint = _evaluate(problem, q, lam, pressure if carry else None)
     potential = None if carry else problem.potential(q, lam)
-    norms, cuts = [float(np.linalg.norm(r))], 0
+    norms, cuts, last_correction = [float(np.linalg.norm(r))], 0, np.inf
 
     def finish(q, dq=None):
         if constraint is None:
@@ -200,8 +203,11 @@ def _newton(problem, q, lam, load_scale, options, solver, pressure=None):
         if not np.all(np.isfinite(dq)):
             raise _StepFailed("non-finite Newton correction")
         correction = np.abs(dq).max() / problem.displacement_scale(q)
-        if correction <= options.tolerance:
+        theta = correction / last_correction          # the contraction rate (0 at the first)
+        if correction <= options.tolerance or (0.0 < theta < 1.0 and
+                                               theta / (1.0 - theta) * correction <= options.tolerance):
             return finish(q + dq, dq)
+        last_correction = correction
         at_noise_floor = correction <= np.sqrt(options.tolerance)
         if at_noise_floor and len(norms) > 1 and norms[-1] > 0.5 * norms[-2]:
             return finish(q + dq, dq)
