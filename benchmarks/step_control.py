@@ -70,8 +70,9 @@ RADAU = (1e-3, 1e-4, 1e-5)
 
 
 class Case:
-    def __init__(self, name: str, end_time: float):
-        file, overrides = CASES[name]
+    def __init__(self, name: str, end_time: float, spec=None):
+        """``spec``: (scene file, overrides) of a case not in CASES."""
+        file, overrides = spec or CASES[name]
         self.name = name
         self.scene = load_scene(SCENES / f"{file}.toml", overrides + [f"analysis.end_time={end_time}"])
         self.model = build_model(self.scene, dynamic=True)

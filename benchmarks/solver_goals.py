@@ -1,0 +1,358 @@
+"""The solver goals of issue 21 item 4, measured: each goal's figure, and where the time goes.
+
+Written to results/ancf/solver_goals.{json,md} with provenance (commit, machine, load
+average at the start of each section).  Three sections, each replacing its stored one:
+
+``statics``
+    The 3-layer Table-1 cantilever (the scene as it is, ``beam.layers=3``: NH,
+    fbar-constant, 48 elements) as ``run_scene`` runs it, set-up included: median of
+    ``--repeat`` runs; and the 30 Table-1 cases (NH and MR x five treatments x 1-3
+    layers), each the median of three runs, summed.
+``dynamics``
+    One generalized-alpha Newton iteration of the 3-layer rubber cantilever (the scene
+    with ``beam.layers=3``: position ties, fbar-constant), all included: solve time over
+    Newton iterations of 0.1 s at fixed 1 ms steps, median of ``--repeat`` runs.
+``accuracy``
+    Whole seconds against a time-converged run, generalized-alpha at fixed 0.125 ms
+    steps (its distance from 0.25 ms steps is in results/ancf/step_control.md: 0.70 mm
+    on the rubber, 0.14 mm on the pendulum over the second), for two models of each
+    dynamic scene (:data:`MODELS`: the scene as it is, and the goals' 3-layer case:
+    the rubber with surface-shear ties and sri, the 16-element pendulum with sri and
+    NH), along a ladder of settings (:data:`LADDER`: the scene's defaults, tighter
+    generalized-alpha tolerances, fixed steps, Radau IIA).  One run each: read the
+    ratios.  From it, per scene, the cheapest setting that keeps every model that stays
+    in its plane within 1 mm (issue 21 item 2).
+
+Where a goal is not met, the profile says where the time of a Newton iteration goes: the
+element sums (``ElasticEnergy.element_terms``), the factorization and solves of the
+linear systems (``SparseSolver.factor`` and its solves), and the rest (reduction
+T^T K T, assembly, the solver's own work), from one run with those two wrapped by
+timers.
+
+Usage::
+
+    .venv/bin/python -m benchmarks.solver_goals [--sections statics dynamics accuracy] [--repeat 5]
+"""
+from __future__ import annotations
+
+import os
+
+for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):   # one BLAS thread, as the studies run
+    os.environ.setdefault(_variable, "1")
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+from scene.cli import refusals
+
+with refusals():               # ANCF_KERNELS=bogus: one line and exit status 2
+    from ancf.model import elastic
+    from ancf.run import run_scene
+    from ancf.solvers import linear
+from benchmarks.bench_ancf import MATERIALS, provenance
+from benchmarks.step_control import CASES, Case, distances
+from scene import load_scene
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENES = ROOT / "studies" / "scenes"
+OUT = ROOT / "results" / "ancf"
+TREATMENTS = ("sri", "fbar-constant", "fbar-linear", "fbar-quadratic", "fbar-cubic")
+ACCURACY_MM = 1.0          # the goals' "within 1 mm over the second"
+# issue 21's table: what it measured before ("now") and the goal
+GOALS = {
+    "table1_3layer": ("3-layer static Table-1 cantilever", "1.0-1.4 s", "< 0.3 s"),
+    "table1_all": ("all 30 Table-1 cases", "29 s", "< 6 s"),
+    "ga_iteration": ("one Newton iteration, 3-layer rubber, all included (GA)", "9 ms", "< 3 ms"),
+    "rubber_defaults": ("3-layer rubber (surface-shear), 1 s within 1 mm, scene defaults", "7.6 s but 12 mm off",
+                        "< 10 s at 1 mm"),
+    "rubber_radau": ("Radau, same case and accuracy", "30.6 s for 0.5 s, 27 % rejected",
+                     "at most GA's cost, < 10 % rejected, fewer steps at looser rtol"),
+    "pendulum": ("pendulum NoL 3, 16 elements, 1 s within 1 mm", "14-20 s", "< 3 s"),
+}
+
+
+@contextmanager
+def profiled():
+    """Time spent in the element sums and in the linear solves while the block runs."""
+    spent = {"element_s": 0.0, "element_calls": 0, "linear_s": 0.0, "factorizations": 0}
+    element_terms, factor = elastic.ElasticEnergy.element_terms, linear.SparseSolver.factor
+
+    def timed_element_terms(self, *args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return element_terms(self, *args, **kwargs)
+        finally:
+            spent["element_s"] += time.perf_counter() - start
+            spent["element_calls"] += 1
+
+    def timed_factor(self, K):
+        start = time.perf_counter()
+        solve = factor(self, K)
+        spent["linear_s"] += time.perf_counter() - start
+        spent["factorizations"] += 1
+
+        def timed_solve(rhs):
+            begin = time.perf_counter()
+            try:
+                return solve(rhs)
+            finally:
+                spent["linear_s"] += time.perf_counter() - begin
+        return timed_solve
+
+    elastic.ElasticEnergy.element_terms, linear.SparseSolver.factor = timed_element_terms, timed_factor
+    try:
+        yield spent
+    finally:
+        elastic.ElasticEnergy.element_terms, linear.SparseSolver.factor = element_terms, factor
+
+
+def per_iteration(spent: dict, total_s: float, iterations: int) -> dict:
+    """The profile of one Newton iteration (ms): element sums, linear solves, the rest."""
+    ms = 1e3 / max(iterations, 1)
+    return {"iterations": iterations, "element_calls": spent["element_calls"],
+            "factorizations": spent["factorizations"], "total_ms": total_s * ms,
+            "element_ms": spent["element_s"] * ms, "linear_ms": spent["linear_s"] * ms,
+            "rest_ms": (total_s - spent["element_s"] - spent["linear_s"]) * ms}
+
+
+def cantilever(*overrides):
+    return load_scene(SCENES / "cantilever.toml", list(overrides))
+
+
+def statics(repeat: int) -> dict:
+    scene = cantilever("beam.layers=3")
+    run_scene(scene)                                       # compile and load once
+    runs = [run_scene(scene) for _ in range(repeat)]
+    with profiled() as spent:
+        profile_run = run_scene(scene)
+    solve = profile_run["timings"]["solve_s"]
+    all_cases = []
+    for material in ("NH", "MR"):
+        for treatment in TREATMENTS:
+            for layers in (1, 2, 3):
+                case = cantilever(f"beam.layers={layers}", f"locking.treatment={treatment}", *MATERIALS[material])
+                times = [run_scene(case) for _ in range(3)]
+                all_cases.append({"material": material, "treatment": treatment, "layers": layers,
+                                  "newton_iterations": times[0]["newton_iterations"],
+                                  "converged": all(t["converged"] for t in times),
+                                  "wall_time_s": statistics.median(t["wall_time_s"] for t in times)})
+    return {"table1_3layer": {"wall_time_s": statistics.median(r["wall_time_s"] for r in runs),
+                              "setup_s": statistics.median(r["timings"]["setup_s"] for r in runs),
+                              "newton_iterations": runs[0]["newton_iterations"], "load_steps": runs[0]["load_steps"],
+                              "rejected_steps": runs[0]["rejected_steps"], "dofs": runs[0]["dofs"],
+                              "profile": per_iteration(spent, solve, profile_run["newton_iterations"])},
+            "table1_all": {"wall_time_s": sum(c["wall_time_s"] for c in all_cases),
+                           "newton_iterations": sum(c["newton_iterations"] for c in all_cases),
+                           "all_converged": all(c["converged"] for c in all_cases), "cases": all_cases}}
+
+
+def dynamics(repeat: int) -> dict:
+    scene = load_scene(SCENES / "rubber_cantilever.toml", ["beam.layers=3", "analysis.end_time=0.1",
+                                                           "analysis.adaptive=false", "analysis.time_step=1e-3"])
+    run_scene(scene)
+    runs = [run_scene(scene) for _ in range(repeat)]
+    with profiled() as spent:
+        profile_run = run_scene(scene)
+    ms = [1e3 * r["timings"]["solve_s"] / r["newton_iterations"] for r in runs]
+    return {"ga_iteration": {"ms_per_iteration": statistics.median(ms), "dofs": runs[0]["dofs"],
+                             "steps": runs[0]["steps"], "newton_iterations": runs[0]["newton_iterations"],
+                             "profile": per_iteration(spent, profile_run["timings"]["solve_s"],
+                                                      profile_run["newton_iterations"])}}
+
+
+def ladder(name: str, spec, runs) -> dict:
+    """The reference (fixed 0.125 ms) and each run's distance from it over the second."""
+    case = Case(name, 1.0, spec)
+    reference, ref_tips = case.run(adaptive=False, time_step=1.25e-4)
+    out_of_plane = bool(abs(ref_tips[:, 2]).max() > 1e-3)
+    rows = []
+    for label, changes in runs:
+        with profiled() as spent:
+            trajectory, tips = case.run(**changes)
+        d = distances(tips, ref_tips, reference.t, out_of_plane)
+        rows.append({"run": label, "converged": trajectory.converged, "steps": trajectory.steps,
+                     "rejected": trajectory.rejected_steps, "newton": trajectory.newton_iterations,
+                     "wall_s": trajectory.wall_time_s, "xy_mm_1s": d["xy_mm"][-1], "z_mm": d["z_mm"],
+                     "profile": per_iteration(spent, trajectory.wall_time_s, trajectory.newton_iterations)})
+        print(f"  {name} {label}: {rows[-1]['wall_s']:.1f} s, {rows[-1]['xy_mm_1s']:.2f} mm", flush=True)
+    return {"case": name, "scene": spec[0], "overrides": spec[1], "dofs": case.problem.n,
+            "out_of_plane": out_of_plane, "reference_z_mm": float(1e3 * abs(ref_tips[:, 2]).max()),
+            "reference": {"steps": reference.steps, "wall_s": reference.wall_time_s}, "rows": rows}
+
+
+# the models of each dynamic scene: the scene as it is and the goals' 3-layer case
+MODELS = {"rubber_cantilever": {"rubber (scene)": [], "rubber-ss": CASES["rubber-ss"][1]},
+          "pendulum": {"pendulum (scene)": [], "pendulum-3": CASES["pendulum"][1]}}
+# the candidate settings (scene defaults first): generalized-alpha at the scene's rho_inf
+LADDER = [("scene defaults", {}), ("GA rtol 1e-5", {"rtol": 1e-5}), ("GA rtol 1e-6", {"rtol": 1e-6}),
+          ("GA fixed 0.5 ms", {"adaptive": False, "time_step": 5e-4}),
+          ("GA fixed 0.25 ms", {"adaptive": False, "time_step": 2.5e-4}),
+          ("Radau rtol 1e-3", {"integrator": "radau", "rtol": 1e-3}),
+          ("Radau rtol 1e-4", {"integrator": "radau", "rtol": 1e-4})]
+EXTRA = {"rubber-ss": [("Radau rtol 1e-5", {"integrator": "radau", "rtol": 1e-5})]}
+
+
+def accuracy() -> dict:
+    return {name: ladder(name, (scene, overrides), LADDER + EXTRA.get(name, []))
+            for scene, models in MODELS.items() for name, overrides in models.items()}
+
+
+def cheapest_within(data: dict, scene: str):
+    """The ladder's cheapest setting (summed wall time over the scene's models) that keeps
+    every model that stays in its plane within ACCURACY_MM over the second; with the worst
+    such distance.  (None, None) if no setting does."""
+    cases = [data[name] for name in MODELS[scene] if name in data]
+    best = None
+    for label, _ in LADDER:
+        rows = [next((r for r in c["rows"] if r["run"] == label), None) for c in cases]
+        judged = [r for c, r in zip(cases, rows) if r is not None and not c["out_of_plane"]]
+        if not judged or any(not r["converged"] or r["xy_mm_1s"] > ACCURACY_MM for r in judged):
+            continue
+        cost = sum(r["wall_s"] for r in rows if r is not None)
+        if best is None or cost < best[1]:
+            best = (label, cost, max(r["xy_mm_1s"] for r in judged))
+    return best
+
+
+# -- the report ------------------------------------------------------------------------------------
+
+def goal_rows(data: dict) -> list[tuple[str, str, str]]:
+    """(measured, met, key) of each goal from the stored sections."""
+    out = {}
+    s, d, a = data.get("statics"), data.get("dynamics"), data.get("accuracy")
+    if s:
+        c = s["table1_3layer"]
+        out["table1_3layer"] = (f"{c['wall_time_s']:.2f} s ({c['newton_iterations']} Newton, set-up "
+                                f"{c['setup_s']:.2f} s)", c["wall_time_s"] < 0.3)
+        out["table1_all"] = (f"{s['table1_all']['wall_time_s']:.1f} s", s["table1_all"]["wall_time_s"] < 6.0)
+    if d:
+        g = d["ga_iteration"]
+        out["ga_iteration"] = (f"{g['ms_per_iteration']:.1f} ms ({g['dofs']} DOFs)", g["ms_per_iteration"] < 3.0)
+    if a and "rubber-ss" in a:
+        rows = a["rubber-ss"]["rows"]
+        default = rows[0]
+        out["rubber_defaults"] = (f"{default['wall_s']:.1f} s at {default['xy_mm_1s']:.2f} mm",
+                                  default["wall_s"] < 10.0 and default["xy_mm_1s"] <= ACCURACY_MM)
+        radau = [r for r in rows if r["run"].startswith("Radau") and r["converged"]]
+        within = [r for r in radau if r["xy_mm_1s"] <= ACCURACY_MM]
+        best = min(within, key=lambda r: r["wall_s"], default=None)
+        looser_fewer = all(a_["steps"] <= b["steps"] for a_, b in zip(radau, radau[1:]))
+        # generalized-alpha's cost at that accuracy: its cheapest run within 1 mm
+        ga = [r["wall_s"] for r in rows if not r["run"].startswith("Radau") and r["converged"]
+              and r["xy_mm_1s"] <= ACCURACY_MM]
+        if best:
+            share = best["rejected"] / max(best["steps"] + best["rejected"], 1)
+            against = f"GA within 1 mm: {min(ga):.1f} s" if ga else "no GA run within 1 mm"
+            steps = ", ".join(str(r["steps"]) for r in radau)
+            out["rubber_radau"] = (f"{best['run']}: {best['wall_s']:.1f} s at {best['xy_mm_1s']:.2f} mm ({against}), "
+                                   f"{100 * share:.0f} % rejected; steps from the loosest rtol on: {steps}",
+                                   best["wall_s"] <= min(ga, default=float("inf")) and share < 0.1 and looser_fewer)
+    if a and "pendulum-3" in a:
+        within = [r for r in a["pendulum-3"]["rows"] if r["converged"] and r["xy_mm_1s"] <= ACCURACY_MM]
+        best = min(within, key=lambda r: r["wall_s"], default=None)
+        out["pendulum"] = ((f"{best['run']}: {best['wall_s']:.1f} s at {best['xy_mm_1s']:.2f} mm", best["wall_s"] < 3.0)
+                           if best else ("no run within 1 mm", False))
+    return [(key, *out[key]) for key in GOALS if key in out]
+
+
+def ladders(data: dict) -> list[dict]:
+    """The stored ladders of the accuracy section (its other key is the provenance)."""
+    return [case for name, case in data.get("accuracy", {}).items() if name != "provenance"]
+
+
+def markdown(data: dict) -> str:
+    lines = ["# Solver goals (issue 21 item 4)\n",
+             "Written by `python -m benchmarks.solver_goals` (its docstring says what is measured). "
+             "\"Before\" is the figure issue 21 measured; the machine of each section is named below.\n",
+             "| what | before | measured | goal | met |", "|---|---|---|---|---|"]
+    for key, measured, met in goal_rows(data):
+        what, before, goal = GOALS[key]
+        lines.append(f"| {what} | {before} | {measured} | {goal} | {'yes' if met else 'no'} |")
+    lines += ["", "## Where a Newton iteration's time goes\n",
+              "One run with the element sums and the linear solves timed (ms per Newton iteration; "
+              "the rest is the reduction T^T K T, assembly and the solver's own work).\n",
+              "| run | DOFs | Newton | element evaluations | factorizations | total | element sums | "
+              "linear solves | rest |", "|---|---|---|---|---|---|---|---|---|"]
+
+    def profile_line(label, dofs, p):
+        lines.append(f"| {label} | {dofs} | {p['iterations']} | {p['element_calls']} | {p['factorizations']} | "
+                     f"{p['total_ms']:.1f} | {p['element_ms']:.1f} | {p['linear_ms']:.1f} | {p['rest_ms']:.1f} |")
+    if "statics" in data:
+        c = data["statics"]["table1_3layer"]
+        profile_line("3-layer Table-1 cantilever (statics)", c["dofs"], c["profile"])
+    if "dynamics" in data:
+        g = data["dynamics"]["ga_iteration"]
+        profile_line("3-layer rubber, GA fixed 1 ms, 0.1 s", g["dofs"], g["profile"])
+    for case in ladders(data):
+        if case["case"] in ("rubber-ss", "pendulum-3"):
+            for r in case["rows"]:
+                profile_line(f"{case['case']}, {r['run']}", case["dofs"], r["profile"])
+    if "accuracy" in data:
+        lines += ["", "## The whole second against fixed 0.125 ms steps\n",
+                  "| case | run | steps | rejected | Newton | wall (s) | max XY distance over 1 s (mm) | "
+                  "Z (mm) |", "|---|---|---|---|---|---|---|---|"]
+        for case in ladders(data):
+            ref = case["reference"]
+            lines.append(f"| {case['case']} | fixed 0.125 ms (reference) | {ref['steps']} | 0 | | "
+                         f"{ref['wall_s']:.1f} | 0 | 0 |")
+            for r in case["rows"]:
+                status = "" if r["converged"] else " (stopped)"
+                lines.append(f"| {case['case']} | {r['run']}{status} | {r['steps']} | {r['rejected']} | "
+                             f"{r['newton']} | {r['wall_s']:.1f} | {r['xy_mm_1s']:.2f} | {r['z_mm']:.2f} |")
+    if "accuracy" in data:
+        lines += ["", "## Which settings meet 1 mm over the second (issue 21 item 2)\n",
+                  "Per scene, the cheapest setting of the ladder (wall time summed over the scene's models) "
+                  "that keeps every model that stays in its plane (the reference's |Z| below 1 mm) within "
+                  f"{ACCURACY_MM:g} mm of the reference over the whole second.\n",
+                  "| scene | models judged | setting | wall (s), all models | worst distance (mm) |",
+                  "|---|---|---|---|---|"]
+        for scene, models in MODELS.items():
+            judged = [n for n in models if n in data["accuracy"] and not data["accuracy"][n]["out_of_plane"]]
+            best = cheapest_within(data["accuracy"], scene)
+            lines.append(f"| {scene} | {', '.join(judged) or 'none'} | "
+                         + (f"{best[0]} | {best[1]:.1f} | {best[2]:.2f} |" if best else "none of the ladder | | |"))
+    if "statics" in data:
+        lines += ["", "## The 30 Table-1 cases (each the median of three runs)\n",
+                  "| material | treatment | layers | Newton | wall (s) |", "|---|---|---|---|---|"]
+        lines += [f"| {c['material']} | {c['treatment']} | {c['layers']} | {c['newton_iterations']} | "
+                  f"{c['wall_time_s']:.2f} |" for c in data["statics"]["table1_all"]["cases"]]
+    lines += ["", "## Provenance\n"]
+    for name in ("statics", "dynamics", "accuracy"):
+        if name in data and data[name].get("provenance"):
+            p = data[name]["provenance"]
+            lines.append(f"* {name}: `{p['command']}`, {p['date']}, commit {p['git']['commit'][:12]}"
+                         f"{' (dirty)' if p['git'].get('dirty') else ''}, {p['machine'].get('cpu')} "
+                         f"({p['machine'].get('system')}), load average at start "
+                         f"{p['load_average_at_start'][0]:.1f}")
+    return "\n".join(lines) + "\n"
+
+
+SECTIONS = {"statics": lambda args: statics(args.repeat), "dynamics": lambda args: dynamics(args.repeat),
+            "accuracy": lambda args: accuracy()}
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sections", nargs="+", default=list(SECTIONS), choices=list(SECTIONS))
+    parser.add_argument("--repeat", type=int, default=5, help="runs per median (default 5)")
+    args = parser.parse_args(argv)
+    store = OUT / "solver_goals.json"
+    data = json.loads(store.read_text()) if store.exists() else {}
+    command = "python -m benchmarks.solver_goals " + " ".join(sys.argv[1:] if argv is None else argv)
+    for name in args.sections:
+        prov = provenance(command)
+        print(f"== {name}", flush=True)
+        data[name] = {**SECTIONS[name](args), "provenance": prov}
+        OUT.mkdir(parents=True, exist_ok=True)
+        store.write_text(json.dumps(data, indent=1))
+        (OUT / "solver_goals.md").write_text(markdown(data))
+    print(markdown(data))
+
+
+if __name__ == "__main__":
+    main()

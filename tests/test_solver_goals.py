@@ -1,0 +1,47 @@
+"""The report logic of benchmarks/solver_goals.py on made-up measurements (the
+measurements themselves are the benchmark's, recorded in results/ancf/)."""
+from benchmarks import solver_goals as goals
+
+
+def row(run, wall, mm, converged=True, steps=100, rejected=0):
+    profile = {"iterations": 10, "element_calls": 10, "factorizations": 10, "total_ms": 1.0,
+               "element_ms": 0.5, "linear_ms": 0.3, "rest_ms": 0.2}
+    return {"run": run, "converged": converged, "steps": steps, "rejected": rejected, "newton": 200,
+            "wall_s": wall, "xy_mm_1s": mm, "z_mm": 0.0, "profile": profile}
+
+
+def case(name, rows, out_of_plane=False):
+    return {"case": name, "dofs": 100, "out_of_plane": out_of_plane, "reference": {"steps": 8000, "wall_s": 99.0},
+            "rows": rows}
+
+
+def test_the_cheapest_setting_must_hold_for_every_model_in_its_plane():
+    data = {"rubber (scene)": case("rubber (scene)", [row("scene defaults", 1.0, 0.5), row("GA rtol 1e-5", 2.0, 0.2)]),
+            "rubber-ss": case("rubber-ss", [row("scene defaults", 1.0, 12.0), row("GA rtol 1e-5", 3.0, 0.9)])}
+    assert goals.cheapest_within(data, "rubber_cantilever") == ("GA rtol 1e-5", 5.0, 0.9)
+    # a model that leaves its plane is not judged, its cost still counts
+    data["rubber-ss"]["out_of_plane"] = True
+    assert goals.cheapest_within(data, "rubber_cantilever") == ("scene defaults", 2.0, 0.5)
+    # a run that stopped does not qualify
+    data["rubber (scene)"]["rows"][0]["converged"] = False
+    assert goals.cheapest_within(data, "rubber_cantilever")[0] == "GA rtol 1e-5"
+
+
+def test_no_setting_within_the_accuracy_is_said_so():
+    data = {"pendulum (scene)": case("pendulum (scene)", [row("scene defaults", 1.0, 5.0)])}
+    assert goals.cheapest_within(data, "pendulum") is None
+    report = goals.markdown({"accuracy": {**data, "provenance": None}})
+    assert "| pendulum | pendulum (scene) | none of the ladder |" in report
+    assert "| pendulum (scene) | scene defaults | 100 | 0 | 200 | 1.0 | 5.00 | 0.00 |" in report
+
+
+def test_the_radau_goal_needs_fewer_steps_at_the_looser_tolerance():
+    radau = [row("Radau rtol 1e-3", 5.0, 0.2, steps=300), row("Radau rtol 1e-4", 6.0, 0.2, steps=280),
+             row("Radau rtol 1e-5", 7.0, 0.2, steps=260)]
+    data = {"accuracy": {"rubber-ss": case("rubber-ss", [row("scene defaults", 7.0, 12.0)] + radau),
+                         "pendulum-3": case("pendulum-3", [row("scene defaults", 4.0, 0.8)])}}
+    rows = {key: (measured, met) for key, measured, met in goals.goal_rows(data)}
+    assert rows["rubber_radau"][1] is False                    # 300 steps at 1e-3 > 280 at 1e-4
+    assert "300, 280, 260" in rows["rubber_radau"][0]
+    assert rows["pendulum"] == ("scene defaults: 4.0 s at 0.80 mm", False)   # within 1 mm, not < 3 s
+    assert rows["rubber_defaults"][1] is False
