@@ -109,3 +109,21 @@ def test_the_static_tip_row_measures_as_the_cost_study_does(committed):
     static = next(q for q in committed if q.name.startswith("static tip"))
     rows, _ = cost.points(stored_study("cost", RESULTS), from_file("neo-hookean"))
     assert sorted(100 * p.error for p in static.points) == pytest.approx(sorted(r["error"] for r in rows))
+
+
+def test_the_reference_uncertainty_says_which_tolerance_it_does_not_resolve():
+    q = Quantity("tip", "owner", "|e|", "1", (ancf(0.005, 1.0),), uncertainty=0.018, uncertainty_text="10 mm")
+    assert recommendations._uncertainty(q) == "1.8 %: finer than the reference resolves at 1 %"
+    assert recommendations._uncertainty(Quantity("tip", "o", "|e|", "1", (), uncertainty=0.004,
+                                                 uncertainty_text="2 mm")) == "0.4 %"
+    assert recommendations._uncertainty(Quantity("tip", "o", "|e|", "1", (), uncertainty_text="x")) == \
+        "not known (budget.md)"
+    assert recommendations._uncertainty(quantity(ancf(0.1, 1.0))) == ""        # a static row: no budget
+
+
+def test_the_dynamic_rows_carry_the_budget_of_their_reference(committed):
+    from studies.reports.budget import reference_uncertainty
+    rubber = next(q for q in committed if q.name.startswith("rubber cantilever tip over 0-1 s"))
+    budget = reference_uncertainty("rubber_cantilever", "neo-hookean", RESULTS, 1.0)
+    assert budget is not None and rubber.uncertainty == pytest.approx(budget / quantities.motion_scale(
+        quantities.stored_solid_runs("rubber_cantilever", "neo-hookean")[0], "tip_displacement", 1.0))

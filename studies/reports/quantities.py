@@ -36,7 +36,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from studies.reports import cost, dynamic_cost, modal, models, out_of_plane_statics, pendulum, stresses, whip
-from studies.reports.reference import from_file
+from studies.reports.budget import reference_uncertainty
+from studies.reports.reference import RESULTS, from_file
 from studies.reports.reporting import other_study
 from studies.reports.series import from_case, stored_solid_runs
 
@@ -64,6 +65,8 @@ class Quantity:
     points: tuple[Point, ...]
     reference: str = ""        # the solid run the errors are taken against
     caveat: str = ""           # what the measure alone cannot tell
+    uncertainty: float | None = None   # the reference's own error budget / scale (None: not known)
+    uncertainty_text: str = ""         # how it is known ("" where no budget applies)
 
 
 def ancf_point(case, error: float, dynamic: bool = False) -> Point:
@@ -221,17 +224,22 @@ def motion_scale(run, key: str, end: float) -> float:
 
 
 def dynamic_tip(study, scene: str, key: str, end: float) -> Quantity | None:
-    """The tip of a dynamic scene over 0-``end``: every point of the ``dynamic_cost`` study."""
+    """The tip of a dynamic scene over 0-``end``: every point of the ``dynamic_cost`` study,
+    with the reference's own error budget over the span (results/reference/budget.md)."""
     rows, _, reference = dynamic_cost.points(study, scene, end)
     if reference is None:
         return None
     scale = motion_scale(reference, key, end)
+    budget = reference_uncertainty(scene, "neo-hookean", RESULTS, end)
+    uncertainty_text = (f"{1e3 * budget:.2f} mm, the sum of its length, section and step parts (budget.md)"
+                        if budget is not None else "not known: a part of its budget is not measured (budget.md)")
     points = [solid_point(r["label"], 1e-3 * r["error"] / scale, r["time"], r["dofs"], r["record"].case)
               if r["kind"] == "solid" else ancf_point(r["record"], 1e-3 * r["error"] / scale, dynamic=True)
               for r in rows]
     return Quantity(f"{DYNAMIC_TITLES[scene]} over 0-{end:g} s (NH)", "dynamic_cost",
                     "max over t of max(|dX|, |dY|) of the tip",
-                    f"the solid tip's largest excursion, {1e3 * scale:.0f} mm", tuple(points), reference.label)
+                    f"the solid tip's largest excursion, {1e3 * scale:.0f} mm", tuple(points), reference.label,
+                    uncertainty=None if budget is None else budget / scale, uncertainty_text=uncertainty_text)
 
 
 def dynamic_quantities(root) -> list[Quantity]:

@@ -88,7 +88,8 @@ def values_table(found: list[Quantity]) -> Table:
         header += [f"ANCF within {t}", f"ANCF within {t}: error (%)", f"ANCF within {t}: wall (s)",
                    f"ANCF within {t}: DOFs", f"solid within {t}", f"solid within {t}: error (%)",
                    f"solid within {t}: wall (s)"]
-    header += ["closest ANCF run", "closest ANCF run: error (%)", "ANCF runs", "solid runs", "reference", "caveat"]
+    header += ["closest ANCF run", "closest ANCF run: error (%)", "ANCF runs", "solid runs", "reference",
+               "reference's own uncertainty (%)", "caveat"]
     t = Table(header)
     for q in found:
         row, alone = [q.name, q.owner, q.measure, q.scale], not any(p.solid for p in q.points)
@@ -97,7 +98,8 @@ def values_table(found: list[Quantity]) -> Table:
             row += _cells(cheapest(q.points, tolerance, solid=True), False, alone)
         best = closest(q.points)
         row += [best.label if best else "none", 100.0 * best.error if best else None,
-                sum(not p.solid for p in q.points), sum(p.solid for p in q.points), q.reference, q.caveat]
+                sum(not p.solid for p in q.points), sum(p.solid for p in q.points), q.reference,
+                None if q.uncertainty is None else 100.0 * q.uncertainty, q.caveat]
         t.add(row)
     return t
 
@@ -111,14 +113,26 @@ def answer_table(found: list[Quantity]) -> Table:
     header = ["quantity (owner study)", "scale (100 %)"]
     for tolerance in TOLERANCES:
         header += [f"cheapest ANCF within {100 * tolerance:g} %", f"cheapest solid within {100 * tolerance:g} %"]
-    t = Table(header + ["closest ANCF run"], title=TITLE)
+    t = Table(header + ["closest ANCF run", "reference's own uncertainty"], title=TITLE)
     for q in found:
         row, alone = [f"{q.name} ({q.owner})", q.scale], not any(p.solid for p in q.points)
         for tolerance in TOLERANCES:
             row += [_text(cheapest(q.points, tolerance, solid=False)),
                     _text(cheapest(q.points, tolerance, solid=True), alone)]
-        t.add(row + [_text(closest(q.points))])
+        t.add(row + [_text(closest(q.points)), _uncertainty(q)])
     return t
+
+
+def _uncertainty(q) -> str:
+    """The reference's own error budget as a share of the scale, and which tolerance it does
+    not resolve ('' for a quantity without a budget: the statics' converged references)."""
+    if not q.uncertainty_text:
+        return ""
+    if q.uncertainty is None:
+        return "not known (budget.md)"
+    unresolved = [f"{100 * t:g} %" for t in TOLERANCES if q.uncertainty > t]
+    return (f"{number(100.0 * q.uncertainty, 2)} %"
+            + (f": finer than the reference resolves at {' and '.join(unresolved)}" if unresolved else ""))
 
 
 FLOOR = 1e-4   # per cent: errors below are drawn here (log axis)
@@ -160,7 +174,11 @@ def report(results):
              "record measured it on a shared 2-core machine (compare orders of magnitude). A solid run is "
              "measured against the same reference and is not the reference itself. \"none\": no stored run is "
              "within it. The runs were timed on the machines the footer lists: a time ratio between runs of two "
-             "machines includes the machines' own ratio.", "",
+             "machines includes the machines' own ratio. The last column, for the dynamic tips, is the "
+             "reference's own error budget (results/reference/budget.md: the sum of its length, section and "
+             "step parts, an upper estimate) as a share of the scale: where it exceeds a tolerance, a pick "
+             "within that tolerance is closer to the reference than the reference is known to be to the "
+             "converged solid.", "",
              "Gaps (no ANCF configuration within 5 %), and what would close them:", "",
              *([f"- {name}: {text}" for name, text in gaps if text] or ["- none"])]
     cases = list({id(p.case): p.case for q in found for p in q.points if p.case is not None}.values())
