@@ -168,7 +168,7 @@ def dynamics(repeat: int) -> dict:
 def ladder(name: str, spec, runs) -> dict:
     """The reference (fixed 0.125 ms) and each run's distance from it over the second."""
     case = Case(name, 1.0, spec)
-    reference, ref_tips = case.run(adaptive=False, time_step=1.25e-4)
+    reference, ref_tips = case.run("generalized-alpha", adaptive=False, time_step=1.25e-4)
     out_of_plane = bool(abs(ref_tips[:, 2]).max() > 1e-3)
     rows = []
     for label, changes in runs:
@@ -189,12 +189,16 @@ def ladder(name: str, spec, runs) -> dict:
 MODELS = {"rubber_cantilever": {"rubber (scene)": [], "rubber-ss": CASES["rubber-ss"][1]},
           "pendulum": {"pendulum (scene)": [], "pendulum-3": CASES["pendulum"][1]}}
 # the candidate settings (scene defaults first): generalized-alpha at the scene's rho_inf
-LADDER = [("scene defaults", {}), ("GA rtol 1e-5", {"rtol": 1e-5}), ("GA rtol 1e-6", {"rtol": 1e-6}),
-          ("GA fixed 0.5 ms", {"adaptive": False, "time_step": 5e-4}),
-          ("GA fixed 0.25 ms", {"adaptive": False, "time_step": 2.5e-4}),
+GA = "generalized-alpha"
+LADDER = [("scene defaults", {}), ("GA rtol 1e-4", {"integrator": GA, "rtol": 1e-4}),
+          ("GA rtol 1e-5", {"integrator": GA, "rtol": 1e-5}), ("GA rtol 1e-6", {"integrator": GA, "rtol": 1e-6}),
+          ("GA fixed 0.5 ms", {"integrator": GA, "adaptive": False, "time_step": 5e-4}),
+          ("GA fixed 0.25 ms", {"integrator": GA, "adaptive": False, "time_step": 2.5e-4}),
           ("Radau rtol 1e-3", {"integrator": "radau", "rtol": 1e-3}),
           ("Radau rtol 1e-4", {"integrator": "radau", "rtol": 1e-4})]
-EXTRA = {"rubber-ss": [("Radau rtol 1e-5", {"integrator": "radau", "rtol": 1e-5})]}
+EXTRA = {"rubber-ss": [("Radau rtol 1e-5", {"integrator": "radau", "rtol": 1e-5})],
+         "pendulum (scene)": [("Radau rtol 1e-5", {"integrator": "radau", "rtol": 1e-5}),
+                              ("Radau rtol 1e-6", {"integrator": "radau", "rtol": 1e-6})]}
 
 
 def accuracy() -> dict:
@@ -202,21 +206,26 @@ def accuracy() -> dict:
             for scene, models in MODELS.items() for name, overrides in models.items()}
 
 
+SAME_COST = 1.1   # wall times within 10 % are the same on the shared machine: the closer wins
+
+
 def cheapest_within(data: dict, scene: str):
-    """The ladder's cheapest setting (summed wall time over the scene's models) that keeps
-    every model that stays in its plane within ACCURACY_MM over the second; with the worst
-    such distance.  (None, None) if no setting does."""
+    """(setting, summed wall time over the scene's models, worst distance) of the ladder's
+    cheapest setting that keeps every model that stays in its plane within ACCURACY_MM over
+    the second, costs within SAME_COST of the cheapest counting as equal (the most accurate
+    of those is taken); None if no setting does."""
     cases = [data[name] for name in MODELS[scene] if name in data]
-    best = None
+    found = []
     for label, _ in LADDER:
         rows = [next((r for r in c["rows"] if r["run"] == label), None) for c in cases]
         judged = [r for c, r in zip(cases, rows) if r is not None and not c["out_of_plane"]]
         if not judged or any(not r["converged"] or r["xy_mm_1s"] > ACCURACY_MM for r in judged):
             continue
-        cost = sum(r["wall_s"] for r in rows if r is not None)
-        if best is None or cost < best[1]:
-            best = (label, cost, max(r["xy_mm_1s"] for r in judged))
-    return best
+        found.append((label, sum(r["wall_s"] for r in rows if r is not None), max(r["xy_mm_1s"] for r in judged)))
+    if not found:
+        return None
+    cheapest = min(cost for _, cost, _ in found)
+    return min((f for f in found if f[1] <= SAME_COST * cheapest), key=lambda f: f[2])
 
 
 # -- the report ------------------------------------------------------------------------------------
@@ -308,7 +317,9 @@ def markdown(data: dict) -> str:
         lines += ["", "## Which settings meet 1 mm over the second (issue 21 item 2)\n",
                   "Per scene, the cheapest setting of the ladder (wall time summed over the scene's models) "
                   "that keeps every model that stays in its plane (the reference's |Z| below 1 mm) within "
-                  f"{ACCURACY_MM:g} mm of the reference over the whole second.\n",
+                  f"{ACCURACY_MM:g} mm of the reference over the whole second; wall times within "
+                  f"{100 * (SAME_COST - 1):.0f} % of the cheapest count as equal, and the closest of those is "
+                  "taken.\n",
                   "| scene | models judged | setting | wall (s), all models | worst distance (mm) |",
                   "|---|---|---|---|---|"]
         for scene, models in MODELS.items():

@@ -82,7 +82,10 @@ class Case:
         self.options = DynamicOptions.from_scene(self.scene)
         self.kind = (self.model.null_space.free // 3) % 4
 
-    def run(self, integrator="generalized-alpha", **changes):
+    def run(self, integrator=None, **changes):
+        """Integrate with the scene's options and ``changes``; ``integrator`` (default: the
+        scene's own) is "generalized-alpha" or "radau"."""
+        integrator = integrator or self.scene["analysis"]["integrator"]
         integrate = integrate_radau if integrator == "radau" else integrate_generalized_alpha
         trajectory = integrate(self.problem, self.q0, np.zeros_like(self.q0), replace(self.options, **changes))
         tips = np.array([position(self.model.beam, self.model.coordinates(q, t), self.tip)
@@ -133,14 +136,15 @@ def row(label, trajectory, tips, reference, times, out_of_plane):
 
 
 def accuracy(case: Case, reference_step: float, radau: bool) -> dict:
-    reference, ref_tips = case.run(adaptive=False, time_step=reference_step)
+    ga = "generalized-alpha"
+    reference, ref_tips = case.run(ga, adaptive=False, time_step=reference_step)
     times = reference.t
     out_of_plane = bool(np.abs(ref_tips[:, 2]).max() > 1e-3)
     rows = [row(f"fixed {reference_step:g} s (reference)", reference, ref_tips, ref_tips, times, out_of_plane)]
     print(f"\n== {case.name}: reference {reference.steps} steps, {reference.wall_time_s:.1f} s", flush=True)
-    runs = [(f"fixed {2 * reference_step:g} s", {"adaptive": False, "time_step": 2 * reference_step})]
-    runs += [(f"fixed {h:g} s", {"adaptive": False, "time_step": h}) for h in FIXED]
-    runs += [(f"adaptive rtol {r:g}", {"rtol": r}) for r in TOLERANCES]
+    runs = [(f"fixed {2 * reference_step:g} s", {"integrator": ga, "adaptive": False, "time_step": 2 * reference_step})]
+    runs += [(f"fixed {h:g} s", {"integrator": ga, "adaptive": False, "time_step": h}) for h in FIXED]
+    runs += [(f"adaptive rtol {r:g}", {"integrator": ga, "rtol": r}) for r in TOLERANCES]
     runs += [(f"Radau rtol {r:g}", {"integrator": "radau", "rtol": r}) for r in (RADAU if radau else ())]
     for label, changes in runs:
         trajectory, tips = case.run(**changes)

@@ -138,11 +138,12 @@ def test_ten_seconds_of_pendulum_without_blow_up():
     """One layer of fbar-constant lets the point values of J swing far from 1 (only the
     element means are constrained, see the pendulum study), but they stay bounded.
 
-    At the default tolerance rtol 1e-4 and the scene's rho_inf 0.  With rho_inf 0.5 at rtol 1e-3
+    Error-controlled steps at the default tolerance rtol 1e-4 and the scene's rho_inf 0.  With rho_inf 0.5 at rtol 1e-3
     the material-point norm's large steps let generalized-alpha gain energy here (without base
     motion the total reached 25 J, 1.8 times m g L/2; docs/ancf.md "Step control"); the
     per-coordinate norm it replaced needed 33 thousand steps there."""
-    result = run("analysis.end_time=10", "analysis.output_step=0.05", "analysis.atol=1e-5", name="pendulum")
+    result = run("analysis.end_time=10", "analysis.output_step=0.05", "analysis.atol=1e-5", "analysis.adaptive=true",
+                 "analysis.time_step=1e-3", name="pendulum")
     assert result["converged"], result["message"]
     series = result["time_series"]
     assert series["t"][-1] == pytest.approx(10.0)

@@ -23,7 +23,7 @@ from scene import tip_point
 
 
 def rubber(*overrides):
-    s = scene("rubber_cantilever", "beam.elements=10", *overrides)
+    s = scene("rubber_cantilever", "beam.elements=10", "analysis.integrator=generalized-alpha", *overrides)
     model = build_model(s, dynamic=True)
     return s, model, DynamicProblem(model)
 

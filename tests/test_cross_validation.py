@@ -119,7 +119,8 @@ TOL_RUBBER = np.array([0.36e-3 + 0.53e-3, 1.46e-3 + 0.38e-3]) + 0.1e-3
 
 def test_rubber_cantilever_first_fall_agrees_with_the_solid():
     common = [f"analysis.end_time={TIME_RUBBER}"]
-    beam = ancf(RUBBER, *common, "beam.layers=3", "locking.treatment=fbar-constant", "analysis.rtol=1e-5")
+    beam = ancf(RUBBER, *common, "beam.layers=3", "locking.treatment=fbar-constant", "analysis.rtol=1e-5",
+                "analysis.integrator=generalized-alpha")     # the rubber study's (the scene's is Radau)
     body = solid(RUBBER, *common, "reference.element=q2-q1", "reference.divisions=[15,1,1]",
                  "reference.time_step=2e-3")
     t_beam, t_body = (np.asarray(r["time_series"]["t"]) for r in (beam, body))

@@ -22,6 +22,11 @@ def test_the_cheapest_setting_must_hold_for_every_model_in_its_plane():
     # a model that leaves its plane is not judged, its cost still counts
     data["rubber-ss"]["out_of_plane"] = True
     assert goals.cheapest_within(data, "rubber_cantilever") == ("scene defaults", 2.0, 0.5)
+    # costs within 10 % are equal: the closer one is taken
+    data["rubber (scene)"]["rows"].append(row("Radau rtol 1e-4", 2.1, 0.1))
+    data["rubber-ss"]["rows"].append(row("Radau rtol 1e-4", 0.1, 0.3))
+    assert goals.cheapest_within(data, "rubber_cantilever") == ("Radau rtol 1e-4", 2.2, 0.1)
+    del data["rubber (scene)"]["rows"][-1], data["rubber-ss"]["rows"][-1]
     # a run that stopped does not qualify
     data["rubber (scene)"]["rows"][0]["converged"] = False
     assert goals.cheapest_within(data, "rubber_cantilever")[0] == "GA rtol 1e-5"
