@@ -153,6 +153,7 @@ def statics(repeat: int) -> dict:
 
 def dynamics(repeat: int) -> dict:
     scene = load_scene(SCENES / "rubber_cantilever.toml", ["beam.layers=3", "analysis.end_time=0.1",
+                                                           "analysis.integrator=generalized-alpha",
                                                            "analysis.adaptive=false", "analysis.time_step=1e-3"])
     run_scene(scene)
     runs = [run_scene(scene) for _ in range(repeat)]
