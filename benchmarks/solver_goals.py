@@ -169,7 +169,7 @@ def dynamics(repeat: int) -> dict:
 def ladder(name: str, spec, runs) -> dict:
     """The reference (fixed 0.125 ms) and each run's distance from it over the second."""
     case = Case(name, 1.0, spec)
-    reference, ref_tips = case.run("generalized-alpha", adaptive=False, time_step=1.25e-4)
+    reference, ref_tips = case.run(**fixed(1.25e-4))
     out_of_plane = bool(abs(ref_tips[:, 2]).max() > 1e-3)
     rows = []
     for label, changes in runs:
@@ -191,15 +191,22 @@ MODELS = {"rubber_cantilever": {"rubber (scene)": [], "rubber-ss": CASES["rubber
           "pendulum": {"pendulum (scene)": [], "pendulum-3": CASES["pendulum"][1]}}
 # the candidate settings (scene defaults first): generalized-alpha at the scene's rho_inf
 GA = "generalized-alpha"
-LADDER = [("scene defaults", {}), ("GA rtol 1e-4", {"integrator": GA, "rtol": 1e-4}),
-          ("GA rtol 1e-5", {"integrator": GA, "rtol": 1e-5}), ("GA rtol 1e-6", {"integrator": GA, "rtol": 1e-6}),
-          ("GA fixed 0.5 ms", {"integrator": GA, "adaptive": False, "time_step": 5e-4}),
-          ("GA fixed 0.25 ms", {"integrator": GA, "adaptive": False, "time_step": 2.5e-4}),
-          ("Radau rtol 1e-3", {"integrator": "radau", "rtol": 1e-3}),
-          ("Radau rtol 1e-4", {"integrator": "radau", "rtol": 1e-4})]
-EXTRA = {"rubber-ss": [("Radau rtol 1e-5", {"integrator": "radau", "rtol": 1e-5})],
-         "pendulum (scene)": [("Radau rtol 1e-5", {"integrator": "radau", "rtol": 1e-5}),
-                              ("Radau rtol 1e-6", {"integrator": "radau", "rtol": 1e-6})]}
+
+
+def adaptive(integrator: str, rtol: float) -> dict:
+    """Error-controlled steps from a first step of 1 ms (every key named: a scene's default may be fixed)."""
+    return {"integrator": integrator, "adaptive": True, "time_step": 1e-3, "rtol": rtol}
+
+
+def fixed(step: float) -> dict:
+    return {"integrator": GA, "adaptive": False, "time_step": step}
+
+
+LADDER = [("scene defaults", {}), ("GA rtol 1e-4", adaptive(GA, 1e-4)), ("GA rtol 1e-5", adaptive(GA, 1e-5)),
+          ("GA rtol 1e-6", adaptive(GA, 1e-6)), ("GA fixed 0.5 ms", fixed(5e-4)), ("GA fixed 0.25 ms", fixed(2.5e-4)),
+          ("Radau rtol 1e-3", adaptive("radau", 1e-3)), ("Radau rtol 1e-4", adaptive("radau", 1e-4))]
+EXTRA = {"rubber-ss": [("Radau rtol 1e-5", adaptive("radau", 1e-5))],
+         "pendulum (scene)": [("Radau rtol 1e-5", adaptive("radau", 1e-5)), ("Radau rtol 1e-6", adaptive("radau", 1e-6))]}
 
 
 def accuracy() -> dict:

@@ -144,8 +144,10 @@ def accuracy(case: Case, reference_step: float, radau: bool) -> dict:
     print(f"\n== {case.name}: reference {reference.steps} steps, {reference.wall_time_s:.1f} s", flush=True)
     runs = [(f"fixed {2 * reference_step:g} s", {"integrator": ga, "adaptive": False, "time_step": 2 * reference_step})]
     runs += [(f"fixed {h:g} s", {"integrator": ga, "adaptive": False, "time_step": h}) for h in FIXED]
-    runs += [(f"adaptive rtol {r:g}", {"integrator": ga, "rtol": r}) for r in TOLERANCES]
-    runs += [(f"Radau rtol {r:g}", {"integrator": "radau", "rtol": r}) for r in (RADAU if radau else ())]
+    runs += [(f"adaptive rtol {r:g}", {"integrator": ga, "adaptive": True, "time_step": 1e-3, "rtol": r})
+             for r in TOLERANCES]
+    runs += [(f"Radau rtol {r:g}", {"integrator": "radau", "adaptive": True, "time_step": 1e-3, "rtol": r})
+             for r in (RADAU if radau else ())]
     for label, changes in runs:
         trajectory, tips = case.run(**changes)
         rows.append(row(label, trajectory, tips, ref_tips, times, out_of_plane))
