@@ -95,7 +95,7 @@ class Case:
 
 def composition(case: Case, end_time: float) -> dict:
     """Median shares of the squared error estimate by coordinate kind, under both norms."""
-    options = replace(case.options, end_time=end_time, output_times=(end_time,))
+    options = replace(case.options, end_time=end_time, output_times=(end_time,), adaptive=True, time_step=1e-3)
     norm = ErrorNorm(case.problem, options.rtol, options.atol)
     shares = {"per-coordinate": [], "material": []}
     step = dynamics._alpha_step
