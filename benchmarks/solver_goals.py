@@ -260,7 +260,7 @@ def goal_rows(data: dict) -> list[tuple[str, str, str]]:
         best = min(within, key=lambda r: r["wall_s"], default=None)
         looser_fewer = all(a_["steps"] <= b["steps"] for a_, b in zip(radau, radau[1:]))
         # generalized-alpha's cost at that accuracy: its cheapest run within 1 mm
-        ga = [r["wall_s"] for r in rows if not r["run"].startswith("Radau") and r["converged"]
+        ga = [r["wall_s"] for r in rows if r["run"].startswith("GA") and r["converged"]
               and r["xy_mm_1s"] <= ACCURACY_MM]
         if best:
             share = best["rejected"] / max(best["steps"] + best["rejected"], 1)
@@ -357,7 +357,8 @@ SECTIONS = {"statics": lambda args: statics(args.repeat), "dynamics": lambda arg
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sections", nargs="+", default=list(SECTIONS), choices=list(SECTIONS))
+    parser.add_argument("--sections", nargs="*", default=list(SECTIONS), choices=list(SECTIONS),
+                        help="the sections to measure (none: rewrite the Markdown from the stored JSON)")
     parser.add_argument("--repeat", type=int, default=5, help="runs per median (default 5)")
     args = parser.parse_args(argv)
     store = OUT / "solver_goals.json"

@@ -43,10 +43,11 @@ def test_no_setting_within_the_accuracy_is_said_so():
 def test_the_radau_goal_needs_fewer_steps_at_the_looser_tolerance():
     radau = [row("Radau rtol 1e-3", 5.0, 0.2, steps=300), row("Radau rtol 1e-4", 6.0, 0.2, steps=280),
              row("Radau rtol 1e-5", 7.0, 0.2, steps=260)]
-    data = {"accuracy": {"rubber-ss": case("rubber-ss", [row("scene defaults", 7.0, 12.0)] + radau),
+    data = {"accuracy": {"rubber-ss": case("rubber-ss", [row("scene defaults", 7.0, 12.0),
+                                                         row("GA fixed 0.25 ms", 9.0, 0.7)] + radau),
                          "pendulum-3": case("pendulum-3", [row("scene defaults", 4.0, 0.8)])}}
     rows = {key: (measured, met) for key, measured, met in goals.goal_rows(data)}
     assert rows["rubber_radau"][1] is False                    # 300 steps at 1e-3 > 280 at 1e-4
-    assert "300, 280, 260" in rows["rubber_radau"][0]
+    assert "300, 280, 260" in rows["rubber_radau"][0] and "GA within 1 mm: 9.0 s" in rows["rubber_radau"][0]
     assert rows["pendulum"] == ("scene defaults: 4.0 s at 0.80 mm", False)   # within 1 mm, not < 3 s
     assert rows["rubber_defaults"][1] is False
