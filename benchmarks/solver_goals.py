@@ -371,6 +371,7 @@ def main(argv=None):
         OUT.mkdir(parents=True, exist_ok=True)
         store.write_text(json.dumps(data, indent=1))
         (OUT / "solver_goals.md").write_text(markdown(data))
+    (OUT / "solver_goals.md").write_text(markdown(data))
     print(markdown(data))
 
 
