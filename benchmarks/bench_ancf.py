@@ -77,7 +77,7 @@ def static_solves(cases, repeat=1):
         runs = [run_scene(scene) for _ in range(repeat)]
         r = runs[0]
         rows.append({"material": material, "treatment": treatment, "layers": layers, "dofs": r["dofs"],
-                     "converged": r["converged"], "tip_dx": r["tip_displacement"] and r["tip_displacement"][0],
+                     "converged": all(x["converged"] for x in runs), "tip_dx": r["tip_displacement"] and r["tip_displacement"][0],
                      "tip_dy": r["tip_displacement"] and r["tip_displacement"][1],
                      "newton_iterations": r["newton_iterations"], "load_steps": r["load_steps"],
                      "rejected_steps": r["rejected_steps"],

@@ -54,7 +54,7 @@ with refusals():               # ANCF_KERNELS=bogus: one line and exit status 2
     from ancf.model import elastic
     from ancf.run import run_scene
     from ancf.solvers import linear
-from benchmarks.bench_ancf import MATERIALS, provenance
+from benchmarks.bench_ancf import provenance, static_solves
 from benchmarks.step_control import CASES, Case, distances
 from scene import load_scene
 
@@ -120,27 +120,14 @@ def per_iteration(spent: dict, total_s: float, iterations: int) -> dict:
             "rest_ms": (total_s - spent["element_s"] - spent["linear_s"]) * ms}
 
 
-def cantilever(*overrides):
-    return load_scene(SCENES / "cantilever.toml", list(overrides))
-
-
 def statics(repeat: int) -> dict:
-    scene = cantilever("beam.layers=3")
+    scene = load_scene(SCENES / "cantilever.toml", ["beam.layers=3"])
     run_scene(scene)                                       # compile and load once
     runs = [run_scene(scene) for _ in range(repeat)]
     with profiled() as spent:
         profile_run = run_scene(scene)
     solve = profile_run["timings"]["solve_s"]
-    all_cases = []
-    for material in ("NH", "MR"):
-        for treatment in TREATMENTS:
-            for layers in (1, 2, 3):
-                case = cantilever(f"beam.layers={layers}", f"locking.treatment={treatment}", *MATERIALS[material])
-                times = [run_scene(case) for _ in range(3)]
-                all_cases.append({"material": material, "treatment": treatment, "layers": layers,
-                                  "newton_iterations": times[0]["newton_iterations"],
-                                  "converged": all(t["converged"] for t in times),
-                                  "wall_time_s": statistics.median(t["wall_time_s"] for t in times)})
+    all_cases = static_solves([(m, t, n) for m in ("NH", "MR") for t in TREATMENTS for n in (1, 2, 3)], repeat=3)
     return {"table1_3layer": {"wall_time_s": statistics.median(r["wall_time_s"] for r in runs),
                               "setup_s": statistics.median(r["timings"]["setup_s"] for r in runs),
                               "newton_iterations": runs[0]["newton_iterations"], "load_steps": runs[0]["load_steps"],
@@ -369,8 +356,7 @@ def main(argv=None):
         print(f"== {name}", flush=True)
         data[name] = {**SECTIONS[name](args), "provenance": prov}
         OUT.mkdir(parents=True, exist_ok=True)
-        store.write_text(json.dumps(data, indent=1))
-        (OUT / "solver_goals.md").write_text(markdown(data))
+        store.write_text(json.dumps(data, indent=1))          # each section kept as soon as it is measured
     (OUT / "solver_goals.md").write_text(markdown(data))
     print(markdown(data))
 

@@ -65,7 +65,8 @@ def test_load_levels_start_from_the_last_state_and_grow_when_newton_is_easy():
 def test_the_contraction_estimate_stops_where_the_error_is_below_the_tolerance():
     """Stopping once theta / (1 - theta) |dq| <= tol s (Deuflhard's estimate) saves the
     confirming iterations and loses nothing measurable: the tip agrees with a solve at
-    tolerance 1e-12 to 1e-10 m (measured: 5e-14 m, 48 elements, 3 layers)."""
+    tolerance 1e-12 to 1e-10 m (measured: 2e-16 m with these 12 elements and 3 layers,
+    5e-14 m with the study's 48)."""
     default_tip, default = tip("beam.elements=12", "beam.layers=3")
     tight_tip, tight = tip("beam.elements=12", "beam.layers=3", "analysis.tolerance=1e-12")
     assert np.abs(default_tip - tight_tip).max() < 1e-10

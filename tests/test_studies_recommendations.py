@@ -112,11 +112,11 @@ def test_the_static_tip_row_measures_as_the_cost_study_does(committed):
 
 
 def test_the_reference_uncertainty_says_which_tolerance_it_does_not_resolve():
-    q = Quantity("tip", "owner", "|e|", "1", (ancf(0.005, 1.0),), uncertainty=0.018, uncertainty_text="10 mm")
+    q = Quantity("tip", "owner", "|e|", "1", (ancf(0.005, 1.0),), budgeted=True, uncertainty=0.018)
     assert recommendations._uncertainty(q) == "1.8 %: finer than the reference resolves at 1 %"
-    assert recommendations._uncertainty(Quantity("tip", "o", "|e|", "1", (), uncertainty=0.004,
-                                                 uncertainty_text="2 mm")) == "0.4 %"
-    assert recommendations._uncertainty(Quantity("tip", "o", "|e|", "1", (), uncertainty_text="x")) == \
+    assert recommendations._uncertainty(Quantity("tip", "o", "|e|", "1", (), budgeted=True,
+                                                 uncertainty=0.004)) == "0.4 %"
+    assert recommendations._uncertainty(Quantity("tip", "o", "|e|", "1", (), budgeted=True)) == \
         "not known (budget.md)"
     assert recommendations._uncertainty(quantity(ancf(0.1, 1.0))) == ""        # a static row: no budget
 

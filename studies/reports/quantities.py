@@ -65,8 +65,8 @@ class Quantity:
     points: tuple[Point, ...]
     reference: str = ""        # the solid run the errors are taken against
     caveat: str = ""           # what the measure alone cannot tell
-    uncertainty: float | None = None   # the reference's own error budget / scale (None: not known)
-    uncertainty_text: str = ""         # how it is known ("" where no budget applies)
+    budgeted: bool = False             # the reference has an error budget (results/reference/budget.md)
+    uncertainty: float | None = None   # that budget / scale (None: a part of it is not measured)
 
 
 def ancf_point(case, error: float, dynamic: bool = False) -> Point:
@@ -231,15 +231,13 @@ def dynamic_tip(study, scene: str, key: str, end: float) -> Quantity | None:
         return None
     scale = motion_scale(reference, key, end)
     budget = reference_uncertainty(scene, "neo-hookean", RESULTS, end)
-    uncertainty_text = (f"{1e3 * budget:.2f} mm, the sum of its length, section and step parts (budget.md)"
-                        if budget is not None else "not known: a part of its budget is not measured (budget.md)")
     points = [solid_point(r["label"], 1e-3 * r["error"] / scale, r["time"], r["dofs"], r["record"].case)
               if r["kind"] == "solid" else ancf_point(r["record"], 1e-3 * r["error"] / scale, dynamic=True)
               for r in rows]
     return Quantity(f"{DYNAMIC_TITLES[scene]} over 0-{end:g} s (NH)", "dynamic_cost",
                     "max over t of max(|dX|, |dY|) of the tip",
                     f"the solid tip's largest excursion, {1e3 * scale:.0f} mm", tuple(points), reference.label,
-                    uncertainty=None if budget is None else budget / scale, uncertainty_text=uncertainty_text)
+                    budgeted=True, uncertainty=None if budget is None else budget / scale)
 
 
 def dynamic_quantities(root) -> list[Quantity]:

@@ -126,7 +126,7 @@ def answer_table(found: list[Quantity]) -> Table:
 def _uncertainty(q) -> str:
     """The reference's own error budget as a share of the scale, and which tolerance it does
     not resolve ('' for a quantity without a budget: the statics' converged references)."""
-    if not q.uncertainty_text:
+    if not q.budgeted:
         return ""
     if q.uncertainty is None:
         return "not known (budget.md)"
