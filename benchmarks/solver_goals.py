@@ -180,20 +180,26 @@ MODELS = {"rubber_cantilever": {"rubber (scene)": [], "rubber-ss": CASES["rubber
 GA = "generalized-alpha"
 
 
-def adaptive(integrator: str, rtol: float) -> dict:
-    """Error-controlled steps from a first step of 1 ms (every key named: a scene's default may be fixed)."""
-    return {"integrator": integrator, "adaptive": True, "time_step": 1e-3, "rtol": rtol}
+def adaptive(integrator: str, rtol: float, max_step: float = float("inf")) -> dict:
+    """Error-controlled steps from a first step of 1 ms, at most ``max_step`` (every key named:
+    a scene's default may be fixed, or limited)."""
+    return {"integrator": integrator, "adaptive": True, "time_step": 1e-3, "rtol": rtol, "max_step": max_step}
 
 
 def fixed(step: float) -> dict:
-    return {"integrator": GA, "adaptive": False, "time_step": step}
+    return {"integrator": GA, "adaptive": False, "time_step": step, "max_step": float("inf")}
 
 
 LADDER = [("scene defaults", {}), ("GA rtol 1e-4", adaptive(GA, 1e-4)), ("GA rtol 1e-5", adaptive(GA, 1e-5)),
           ("GA rtol 1e-6", adaptive(GA, 1e-6)), ("GA fixed 0.5 ms", fixed(5e-4)), ("GA fixed 0.25 ms", fixed(2.5e-4)),
-          ("Radau rtol 1e-3", adaptive("radau", 1e-3)), ("Radau rtol 1e-4", adaptive("radau", 1e-4))]
+          ("Radau rtol 1e-3", adaptive("radau", 1e-3)), ("Radau rtol 1e-4", adaptive("radau", 1e-4)),
+          ("Radau rtol 1e-4, h <= 5 ms", adaptive("radau", 1e-4, 5e-3))]
+# a 10 ms limit on the pendulum: where the out-of-plane growth begins (docs/ancf.md "Radau IIA")
+_TEN = ("Radau rtol 1e-4, h <= 10 ms", adaptive("radau", 1e-4, 1e-2))
 EXTRA = {"rubber-ss": [("Radau rtol 1e-5", adaptive("radau", 1e-5))],
-         "pendulum (scene)": [("Radau rtol 1e-5", adaptive("radau", 1e-5)), ("Radau rtol 1e-6", adaptive("radau", 1e-6))]}
+         "pendulum (scene)": [("Radau rtol 1e-5", adaptive("radau", 1e-5)), ("Radau rtol 1e-6", adaptive("radau", 1e-6)),
+                              _TEN],
+         "pendulum-3": [_TEN]}
 
 
 def accuracy() -> dict:
@@ -242,7 +248,8 @@ def goal_rows(data: dict) -> list[tuple[str, str, str]]:
         default = rows[0]
         out["rubber_defaults"] = (f"{default['wall_s']:.1f} s at {default['xy_mm_1s']:.2f} mm",
                                   default["wall_s"] < 10.0 and default["xy_mm_1s"] <= ACCURACY_MM)
-        radau = [r for r in rows if r["run"].startswith("Radau") and r["converged"]]
+        # the tolerance rungs, loosest first (not the step-limited ones)
+        radau = [r for r in rows if r["run"].startswith("Radau rtol") and "h <=" not in r["run"] and r["converged"]]
         within = [r for r in radau if r["xy_mm_1s"] <= ACCURACY_MM]
         best = min(within, key=lambda r: r["wall_s"], default=None)
         looser_fewer = all(a_["steps"] <= b["steps"] for a_, b in zip(radau, radau[1:]))

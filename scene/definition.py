@@ -165,6 +165,9 @@ SCHEMA = Table({
                         readers=_ANCF, analyses=_DYNAMIC),
         "adaptive": Leaf("bool", True, doc="ANCF error-controlled time steps", readers=_ANCF,
                          analyses=_DYNAMIC),
+        "max_step": _f(0.0, low=0.0, unit="s", readers=_ANCF, analyses=_DYNAMIC, omit_default=True,
+                       doc="largest ANCF adaptive time step; 0: no limit (the error control alone); "
+                           "fixed steps are analysis.time_step"),
         "rtol": _f(1e-4, above=0.0, doc="relative local error tolerance of adaptive steps",
                    analyses=_DYNAMIC),
         "atol": _f(1e-6, above=0.0, doc="absolute local error tolerance of adaptive steps (m)",

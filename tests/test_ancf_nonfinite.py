@@ -97,9 +97,10 @@ def test_a_residual_that_is_never_finite_beyond_half_the_load_ends_the_solve_the
 
 
 def pendulum(*overrides):
-    # error-controlled steps (the scene's default is fixed steps): the tests compare tolerances
+    # steps set by the error control alone (the scene's default caps them at 5 ms): the tests
+    # compare tolerances
     s = scene("pendulum", "beam.elements=4", "analysis.end_time=0.05", "lines.0.times=[]", "analysis.adaptive=true",
-              "analysis.time_step=1e-3", *overrides)
+              "analysis.time_step=1e-3", "analysis.max_step=0", *overrides)
     problem = DynamicProblem(build_model(s))
     q0 = problem.model.initial_free_coordinates()
     return problem, q0, DynamicOptions.from_scene(s)

@@ -96,7 +96,17 @@ y0 and the three stages, O(h^4) inside a step, the step's values at its ends.  W
 
 ``Trajectory.factorizations`` counts factorizations of the pair of iteration
 matrices (one real, one complex); ``Trajectory.jacobian_evaluations`` (an
-extra attribute) the calls of ``force_and_stiffness``.
+extra attribute) the calls of ``force_and_stiffness``; ``Trajectory.step_limits``
+(another, empty with fixed steps) how often each of :data:`STEP_LIMITS` set the
+step proposed after an accepted step: the error estimate, the Newton-rate cap,
+the ceiling after a Newton failure, ``options.max_step`` (``analysis.max_step``)
+or the rule that a step after a rejection does not grow.
+
+Why ``analysis.max_step`` matters here: the error estimate cannot see a motion
+far below the tolerance, and large steps amplify an out-of-plane round-off
+seed of a planar pendulum faster than the motion itself grows it, so that a
+beam that is unstable out of its plane leaves it early (measured in
+docs/ancf.md "Radau IIA", from ``python -m benchmarks.radau_plane``).
 """
 from __future__ import annotations
 
@@ -116,6 +126,8 @@ SAFE = 0.9
 FACMIN, FACMAX = 0.2, 8.0  # bounds on h_new/h
 CEILING, CEILING_GROWTH = 0.8, 1.02   # after a Newton failure at h: h_new <= 0.8 h, rising 2 % a step
 NEWTON_RATE = 0.05          # cap h_new by the Newton rate; see the docstring
+#: what set the step proposed after an accepted step (``Trajectory.step_limits`` counts them)
+STEP_LIMITS = ("error", "newton rate", "ceiling", "max_step", "rejection")
 
 
 class _DenseRecorder(_Recorder):
@@ -152,16 +164,19 @@ class _StepSize:
         return max(1.0 / FACMAX, min(1.0 / FACMIN, err ** 0.25 / fac))
 
     def accepted(self, h, err, newt, theta):
+        """The step proposed after an accepted one, and what set it (a key of STEP_LIMITS)."""
         quot = self.quotient(err, newt)
         if self.h_acc is not None:
             gustafsson = (self.h_acc / h) * (err ** 2 / self.err_acc) ** 0.25 / SAFE
             quot = max(quot, max(1.0 / FACMAX, min(1.0 / FACMIN, gustafsson)))
         self.h_acc, self.err_acc = h, max(1e-2, err)
-        h_new = h / quot
-        if theta > THET:   # "A second change" (module docstring)
-            h_new = min(h_new, max(h, h * np.sqrt(NEWTON_RATE / theta)))
+        h_new, limit = h / quot, "error"
+        if theta > THET and h * np.sqrt(NEWTON_RATE / theta) < h_new:   # "A second change" (module docstring)
+            h_new, limit = max(h, h * np.sqrt(NEWTON_RATE / theta)), "newton rate"
         self.ceiling *= CEILING_GROWTH
-        return min(h_new, max(h, self.ceiling))
+        if max(h, self.ceiling) < h_new:
+            h_new, limit = max(h, self.ceiling), "ceiling"
+        return h_new, limit
 
 
 def _jacobian_for_step(stages, y, t, h, p, previous):
@@ -212,6 +227,7 @@ def integrate_radau(problem, q0, v0, options: DynamicOptions, velocity_scale: fl
     previous = None              # (Z, h) of the last accepted step: starting values
     first, reject = True, False
     message, converged, sizes, rejected = "converged", True, [], 0
+    limits = dict.fromkeys(STEP_LIMITS, 0)
     while t < end * (1 - 1e-12):
         if len(sizes) + rejected >= options.max_steps:
             message, converged = f"stopped after {options.max_steps} steps at t = {t:.6g} s", False
@@ -240,9 +256,12 @@ def integrate_radau(problem, q0, v0, options: DynamicOptions, velocity_scale: fl
         except NewtonFailed as fail:
             err, failure = np.inf, fail
         if err < 1.0:
-            h_new = min(control.accepted(h, err, newt, theta), options.max_step)
-            if reject:
-                h_new = min(h_new, h)
+            h_new, limit = control.accepted(h, err, newt, theta)
+            if options.max_step < h_new:
+                h_new, limit = options.max_step, "max_step"
+            if reject and h < h_new:
+                h_new, limit = h, "rejection"     # no growth right after a rejection
+            limits[limit] += 1
             recorder.record_step(t, h, y, Z)
             sizes.append(h)
             previous, first, reject, due = (Z, h), False, False, theta > THET
@@ -277,4 +296,5 @@ def integrate_radau(problem, q0, v0, options: DynamicOptions, velocity_scale: fl
         newton_iterations=stages.counts["newton_iterations"], factorizations=stages.counts["factorizations"],
         wall_time_s=time.perf_counter() - start, step_sizes=sizes)
     trajectory.jacobian_evaluations = stages.counts["jacobian_evaluations"]
+    trajectory.step_limits = limits if adaptive else {}
     return trajectory

@@ -52,7 +52,7 @@ class DynamicOptions:
     rho_inf: float                   # generalized-alpha spectral radius at infinity
     output_times: tuple = ()         # where the trajectory is reported (end_time if empty)
     min_step: float = 1e-9
-    max_step: float = np.inf
+    max_step: float = np.inf         # analysis.max_step (0 there: no limit)
     max_steps: int = 1_000_000
     max_iterations: int = 8          # Newton iterations per step before the step is cut
 
@@ -65,7 +65,8 @@ class DynamicOptions:
         grid = np.arange(0.0, end + 0.5 * step, step)
         times = np.unique(np.concatenate([np.clip(grid, 0.0, end), [end], np.asarray(extra_times, float)]))
         return cls(end_time=end, time_step=a["time_step"], adaptive=a["adaptive"], rtol=a["rtol"],
-                   atol=a["atol"], rho_inf=a["rho_inf"], output_times=tuple(times))
+                   atol=a["atol"], rho_inf=a["rho_inf"], output_times=tuple(times),
+                   max_step=(a["max_step"] or np.inf) if a["adaptive"] else np.inf)
 
 
 @dataclass

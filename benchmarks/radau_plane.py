@@ -1,0 +1,160 @@
+"""What holds Radau IIA's step, and what its large steps do out of the plane (issue 21 items 1, 4).
+
+Two measurements, written to results/ancf/radau_plane.{json,md} with provenance:
+
+``growth``
+    The one-layer pendulum scene (planar: it starts in the X-Y plane, and nothing
+    loads it out of it) at fixed steps of both integrators.  Round-off seeds an
+    out-of-plane motion at about 1e-19 m; its size is the RMS over the mass of the
+    out-of-plane displacement, sqrt(u_z^T M u_z / m) with u_z the coordinates that
+    move material out of the plane (the Z parts of r, r_x, r_y and the X, Y parts of
+    r_z; 24-coordinate elements), and its growth rate the least-squares slope of
+    log(size) over 0.05-0.25 s.  Where the steps resolve that motion every integrator
+    gives the same rate; where a rate stands out, the step amplifies the seed.
+``limits``
+    Radau IIA with error-controlled steps and no ``max_step`` over the whole second
+    at rtol 1e-3, 1e-4, 1e-5, for the 3-layer rubber with surface-shear ties and the
+    one-layer pendulum: the steps, and how often each of
+    :data:`ancf.solvers.radau.STEP_LIMITS` set the step proposed after an accepted
+    step (``Trajectory.step_limits``).  The rubber once more with the Newton-rate cap
+    removed (``NEWTON_RATE`` = inf): does the error estimate then take larger steps?
+
+Usage::
+
+    .venv/bin/python -m benchmarks.radau_plane [--sections growth limits]
+
+One run each (the machine is shared): read the counts and rates, not the seconds.
+"""
+from __future__ import annotations
+
+import os
+
+for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):   # one BLAS thread, as the studies run
+    os.environ.setdefault(_variable, "1")
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from scene.cli import refusals
+
+with refusals():               # ANCF_KERNELS=bogus: one line and exit status 2
+    from ancf.solvers import radau
+    from ancf.solvers.error_norm import ErrorNorm
+from benchmarks.bench_ancf import provenance
+from benchmarks.step_control import Case
+
+OUT = Path(__file__).resolve().parents[1] / "results" / "ancf"
+PENDULUM = ("pendulum", [])                 # the one-layer scene
+STEPS = (1e-3, 2e-3, 5e-3, 1e-2, 2e-2)      # s
+WINDOW = (0.05, 0.25)                       # s: where the growth rate is fitted
+TOLERANCES = (1e-3, 1e-4, 1e-5)
+INTEGRATORS = {"Radau IIA": "radau", "generalized-alpha": "generalized-alpha"}
+
+
+def out_of_plane_mask(model) -> np.ndarray:
+    """The free coordinates of ``model`` that move material out of the X-Y plane
+    (24-coordinate nodes: r, r_x, r_y, r_z, three components each)."""
+    if model.beam.element.coordinates != 24:
+        raise ValueError("the out-of-plane mask is written for the 24-coordinate element")
+    free = model.null_space.free
+    kind, component = (free // 3) % 4, free % 3
+    return ((kind < 3) & (component == 2)) | ((kind == 3) & (component < 2))
+
+
+def growth_rate(times, sizes, window=WINDOW) -> float:
+    """The least-squares slope of log(size) over ``window`` (1/s); NaN without a positive size."""
+    t, s = np.asarray(times), np.asarray(sizes)
+    inside = (t >= window[0]) & (t <= window[1]) & (s > 0)
+    if inside.sum() < 2:
+        return float("nan")
+    return float(np.polyfit(t[inside], np.log(s[inside]), 1)[0])
+
+
+def growth() -> list[dict]:
+    case = Case("pendulum (scene)", WINDOW[1] + 0.05, PENDULUM)
+    mask, norm = out_of_plane_mask(case.model), ErrorNorm(case.problem, 1.0, 0.0)
+    rows = []
+    for label, integrator in INTEGRATORS.items():
+        for step in STEPS:
+            trajectory, _ = case.run(integrator, adaptive=False, time_step=step, max_step=np.inf)
+            sizes = [norm.size(np.where(mask, q, 0.0)) for q in trajectory.q]
+            rows.append({"integrator": label, "step_ms": 1e3 * step, "converged": trajectory.converged,
+                         "rate_per_s": growth_rate(trajectory.t, sizes), "size_end_m": sizes[-1]})
+            print(f"  {label} {1e3 * step:g} ms: {rows[-1]['rate_per_s']:.1f} 1/s", flush=True)
+    return rows
+
+
+def limits() -> list[dict]:
+    rows = []
+    runs = [("rubber-ss", None, rtol, None) for rtol in TOLERANCES]
+    runs += [("pendulum (scene)", PENDULUM, rtol, None) for rtol in TOLERANCES]
+    runs += [("rubber-ss", None, rtol, float("inf")) for rtol in TOLERANCES]
+    cases = {}
+    for name, spec, rtol, newton_rate in runs:
+        case = cases.setdefault(name, Case(name, 1.0, spec))
+        kept, radau.NEWTON_RATE = radau.NEWTON_RATE, newton_rate or radau.NEWTON_RATE
+        try:
+            trajectory, _ = case.run("radau", adaptive=True, time_step=1e-3, rtol=rtol, max_step=np.inf)
+        finally:
+            radau.NEWTON_RATE = kept
+        rows.append({"case": name, "rtol": rtol, "newton_rate_cap": newton_rate is None,
+                     "converged": trajectory.converged, "steps": trajectory.steps,
+                     "rejected": trajectory.rejected_steps, "newton": trajectory.newton_iterations,
+                     "limits": trajectory.step_limits})
+        print(f"  {name} rtol {rtol:g}{'' if newton_rate is None else ' no cap'}: {trajectory.steps} steps",
+              flush=True)
+    return rows
+
+
+SECTIONS = {"growth": growth, "limits": limits}
+
+
+def markdown(data: dict) -> str:
+    lines = ["# Radau IIA: what holds its step, and its large steps out of the plane\n",
+             "Written by `python -m benchmarks.radau_plane` (its docstring says what is measured; "
+             "docs/ancf.md \"Radau IIA\" what follows from it).\n"]
+    if "growth" in data:
+        lines += ["## Out-of-plane growth on the planar one-layer pendulum, fixed steps\n",
+                  f"Growth rate of the RMS out-of-plane displacement over {WINDOW[0]:g}-{WINDOW[1]:g} s "
+                  "(least squares on its logarithm), seeded by round-off.\n",
+                  "| integrator | step (ms) | growth rate (1/s) | RMS out of plane at the end (m) |",
+                  "|---|---|---|---|"]
+        lines += [f"| {r['integrator']} | {r['step_ms']:g} | {r['rate_per_s']:.1f} | {r['size_end_m']:.2e} |"
+                  for r in data["growth"]["rows"]]
+    if "limits" in data:
+        lines += ["", "## What set the step (error-controlled Radau IIA, no max_step, 0-1 s)\n",
+                  "| case | rtol | Newton-rate cap | steps | rejected | Newton | "
+                  + " | ".join(radau.STEP_LIMITS) + " |", "|---" * (6 + len(radau.STEP_LIMITS)) + "|"]
+        for r in data["limits"]["rows"]:
+            lines.append(f"| {r['case']} | {r['rtol']:g} | {'yes' if r['newton_rate_cap'] else 'no'} | "
+                         f"{r['steps']} | {r['rejected']} | {r['newton']} | "
+                         + " | ".join(str(r["limits"].get(k, 0)) for k in radau.STEP_LIMITS) + " |")
+    lines += ["", "## Provenance\n"]
+    for name in SECTIONS:
+        if name in data:
+            p = data[name]["provenance"]
+            lines.append(f"* {name}: `{p['command']}`, {p['date']}, commit {p['git']['commit'][:12]}"
+                         f"{' (dirty)' if p['git'].get('dirty') else ''}, {p['machine'].get('cpu')}, "
+                         f"load average at start {p['load_average_at_start'][0]:.1f}")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sections", nargs="*", default=list(SECTIONS), choices=list(SECTIONS))
+    args = parser.parse_args(argv)
+    store = OUT / "radau_plane.json"
+    data = json.loads(store.read_text()) if store.exists() else {}
+    command = "python -m benchmarks.radau_plane " + " ".join(sys.argv[1:] if argv is None else argv)
+    for name in args.sections:
+        data[name] = {"provenance": provenance(command), "rows": SECTIONS[name]()}
+        store.write_text(json.dumps(data, indent=1) + "\n")
+    (OUT / "radau_plane.md").write_text(markdown(data))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,87 @@
+"""What sets Radau IIA's step: the error estimate where nothing else does, and ``analysis.max_step``.
+
+The one-layer pendulum scene (planar, 4 elements) over 0.3 s, while it falls from rest.
+Measured at this code (docs/ancf.md "Radau IIA"; results/ancf/radau_plane.md for the
+whole second): without a step limit, rtol 1e-3 and 1e-5 take 12 and 19 steps, the error
+estimate setting 16 of the 19 proposals at 1e-5 (the Newton-rate cap 9 of 12 at 1e-3);
+with the scene's 5 ms limit (rtol 1e-4, 62 steps) the limit sets 60 proposals and the
+out-of-plane motion stays at round-off (RMS 2.9e-17 m at 0.3 s), where the uncapped run at
+the same tolerance (16 steps, up to 36 ms) has grown it to 2.5e-6 m.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from ancf.model import DynamicProblem, build_model
+from ancf.solvers.error_norm import ErrorNorm
+from ancf.solvers.radau import STEP_LIMITS, integrate_radau
+from ancf.solvers.time_integration import DynamicOptions
+from benchmarks.radau_plane import out_of_plane_mask
+from scene import SceneError
+
+from ancf_helpers import scene
+
+END = 0.3
+
+
+@pytest.fixture(scope="module")
+def pendulum():
+    s = scene("pendulum", f"analysis.end_time={END}", "lines.0.times=[]")
+    model = build_model(s, dynamic=True)
+    problem = DynamicProblem(model)
+    q0 = model.initial_free_coordinates()
+    options = DynamicOptions.from_scene(s)
+
+    def run(**changes):
+        trajectory = integrate_radau(problem, q0, np.zeros_like(q0), dataclasses.replace(options, **changes))
+        assert trajectory.converged, trajectory.message
+        return trajectory
+
+    runs = {"scene": run(), **{rtol: run(rtol=rtol, max_step=np.inf) for rtol in (1e-3, 1e-4, 1e-5)}}
+    size = ErrorNorm(problem, 1.0, 0.0).size
+    mask = out_of_plane_mask(model)
+    return runs, options, lambda trajectory: size(np.where(mask, trajectory.q[-1], 0.0))
+
+
+def test_the_scene_limits_radau_steps_to_5_ms():
+    options = DynamicOptions.from_scene(scene("pendulum"))
+    assert options.adaptive and options.max_step == 5e-3
+
+
+def test_no_limit_and_fixed_steps_leave_the_step_unbounded():
+    assert DynamicOptions.from_scene(scene("pendulum", "analysis.max_step=0")).max_step == np.inf
+    fixed = DynamicOptions.from_scene(scene("pendulum", "analysis.adaptive=false"))
+    assert fixed.max_step == np.inf                      # fixed steps are analysis.time_step
+
+
+def test_a_negative_step_limit_is_refused():
+    with pytest.raises(SceneError, match="analysis.max_step"):
+        scene("pendulum", "analysis.max_step=-1e-3")
+
+
+def test_every_proposed_step_has_one_reason(pendulum):
+    runs, _, _ = pendulum
+    for trajectory in runs.values():
+        assert set(trajectory.step_limits) == set(STEP_LIMITS)
+        # each accepted step proposes the next one (the last step's proposal is counted too)
+        assert sum(trajectory.step_limits.values()) == trajectory.steps
+
+
+def test_where_the_error_sets_the_step_a_looser_tolerance_takes_fewer_steps(pendulum):
+    runs, _, _ = pendulum
+    loose, tight = runs[1e-3], runs[1e-5]
+    assert tight.step_limits["error"] > 0.7 * tight.steps         # measured 16 of 19
+    assert loose.steps < 0.8 * tight.steps, (loose.steps, tight.steps)   # measured 12 and 19
+
+
+def test_the_step_limit_keeps_the_planar_pendulum_in_its_plane(pendulum):
+    runs, options, out_of_plane = pendulum
+    capped, uncapped = runs["scene"], runs[options.rtol]
+    assert max(capped.step_sizes) <= options.max_step * (1 + 1e-12)
+    assert capped.step_limits["max_step"] > 0.8 * capped.steps
+    assert out_of_plane(capped) < 1e-12                  # round-off: measured 2.9e-17 m
+    # what the limit prevents: the same tolerance without it (measured 2.5e-6 m)
+    assert out_of_plane(uncapped) > 1e3 * max(out_of_plane(capped), 1e-15)
