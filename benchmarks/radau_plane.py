@@ -10,7 +10,9 @@ Two measurements, written to results/ancf/radau_plane.{json,md} with provenance:
     move material out of the plane (the Z parts of r, r_x, r_y and the X, Y parts of
     r_z; 24-coordinate elements), and its growth rate the least-squares slope of
     log(size) over 0.05-0.25 s.  Where the steps resolve that motion every integrator
-    gives the same rate; where a rate stands out, the step amplifies the seed.
+    gives the same rate; where a rate stands out, the step amplifies the seed.  Two Radau
+    runs once more with the Newton iteration converged a million times tighter: is a
+    large rate the method's, or an unconverged iteration's?
 ``limits``
     Radau IIA with error-controlled steps and no ``max_step`` over the whole second
     at rtol 1e-3, 1e-4, 1e-5, for the 3-layer rubber with surface-shear ties and the
@@ -74,17 +76,35 @@ def growth_rate(times, sizes, window=WINDOW) -> float:
     return float(np.polyfit(t[inside], np.log(s[inside]), 1)[0])
 
 
+class _ConvergedNewton(radau.Stages):
+    """Radau's stages with the Newton iteration run to FNEWT * 1e-6 (up to 40 iterations):
+    is the growth the method's, or an unconverged iteration's?"""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.fnewt, self.nit = 1e-6 * self.fnewt, 40
+
+
+RUNS = [(label, integrator, step, False) for label, integrator in INTEGRATORS.items() for step in STEPS]
+RUNS += [("Radau IIA, Newton to FNEWT x 1e-6", "radau", step, True) for step in (1e-2, 2e-2)]
+
+
 def growth() -> list[dict]:
     case = Case("pendulum (scene)", WINDOW[1] + 0.05, PENDULUM)
     mask, norm = out_of_plane_mask(case.model), ErrorNorm(case.problem, 1.0, 0.0)
     rows = []
-    for label, integrator in INTEGRATORS.items():
-        for step in STEPS:
+    for label, integrator, step, converged_newton in RUNS:
+        kept = radau.Stages
+        radau.Stages = _ConvergedNewton if converged_newton else kept
+        try:
             trajectory, _ = case.run(integrator, adaptive=False, time_step=step, max_step=np.inf)
-            sizes = [norm.size(np.where(mask, q, 0.0)) for q in trajectory.q]
-            rows.append({"integrator": label, "step_ms": 1e3 * step, "converged": trajectory.converged,
-                         "rate_per_s": growth_rate(trajectory.t, sizes), "size_end_m": sizes[-1]})
-            print(f"  {label} {1e3 * step:g} ms: {rows[-1]['rate_per_s']:.1f} 1/s", flush=True)
+        finally:
+            radau.Stages = kept
+        sizes = [norm.size(np.where(mask, q, 0.0)) for q in trajectory.q]
+        rows.append({"integrator": label, "step_ms": 1e3 * step, "converged": trajectory.converged,
+                     "newton": trajectory.newton_iterations,
+                     "rate_per_s": growth_rate(trajectory.t, sizes), "size_end_m": sizes[-1]})
+        print(f"  {label} {1e3 * step:g} ms: {rows[-1]['rate_per_s']:.1f} 1/s", flush=True)
     return rows
 
 
@@ -121,10 +141,10 @@ def markdown(data: dict) -> str:
         lines += ["## Out-of-plane growth on the planar one-layer pendulum, fixed steps\n",
                   f"Growth rate of the RMS out-of-plane displacement over {WINDOW[0]:g}-{WINDOW[1]:g} s "
                   "(least squares on its logarithm), seeded by round-off.\n",
-                  "| integrator | step (ms) | growth rate (1/s) | RMS out of plane at the end (m) |",
-                  "|---|---|---|---|"]
-        lines += [f"| {r['integrator']} | {r['step_ms']:g} | {r['rate_per_s']:.1f} | {r['size_end_m']:.2e} |"
-                  for r in data["growth"]["rows"]]
+                  "| integrator | step (ms) | Newton | growth rate (1/s) | RMS out of plane at the end (m) |",
+                  "|---|---|---|---|---|"]
+        lines += [f"| {r['integrator']} | {r['step_ms']:g} | {r['newton']} | {r['rate_per_s']:.1f} | "
+                  f"{r['size_end_m']:.2e} |" for r in data["growth"]["rows"]]
     if "limits" in data:
         lines += ["", "## What set the step (error-controlled Radau IIA, no max_step, 0-1 s)\n",
                   "| case | rtol | Newton-rate cap | steps | rejected | Newton | "
