@@ -4,15 +4,18 @@ Two measurements, written to results/ancf/radau_plane.{json,md} with provenance:
 
 ``growth``
     The one-layer pendulum scene (planar: it starts in the X-Y plane, and nothing
-    loads it out of it) at fixed steps of both integrators.  Round-off seeds an
-    out-of-plane motion at about 1e-19 m; its size is the RMS over the mass of the
-    out-of-plane displacement, sqrt(u_z^T M u_z / m) with u_z the coordinates that
-    move material out of the plane (the Z parts of r, r_x, r_y and the X, Y parts of
-    r_z; 24-coordinate elements), and its growth rate the least-squares slope of
-    log(size) over 0.05-0.25 s.  Where the steps resolve that motion every integrator
-    gives the same rate; where a rate stands out, the step amplifies the seed.  Two Radau
-    runs once more with the Newton iteration converged a million times tighter: is a
-    large rate the method's, or an unconverged iteration's?
+    loads it out of it), started with a small out-of-plane velocity, SEED = 1e-12 m/s
+    (1/s for the gradients) on every coordinate that moves material out of the plane
+    (the Z parts of r, r_x, r_y and the X, Y parts of r_z; 24-coordinate elements):
+    round-off alone seeds such a motion at about 1e-19 m, too close to round-off to
+    measure its growth, which the seed makes reproducible.  Its size is the RMS over the
+    mass of the out-of-plane displacement, sqrt(u_z^T M u_z / m), and its growth rate
+    the least-squares slope of log(size) over 0.05-0.25 s.  Fixed steps of both
+    integrators, and Radau IIA error-controlled at rtol 1e-4 with and without the scene's
+    5 ms limit.  Where the steps resolve the motion every integrator gives the same
+    rate; where a rate stands out, the step amplifies the seed.  Two Radau runs once
+    more with the Newton iteration converged a million times tighter: is a large rate
+    the method's, or an unconverged iteration's?
 ``limits``
     Radau IIA with error-controlled steps and no ``max_step`` over the whole second
     at rtol 1e-3, 1e-4, 1e-5, for the 3-layer rubber with surface-shear ties and the
@@ -51,7 +54,8 @@ from benchmarks.step_control import Case
 
 OUT = Path(__file__).resolve().parents[1] / "results" / "ancf"
 PENDULUM = ("pendulum", [])                 # the one-layer scene
-STEPS = (1e-3, 2e-3, 5e-3, 1e-2, 2e-2)      # s
+STEPS = (1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 3e-2)   # s
+SEED = 1e-12                                # m/s (1/s for gradients): the out-of-plane start
 WINDOW = (0.05, 0.25)                       # s: where the growth rate is fitted
 TOLERANCES = (1e-3, 1e-4, 1e-5)
 INTEGRATORS = {"Radau IIA": "radau", "generalized-alpha": "generalized-alpha"}
@@ -85,26 +89,33 @@ class _ConvergedNewton(radau.Stages):
         self.fnewt, self.nit = 1e-6 * self.fnewt, 40
 
 
-RUNS = [(label, integrator, step, False) for label, integrator in INTEGRATORS.items() for step in STEPS]
-RUNS += [("Radau IIA, Newton to FNEWT x 1e-6", "radau", step, True) for step in (1e-2, 2e-2)]
+# (label, integrator, fixed step or None for error-controlled, its max_step, Newton converged tighter)
+RUNS = [(label, integrator, step, np.inf, False) for label, integrator in INTEGRATORS.items() for step in STEPS]
+RUNS += [("Radau IIA, Newton to FNEWT x 1e-6", "radau", step, np.inf, True) for step in (1e-2, 2e-2)]
+RUNS += [("Radau IIA rtol 1e-4", "radau", None, np.inf, False),
+         ("Radau IIA rtol 1e-4, h <= 5 ms", "radau", None, 5e-3, False)]
 
 
 def growth() -> list[dict]:
     case = Case("pendulum (scene)", WINDOW[1] + 0.05, PENDULUM)
     mask, norm = out_of_plane_mask(case.model), ErrorNorm(case.problem, 1.0, 0.0)
     rows = []
-    for label, integrator, step, converged_newton in RUNS:
+    for label, integrator, step, max_step, converged_newton in RUNS:
+        steps = ({"adaptive": False, "time_step": step} if step else
+                 {"adaptive": True, "time_step": 1e-3, "rtol": 1e-4})
         kept = radau.Stages
         radau.Stages = _ConvergedNewton if converged_newton else kept
         try:
-            trajectory, _ = case.run(integrator, adaptive=False, time_step=step, max_step=np.inf)
+            trajectory, _ = case.run(integrator, v0=SEED * mask, max_step=max_step, **steps)
         finally:
             radau.Stages = kept
         sizes = [norm.size(np.where(mask, q, 0.0)) for q in trajectory.q]
-        rows.append({"integrator": label, "step_ms": 1e3 * step, "converged": trajectory.converged,
-                     "newton": trajectory.newton_iterations,
+        rows.append({"integrator": label, "step_ms": 1e3 * step if step else None,
+                     "largest_step_ms": 1e3 * max(trajectory.step_sizes), "steps": trajectory.steps,
+                     "converged": trajectory.converged, "newton": trajectory.newton_iterations,
                      "rate_per_s": growth_rate(trajectory.t, sizes), "size_end_m": sizes[-1]})
-        print(f"  {label} {1e3 * step:g} ms: {rows[-1]['rate_per_s']:.1f} 1/s", flush=True)
+        print(f"  {label} {'error-controlled' if step is None else f'{1e3 * step:g} ms'}: "
+              f"{rows[-1]['rate_per_s']:.1f} 1/s", flush=True)
     return rows
 
 
@@ -133,18 +144,24 @@ def limits() -> list[dict]:
 SECTIONS = {"growth": growth, "limits": limits}
 
 
+def _step(row: dict) -> str:
+    return "error-controlled" if row["step_ms"] is None else f"{row['step_ms']:g}"
+
+
 def markdown(data: dict) -> str:
     lines = ["# Radau IIA: what holds its step, and its large steps out of the plane\n",
              "Written by `python -m benchmarks.radau_plane` (its docstring says what is measured; "
              "docs/ancf.md \"Radau IIA\" what follows from it).\n"]
     if "growth" in data:
-        lines += ["## Out-of-plane growth on the planar one-layer pendulum, fixed steps\n",
+        lines += ["## Out-of-plane growth on the planar one-layer pendulum\n",
                   f"Growth rate of the RMS out-of-plane displacement over {WINDOW[0]:g}-{WINDOW[1]:g} s "
-                  "(least squares on its logarithm), seeded by round-off.\n",
-                  "| integrator | step (ms) | Newton | growth rate (1/s) | RMS out of plane at the end (m) |",
-                  "|---|---|---|---|---|"]
-        lines += [f"| {r['integrator']} | {r['step_ms']:g} | {r['newton']} | {r['rate_per_s']:.1f} | "
-                  f"{r['size_end_m']:.2e} |" for r in data["growth"]["rows"]]
+                  f"(least squares on its logarithm), from an out-of-plane velocity of {SEED:g} m/s.\n",
+                  "| integrator | step (ms) | largest step (ms) | steps | Newton | converged | growth rate (1/s) "
+                  "| RMS out of plane at the end (m) |",
+                  "|---|---|---|---|---|---|---|---|"]
+        lines += [f"| {r['integrator']} | {_step(r)} | {r['largest_step_ms']:.3g} | {r['steps']} | {r['newton']} | "
+                  f"{'yes' if r['converged'] else 'no'} | {r['rate_per_s']:.1f} | {r['size_end_m']:.2e} |"
+                  for r in data["growth"]["rows"]]
     if "limits" in data:
         lines += ["", "## What set the step (error-controlled Radau IIA, no max_step, 0-1 s)\n",
                   "| case | rtol | Newton-rate cap | steps | rejected | Newton | "

@@ -82,12 +82,13 @@ class Case:
         self.options = DynamicOptions.from_scene(self.scene)
         self.kind = (self.model.null_space.free // 3) % 4
 
-    def run(self, integrator=None, **changes):
-        """Integrate with the scene's options and ``changes``; ``integrator`` (default: the
-        scene's own) is "generalized-alpha" or "radau"."""
+    def run(self, integrator=None, v0=None, **changes):
+        """Integrate from rest (or from the free velocities ``v0``) with the scene's options and
+        ``changes``; ``integrator`` (default: the scene's own) is "generalized-alpha" or "radau"."""
         integrator = integrator or self.scene["analysis"]["integrator"]
         integrate = integrate_radau if integrator == "radau" else integrate_generalized_alpha
-        trajectory = integrate(self.problem, self.q0, np.zeros_like(self.q0), replace(self.options, **changes))
+        v0 = np.zeros_like(self.q0) if v0 is None else v0
+        trajectory = integrate(self.problem, self.q0, v0, replace(self.options, **changes))
         tips = np.array([position(self.model.beam, self.model.coordinates(q, t), self.tip)
                          for t, q in zip(trajectory.t, trajectory.q)])
         return trajectory, tips
