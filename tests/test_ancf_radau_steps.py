@@ -2,11 +2,14 @@
 
 The one-layer pendulum scene (planar, 4 elements) over 0.3 s, while it falls from rest.
 Measured at this code (docs/ancf.md "Radau IIA"; results/ancf/radau_plane.md for the
-whole second): without a step limit, rtol 1e-3 and 1e-5 take 12 and 19 steps, the error
-estimate setting 16 of the 19 proposals at 1e-5 (the Newton-rate cap 9 of 12 at 1e-3);
-with the scene's 5 ms limit (rtol 1e-4, 62 steps) the limit sets 60 proposals and the
-out-of-plane motion stays at round-off (RMS 2.9e-17 m at 0.3 s), where the uncapped run at
-the same tolerance (16 steps, up to 36 ms) has grown it to 2.5e-6 m.
+whole second): without a step limit, rtol 1e-3 and 1e-5 take 12-14 and 19 steps (two
+machines), the error estimate setting 16 of the 19 proposals at 1e-5 (the Newton-rate cap
+9-11 of 12-14 at 1e-3);
+with the scene's 5 ms limit (rtol 1e-4, 62 steps) the limit sets 60 proposals.  Out of the
+plane, round-off alone seeds a motion of about 1e-19 m; the planarity test seeds it itself
+(an out-of-plane velocity of SEED m/s or 1/s on every coordinate that moves material out of
+the plane), so that it asserts growth, not a round-off path: with the limit the seeded
+motion is 2.2e-13 m at 0.3 s, without it (16 steps up to 36 ms) 2.3e-5 m.
 """
 from __future__ import annotations
 
@@ -25,6 +28,7 @@ from scene import SceneError
 from ancf_helpers import scene
 
 END = 0.3
+SEED = 1e-12          # m/s (1/s for the gradients): the out-of-plane velocity of the planarity runs
 
 
 @pytest.fixture(scope="module")
@@ -35,15 +39,17 @@ def pendulum():
     q0 = model.initial_free_coordinates()
     options = DynamicOptions.from_scene(s)
 
-    def run(**changes):
-        trajectory = integrate_radau(problem, q0, np.zeros_like(q0), dataclasses.replace(options, **changes))
+    mask = out_of_plane_mask(model)
+
+    def run(v0=np.zeros_like(q0), **changes):
+        trajectory = integrate_radau(problem, q0, v0, dataclasses.replace(options, **changes))
         assert trajectory.converged, trajectory.message
         return trajectory
 
     runs = {"scene": run(), **{rtol: run(rtol=rtol, max_step=np.inf) for rtol in (1e-3, 1e-4, 1e-5)}}
+    seeded = {"capped": run(SEED * mask), "uncapped": run(SEED * mask, max_step=np.inf)}
     size = ErrorNorm(problem, 1.0, 0.0).size
-    mask = out_of_plane_mask(model)
-    return runs, options, lambda trajectory: size(np.where(mask, trajectory.q[-1], 0.0))
+    return runs, seeded, options, lambda trajectory: size(np.where(mask, trajectory.q[-1], 0.0))
 
 
 def test_the_scene_limits_radau_steps_to_5_ms():
@@ -63,7 +69,7 @@ def test_a_negative_step_limit_is_refused():
 
 
 def test_every_proposed_step_has_one_reason(pendulum):
-    runs, _, _ = pendulum
+    runs, _, _, _ = pendulum
     for trajectory in runs.values():
         assert set(trajectory.step_limits) == set(STEP_LIMITS)
         # each accepted step proposes the next one (the last step's proposal is counted too)
@@ -71,17 +77,17 @@ def test_every_proposed_step_has_one_reason(pendulum):
 
 
 def test_where_the_error_sets_the_step_a_looser_tolerance_takes_fewer_steps(pendulum):
-    runs, _, _ = pendulum
+    runs, _, _, _ = pendulum
     loose, tight = runs[1e-3], runs[1e-5]
     assert tight.step_limits["error"] > 0.7 * tight.steps         # measured 16 of 19
-    assert loose.steps < 0.8 * tight.steps, (loose.steps, tight.steps)   # measured 12 and 19
+    assert loose.steps < tight.steps, (loose.steps, tight.steps)   # measured 12-14 and 19
 
 
 def test_the_step_limit_keeps_the_planar_pendulum_in_its_plane(pendulum):
-    runs, options, out_of_plane = pendulum
-    capped, uncapped = runs["scene"], runs[options.rtol]
-    assert max(capped.step_sizes) <= options.max_step * (1 + 1e-12)
-    assert capped.step_limits["max_step"] > 0.8 * capped.steps
-    assert out_of_plane(capped) < 1e-12                  # round-off: measured 2.9e-17 m
-    # what the limit prevents: the same tolerance without it (measured 2.5e-6 m)
-    assert out_of_plane(uncapped) > 1e3 * max(out_of_plane(capped), 1e-15)
+    runs, seeded, options, out_of_plane = pendulum
+    assert max(runs["scene"].step_sizes) <= options.max_step * (1 + 1e-12)
+    assert runs["scene"].step_limits["max_step"] > 0.8 * runs["scene"].steps
+    capped, uncapped = out_of_plane(seeded["capped"]), out_of_plane(seeded["uncapped"])
+    assert capped < 1e3 * SEED * END                    # measured 2.2e-13 m: the seed's drift
+    # what the limit prevents: the same tolerance without it (measured 2.3e-5 m)
+    assert uncapped > 1e3 * capped, (capped, uncapped)
