@@ -127,3 +127,10 @@ def test_the_dynamic_rows_carry_the_budget_of_their_reference(committed):
     budget = reference_uncertainty("rubber_cantilever", "neo-hookean", RESULTS, 1.0)
     assert budget is not None and rubber.uncertainty == pytest.approx(budget / quantities.motion_scale(
         quantities.stored_solid_runs("rubber_cantilever", "neo-hookean")[0], "tip_displacement", 1.0))
+
+
+def test_an_error_just_above_a_tolerance_does_not_read_as_the_tolerance():
+    assert recommendations._percent(0.010009) == "1.001"         # not "1": it misses 1 %
+    assert recommendations._percent(0.05004) == "5.004"
+    assert recommendations._percent(0.01) == "1"                 # exactly the tolerance
+    assert recommendations._percent(0.0123) == "1.2"             # two digits where they decide

@@ -71,13 +71,23 @@ def _cells(point: Point | None, with_dofs: bool, alone: bool = False) -> list:
     return [point.label, 100.0 * point.error, point.time] + ([point.dofs] if with_dofs else [])
 
 
+def _percent(error: float) -> str:
+    """An error in % of scale to two significant digits, or as many more as it takes not to
+    read as a tolerance it misses (1.0009 % is "1.001", not "1")."""
+    for digits in (2, 3, 4, 5):
+        text = number(100.0 * error, digits)
+        if not any(float(text) == 100 * t != 100.0 * error for t in TOLERANCES):
+            break
+    return text
+
+
 def _text(point: Point | None, alone: bool = False) -> str:
     """One Markdown cell: the configuration with its error, wall time (and DOFs)."""
     if point is None:
         return ONLY_REFERENCE if alone else "none"
     dofs = f", {point.dofs} DOFs" if point.dofs and not point.solid else ""
     seconds = f"{point.time:.2g}" if point.time < 10 else f"{point.time:.0f}"
-    return f"{point.label} ({number(100.0 * point.error, 2)} %, {seconds} s{dofs})"
+    return f"{point.label} ({_percent(point.error)} %, {seconds} s{dofs})"
 
 
 def values_table(found: list[Quantity]) -> Table:
