@@ -54,6 +54,7 @@ with refusals():               # ANCF_KERNELS=bogus: one line and exit status 2
     from ancf.model import elastic
     from ancf.run import run_scene
     from ancf.solvers import linear
+from benchmarks import issue_baseline
 from benchmarks.bench_ancf import provenance, static_solves
 from benchmarks.step_control import CASES, Case, distances
 from scene import load_scene
@@ -64,16 +65,25 @@ OUT = ROOT / "results" / "ancf"
 TREATMENTS = ("sri", "fbar-constant", "fbar-linear", "fbar-quadratic", "fbar-cubic")
 ACCURACY_MM = 1.0          # the goals' "within 1 mm over the second"
 # issue 21's table: what it measured before ("now") and the goal
+# key: (what, the issue's "before", the goal as it reads, its wall-time bound or None)
 GOALS = {
-    "table1_3layer": ("3-layer static Table-1 cantilever", "1.0-1.4 s", "< 0.3 s"),
-    "table1_all": ("all 30 Table-1 cases", "29 s", "< 6 s"),
-    "ga_iteration": ("one Newton iteration, 3-layer rubber, all included (GA)", "9 ms", "< 3 ms"),
+    "table1_3layer": ("3-layer static Table-1 cantilever", "1.0-1.4 s", "< 0.3 s", 0.3),
+    "table1_all": ("all 30 Table-1 cases", "29 s", "< 6 s", 6.0),
+    "ga_iteration": ("one Newton iteration, 3-layer rubber, all included (GA)", "9 ms", "< 3 ms", 3.0),
     "rubber_defaults": ("3-layer rubber (surface-shear), 1 s within 1 mm, scene defaults", "7.6 s but 12 mm off",
-                        "< 10 s at 1 mm"),
+                        "< 10 s at 1 mm", 10.0),
     "rubber_radau": ("Radau, same case and accuracy", "30.6 s for 0.5 s, 27 % rejected",
-                     "at most GA's cost, < 10 % rejected, fewer steps at looser rtol"),
-    "pendulum": ("pendulum NoL 3, 16 elements, 1 s within 1 mm", "14-20 s", "< 3 s"),
+                     "at most GA's cost, < 10 % rejected, fewer steps at looser rtol", None),
+    "pendulum": ("pendulum NoL 3, 16 elements, 1 s within 1 mm", "14-20 s", "< 3 s", 3.0),
 }
+
+
+def machine_factor() -> float:
+    """How much faster issue 21's machine ran the issue's code than this one did
+    (results/ancf/issue_baseline.json; 1 when it was not measured): the issue's wall-time
+    goals divided by it are the goals on this machine."""
+    store = OUT / "issue_baseline.json"
+    return issue_baseline.machine_factor(json.loads(store.read_text())) if store.exists() else 1.0
 
 
 @contextmanager
@@ -231,23 +241,25 @@ def cheapest_within(data: dict, scene: str):
 
 # -- the report ------------------------------------------------------------------------------------
 
-def goal_rows(data: dict) -> list[tuple[str, str, str]]:
-    """(measured, met, key) of each goal from the stored sections."""
+def goal_rows(data: dict, factor: float = 1.0) -> list[tuple[str, str, str]]:
+    """(key, measured, met) of each goal from the stored sections, a wall-time goal met when
+    below its bound divided by the machine ``factor``."""
+    bound = {key: goal[3] / factor for key, goal in GOALS.items() if goal[3] is not None}
     out = {}
     s, d, a = data.get("statics"), data.get("dynamics"), data.get("accuracy")
     if s:
         c = s["table1_3layer"]
         out["table1_3layer"] = (f"{c['wall_time_s']:.2f} s ({c['newton_iterations']} Newton, set-up "
-                                f"{c['setup_s']:.2f} s)", c["wall_time_s"] < 0.3)
-        out["table1_all"] = (f"{s['table1_all']['wall_time_s']:.1f} s", s["table1_all"]["wall_time_s"] < 6.0)
+                                f"{c['setup_s']:.2f} s)", c["wall_time_s"] < bound["table1_3layer"])
+        out["table1_all"] = (f"{s['table1_all']['wall_time_s']:.1f} s", s["table1_all"]["wall_time_s"] < bound["table1_all"])
     if d:
         g = d["ga_iteration"]
-        out["ga_iteration"] = (f"{g['ms_per_iteration']:.1f} ms ({g['dofs']} DOFs)", g["ms_per_iteration"] < 3.0)
+        out["ga_iteration"] = (f"{g['ms_per_iteration']:.1f} ms ({g['dofs']} DOFs)", g["ms_per_iteration"] < bound["ga_iteration"])
     if a and "rubber-ss" in a:
         rows = a["rubber-ss"]["rows"]
         default = rows[0]
         out["rubber_defaults"] = (f"{default['wall_s']:.1f} s at {default['xy_mm_1s']:.2f} mm",
-                                  default["wall_s"] < 10.0 and default["xy_mm_1s"] <= ACCURACY_MM)
+                                  default["wall_s"] < bound["rubber_defaults"] and default["xy_mm_1s"] <= ACCURACY_MM)
         # the tolerance rungs, loosest first (not the step-limited ones)
         radau = [r for r in rows if r["run"].startswith("Radau rtol") and "h <=" not in r["run"] and r["converged"]]
         within = [r for r in radau if r["xy_mm_1s"] <= ACCURACY_MM]
@@ -266,7 +278,7 @@ def goal_rows(data: dict) -> list[tuple[str, str, str]]:
     if a and "pendulum-3" in a:
         within = [r for r in a["pendulum-3"]["rows"] if r["converged"] and r["xy_mm_1s"] <= ACCURACY_MM]
         best = min(within, key=lambda r: r["wall_s"], default=None)
-        out["pendulum"] = ((f"{best['run']}: {best['wall_s']:.1f} s at {best['xy_mm_1s']:.2f} mm", best["wall_s"] < 3.0)
+        out["pendulum"] = ((f"{best['run']}: {best['wall_s']:.1f} s at {best['xy_mm_1s']:.2f} mm", best["wall_s"] < bound["pendulum"])
                            if best else ("no run within 1 mm", False))
     return [(key, *out[key]) for key in GOALS if key in out]
 
@@ -276,14 +288,18 @@ def ladders(data: dict) -> list[dict]:
     return [case for name, case in data.get("accuracy", {}).items() if name != "provenance"]
 
 
-def markdown(data: dict) -> str:
+def markdown(data: dict, factor: float = 1.0) -> str:
     lines = ["# Solver goals (issue 21 item 4)\n",
              "Written by `python -m benchmarks.solver_goals` (its docstring says what is measured). "
-             "\"Before\" is the figure issue 21 measured; the machine of each section is named below.\n",
-             "| what | before | measured | goal | met |", "|---|---|---|---|---|"]
-    for key, measured, met in goal_rows(data):
-        what, before, goal = GOALS[key]
-        lines.append(f"| {what} | {before} | {measured} | {goal} | {'yes' if met else 'no'} |")
+             "\"Before\" is the figure issue 21 measured, on its machine. This machine ran the issue's own "
+             f"code {factor:.2f} times as fast as that one (`results/ancf/issue_baseline.md`), so a wall-time "
+             "goal is met here below its bound divided by that factor (\"here\"). The machine of each section "
+             "is named below.\n",
+             "| what | before | measured | goal | goal here | met |", "|---|---|---|---|---|---|"]
+    for key, measured, met in goal_rows(data, factor):
+        what, before, goal, bound = GOALS[key]
+        here = goal.replace(f"{bound:g}", f"{bound / factor:.2g}", 1) if bound is not None else "the same"
+        lines.append(f"| {what} | {before} | {measured} | {goal} | {here} | {'yes' if met else 'no'} |")
     lines += ["", "## Where a Newton iteration's time goes\n",
               "One run with the element sums and the linear solves timed (ms per Newton iteration; "
               "the rest is the reduction T^T K T, assembly and the solver's own work).\n",
@@ -364,8 +380,9 @@ def main(argv=None):
         data[name] = {**SECTIONS[name](args), "provenance": prov}
         OUT.mkdir(parents=True, exist_ok=True)
         store.write_text(json.dumps(data, indent=1))          # each section kept as soon as it is measured
-    (OUT / "solver_goals.md").write_text(markdown(data))
-    print(markdown(data))
+    text = markdown(data, machine_factor())
+    (OUT / "solver_goals.md").write_text(text)
+    print(text)
 
 
 if __name__ == "__main__":

@@ -51,3 +51,20 @@ def test_the_radau_goal_needs_fewer_steps_at_the_looser_tolerance():
     assert "300, 280, 260" in rows["rubber_radau"][0] and "GA within 1 mm: 9.0 s" in rows["rubber_radau"][0]
     assert rows["pendulum"] == ("scene defaults: 4.0 s at 0.80 mm", False)   # within 1 mm, not < 3 s
     assert rows["rubber_defaults"][1] is False
+
+
+def test_a_wall_time_goal_is_scaled_by_how_much_faster_this_machine_runs_the_issues_code():
+    data = {"accuracy": {"pendulum-3": case("pendulum-3", [row("scene defaults", 2.0, 0.8)])}}
+    met = {key: met for key, _, met in goals.goal_rows(data, factor=1.0)}
+    assert met["pendulum"] is True                             # 2.0 s < 3 s on the issue's machine
+    met = {key: met for key, _, met in goals.goal_rows(data, factor=3.0)}
+    assert met["pendulum"] is False                            # here 3x as fast: the bound is 1 s
+    report = goals.markdown(data, factor=3.0)
+    assert "| pendulum NoL 3, 16 elements, 1 s within 1 mm | 14-20 s | scene defaults: 2.0 s at 0.80 mm | " \
+           "< 3 s | < 1 s | no |" in report
+
+
+def test_the_machine_factor_is_the_median_ratio_of_the_issues_figures_to_their_remeasurement():
+    from benchmarks import issue_baseline
+    figures = {"table1_3layer": 0.4, "table1_all": 29.0 / 2.5, "ga_iteration": 3.0}   # ratios 3, 2.5, 3
+    assert abs(issue_baseline.machine_factor({"figures": figures}) - 3.0) < 1e-12

@@ -1,0 +1,141 @@
+"""Issue 21's "before" figures re-measured on this machine, from the commit the issue measured.
+
+The issue set its goals as wall times on the machine it was measured on; the machines
+that run this repository differ by factors of two to four on the same code.  So the goals
+are judged on this machine after scaling them by the ratio of the two machines, measured
+here: the code of commit :data:`ISSUE_COMMIT` (main when issue 21 was filed) runs in a
+temporary git worktree, in a subprocess with this interpreter, the issue's own cases:
+
+* the 3-layer Table-1 cantilever (the cantilever scene with ``beam.layers=3``),
+  ``run_scene`` set-up included, median of ``--repeat`` runs after one warm-up;
+* the 30 Table-1 cases (NH and MR x five treatments x 1-3 layers), each the median of
+  three runs, summed;
+* one generalized-alpha Newton iteration of the 3-layer rubber (fixed 1 ms steps over
+  0.1 s: solve time over Newton iterations), median of ``--repeat`` runs;
+* the 3-layer rubber with surface-shear ties and sri at that commit's scene defaults
+  over the second, and the 3-layer fbar-constant rubber with surface-shear ties
+  integrated by Radau IIA to 0.5 s, one run each.
+
+Each figure's ratio to the issue's (:data:`ISSUE_FIGURES`; a range by its middle) is
+that figure's machine ratio; their median is :data:`machine_factor`, by which
+``benchmarks.solver_goals`` divides the issue's wall-time goals.  Written to
+results/ancf/issue_baseline.{json,md} with provenance.
+
+Usage::
+
+    .venv/bin/python -m benchmarks.issue_baseline [--repeat 5]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from benchmarks.bench_ancf import provenance
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "results" / "ancf"
+ISSUE_COMMIT = "2da63d6"       # main when issue 21 was filed (2026-12-21)
+# figure: (what, the issue's figure as it reads, its value in the measured unit)
+ISSUE_FIGURES = {
+    "table1_3layer": ("3-layer static Table-1 cantilever (s)", "1.0-1.4 s", 1.2),
+    "table1_all": ("all 30 Table-1 cases (s)", "29 s", 29.0),
+    "ga_iteration": ("one GA Newton iteration, 3-layer rubber (ms)", "9 ms", 9.0),
+    "rubber_defaults": ("3-layer rubber, surface-shear, scene defaults, 1 s (s)", "7.6 s", 7.6),
+    "rubber_radau": ("3-layer fbar-constant rubber, surface-shear, Radau IIA, 0.5 s (s)", "30.6 s", 30.6),
+}
+
+# Runs inside the worktree of ISSUE_COMMIT: only what that commit already had
+# (scene.load_scene, ancf.run.run_scene, benchmarks.bench_ancf.static_solves).
+_MEASURE = r"""
+import json, statistics, sys
+from pathlib import Path
+from scene import load_scene
+from ancf.run import run_scene
+from benchmarks.bench_ancf import static_solves
+import ancf
+assert Path(ancf.__file__).resolve().is_relative_to(Path.cwd().resolve()), ancf.__file__   # the old code
+repeat, scenes = int(sys.argv[1]), Path("studies/scenes")
+
+def median_of(scene, value):
+    run_scene(scene)
+    return statistics.median(value(run_scene(scene)) for _ in range(repeat))
+
+out = {}
+out["table1_3layer"] = median_of(load_scene(scenes / "cantilever.toml", ["beam.layers=3"]),
+                                 lambda r: r["wall_time_s"])
+cases = [(m, t, n) for m in ("NH", "MR")
+         for t in ("sri", "fbar-constant", "fbar-linear", "fbar-quadratic", "fbar-cubic") for n in (1, 2, 3)]
+out["table1_all"] = sum(c["wall_time_s"] for c in static_solves(cases, repeat=3))
+rubber = ["beam.layers=3"]
+out["ga_iteration"] = median_of(load_scene(scenes / "rubber_cantilever.toml", rubber + [
+    "analysis.end_time=0.1", "analysis.integrator=generalized-alpha", "analysis.adaptive=false",
+    "analysis.time_step=1e-3"]), lambda r: 1e3 * r["timings"]["solve_s"] / r["newton_iterations"])
+ties = rubber + ["beam.continuity=surface-shear"]
+out["rubber_defaults"] = run_scene(load_scene(scenes / "rubber_cantilever.toml",
+                                              ties + ["locking.treatment=sri"]))["timings"]["solve_s"]
+out["rubber_radau"] = run_scene(load_scene(scenes / "rubber_cantilever.toml", ties + [
+    "locking.treatment=fbar-constant", "analysis.integrator=radau", "analysis.end_time=0.5"]))["timings"]["solve_s"]
+print(json.dumps(out))
+"""
+
+
+def measure_at(commit: str, repeat: int) -> dict:
+    """The figures of ``_MEASURE`` run at ``commit`` (a temporary worktree, removed after)."""
+    with tempfile.TemporaryDirectory(prefix="issue-baseline-") as parent:
+        tree = Path(parent) / "tree"
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), commit],
+                       check=True, capture_output=True, text=True)
+        try:
+            env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+            done = subprocess.run([sys.executable, "-c", _MEASURE, str(repeat)], cwd=tree, env=env,
+                                  check=True, capture_output=True, text=True)
+        finally:
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)],
+                           check=False, capture_output=True)
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def machine_factor(data: dict) -> float:
+    """How much faster the issue's machine ran its own code than this one (< 1: this one is faster)."""
+    return statistics.median(ISSUE_FIGURES[k][2] / v for k, v in data["figures"].items())
+
+
+def markdown(data: dict) -> str:
+    p = data["provenance"]
+    lines = ["# Issue 21's figures on this machine\n",
+             f"Written by `python -m benchmarks.issue_baseline` (its docstring says what is measured): the code "
+             f"of commit {data['commit']}, which issue 21 measured, run on this machine.\n",
+             "| figure | issue 21 | commit " + data["commit"] + " here | issue / here |", "|---|---|---|---|"]
+    for key, value in data["figures"].items():
+        what, quoted, number = ISSUE_FIGURES[key]
+        lines.append(f"| {what} | {quoted} | {value:.3g} | {number / value:.2f} |")
+    lines += ["", f"Machine factor (the median ratio): {machine_factor(data):.2f}. The issue's wall-time goals, "
+              "divided by it, are the goals on this machine (`results/ancf/solver_goals.md`).\n",
+              "## Provenance\n",
+              f"* `{p['command']}`, {p['date']}, commit {p['git']['commit'][:12]}"
+              f"{' (dirty)' if p['git'].get('dirty') else ''}, {p['machine'].get('cpu')} "
+              f"({p['machine'].get('system')}), load average at start {p['load_average_at_start'][0]:.1f}"]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5, help="runs per median (default 5)")
+    args = parser.parse_args(argv)
+    command = "python -m benchmarks.issue_baseline " + " ".join(sys.argv[1:] if argv is None else argv)
+    prov = provenance(command)
+    data = {"commit": ISSUE_COMMIT, "figures": measure_at(ISSUE_COMMIT, args.repeat), "provenance": prov}
+    OUT.mkdir(parents=True, exist_ok=True)
+    (OUT / "issue_baseline.json").write_text(json.dumps(data, indent=1))
+    (OUT / "issue_baseline.md").write_text(markdown(data))
+    print(markdown(data))
+
+
+if __name__ == "__main__":
+    main()
