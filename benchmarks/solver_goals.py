@@ -217,22 +217,29 @@ def accuracy() -> dict:
             for scene, models in MODELS.items() for name, overrides in models.items()}
 
 
+def error_mm(case: dict, row: dict) -> float:
+    """A run's distance from the reference over the second: in the plane and, for a model
+    whose reference stays in its plane, out of it too (its Z is then an error)."""
+    return row["xy_mm_1s"] if case["out_of_plane"] else max(row["xy_mm_1s"], row["z_mm"])
+
+
 SAME_COST = 1.1   # wall times within 10 % are the same on the shared machine: the closer wins
 
 
 def cheapest_within(data: dict, scene: str):
     """(setting, summed wall time over the scene's models, worst distance) of the ladder's
     cheapest setting that keeps every model that stays in its plane within ACCURACY_MM over
-    the second, costs within SAME_COST of the cheapest counting as equal (the most accurate
-    of those is taken); None if no setting does."""
+    the second, in the plane and out of it (a planar model's Z is an error too), costs
+    within SAME_COST of the cheapest counting as equal (the most accurate of those is
+    taken); None if no setting does."""
     cases = [data[name] for name in MODELS[scene] if name in data]
     found = []
     for label, _ in LADDER:
         rows = [next((r for r in c["rows"] if r["run"] == label), None) for c in cases]
-        judged = [r for c, r in zip(cases, rows) if r is not None and not c["out_of_plane"]]
-        if not judged or any(not r["converged"] or r["xy_mm_1s"] > ACCURACY_MM for r in judged):
+        judged = [(c, r) for c, r in zip(cases, rows) if r is not None and not c["out_of_plane"]]
+        if not judged or any(not r["converged"] or error_mm(c, r) > ACCURACY_MM for c, r in judged):
             continue
-        found.append((label, sum(r["wall_s"] for r in rows if r is not None), max(r["xy_mm_1s"] for r in judged)))
+        found.append((label, sum(r["wall_s"] for r in rows if r is not None), max(error_mm(c, r) for c, r in judged)))
     if not found:
         return None
     cheapest = min(cost for _, cost, _ in found)
@@ -256,30 +263,33 @@ def goal_rows(data: dict, factor: float = 1.0) -> list[tuple[str, str, str]]:
         g = d["ga_iteration"]
         out["ga_iteration"] = (f"{g['ms_per_iteration']:.1f} ms ({g['dofs']} DOFs)", g["ms_per_iteration"] < bound["ga_iteration"])
     if a and "rubber-ss" in a:
-        rows = a["rubber-ss"]["rows"]
+        case = a["rubber-ss"]
+        rows = case["rows"]
+        err = {id(r): error_mm(case, r) for r in rows}
         default = rows[0]
-        out["rubber_defaults"] = (f"{default['wall_s']:.1f} s at {default['xy_mm_1s']:.2f} mm",
-                                  default["wall_s"] < bound["rubber_defaults"] and default["xy_mm_1s"] <= ACCURACY_MM)
+        out["rubber_defaults"] = (f"{default['wall_s']:.1f} s at {err[id(default)]:.2f} mm",
+                                  default["wall_s"] < bound["rubber_defaults"] and err[id(default)] <= ACCURACY_MM)
         # the tolerance rungs, loosest first (not the step-limited ones)
         radau = [r for r in rows if r["run"].startswith("Radau rtol") and "h <=" not in r["run"] and r["converged"]]
-        within = [r for r in radau if r["xy_mm_1s"] <= ACCURACY_MM]
+        within = [r for r in radau if err[id(r)] <= ACCURACY_MM]
         best = min(within, key=lambda r: r["wall_s"], default=None)
         looser_fewer = all(a_["steps"] <= b["steps"] for a_, b in zip(radau, radau[1:]))
         # generalized-alpha's cost at that accuracy: its cheapest run within 1 mm
         ga = [r["wall_s"] for r in rows if r["run"].startswith("GA") and r["converged"]
-              and r["xy_mm_1s"] <= ACCURACY_MM]
+              and err[id(r)] <= ACCURACY_MM]
         if best:
             share = best["rejected"] / max(best["steps"] + best["rejected"], 1)
             against = f"GA within 1 mm: {min(ga):.1f} s" if ga else "no GA run within 1 mm"
             steps = ", ".join(str(r["steps"]) for r in radau)
-            out["rubber_radau"] = (f"{best['run']}: {best['wall_s']:.1f} s at {best['xy_mm_1s']:.2f} mm ({against}), "
+            out["rubber_radau"] = (f"{best['run']}: {best['wall_s']:.1f} s at {err[id(best)]:.2f} mm ({against}), "
                                    f"{100 * share:.0f} % rejected; steps from the loosest rtol on: {steps}",
                                    best["wall_s"] <= min(ga, default=float("inf")) and share < 0.1 and looser_fewer)
     if a and "pendulum-3" in a:
-        within = [r for r in a["pendulum-3"]["rows"] if r["converged"] and r["xy_mm_1s"] <= ACCURACY_MM]
+        case = a["pendulum-3"]
+        within = [r for r in case["rows"] if r["converged"] and error_mm(case, r) <= ACCURACY_MM]
         best = min(within, key=lambda r: r["wall_s"], default=None)
-        out["pendulum"] = ((f"{best['run']}: {best['wall_s']:.1f} s at {best['xy_mm_1s']:.2f} mm", best["wall_s"] < bound["pendulum"])
-                           if best else ("no run within 1 mm", False))
+        out["pendulum"] = ((f"{best['run']}: {best['wall_s']:.1f} s at {error_mm(case, best):.2f} mm",
+                            best["wall_s"] < bound["pendulum"]) if best else ("no run within 1 mm", False))
     return [(key, *out[key]) for key in GOALS if key in out]
 
 
@@ -335,10 +345,11 @@ def markdown(data: dict, factor: float = 1.0) -> str:
         lines += ["", "## Which settings meet 1 mm over the second (issue 21 item 2)\n",
                   "Per scene, the cheapest setting of the ladder (wall time summed over the scene's models) "
                   "that keeps every model that stays in its plane (the reference's |Z| below 1 mm) within "
-                  f"{ACCURACY_MM:g} mm of the reference over the whole second; wall times within "
+                  f"{ACCURACY_MM:g} mm of the reference over the whole second, in the plane (XY) and out of it "
+                  "(Z); wall times within "
                   f"{100 * (SAME_COST - 1):.0f} % of the cheapest count as equal, and the closest of those is "
                   "taken.\n",
-                  "| scene | models judged | setting | wall (s), all models | worst distance (mm) |",
+                  "| scene | models judged | setting | wall (s), all models | worst distance, XY or Z (mm) |",
                   "|---|---|---|---|---|"]
         for scene, models in MODELS.items():
             judged = [n for n in models if n in data["accuracy"] and not data["accuracy"][n]["out_of_plane"]]

@@ -68,3 +68,12 @@ def test_the_machine_factor_is_the_median_ratio_of_the_issues_figures_to_their_r
     from benchmarks import issue_baseline
     figures = {"table1_3layer": 0.4, "table1_all": 29.0 / 2.5, "ga_iteration": 3.0}   # ratios 3, 2.5, 3
     assert abs(issue_baseline.machine_factor({"figures": figures}) - 3.0) < 1e-12
+
+
+def test_a_planar_model_that_leaves_its_plane_by_more_than_the_accuracy_does_not_qualify():
+    loose, tight = row("Radau rtol 1e-3", 1.0, 0.2), row("Radau rtol 1e-4", 1.05, 0.3)
+    loose["z_mm"], tight["z_mm"] = 1.3, 0.3              # the reference's Z is zero: Z is an error
+    data = {"rubber-ss": case("rubber-ss", [loose, tight])}
+    assert goals.cheapest_within(data, "rubber_cantilever") == ("Radau rtol 1e-4", 1.05, 0.3)
+    # where the reference itself leaves the plane its Z is not judged, the in-plane distance is
+    assert goals.error_mm(case("pendulum-3", [], out_of_plane=True), loose) == 0.2
