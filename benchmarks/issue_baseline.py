@@ -131,6 +131,7 @@ def main(argv=None):
     command = "python -m benchmarks.issue_baseline " + " ".join(sys.argv[1:] if argv is None else argv)
     prov = provenance(command)
     data = {"commit": ISSUE_COMMIT, "figures": measure_at(ISSUE_COMMIT, args.repeat), "provenance": prov}
+    data["machine_factor"] = machine_factor(data)
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "issue_baseline.json").write_text(json.dumps(data, indent=1))
     (OUT / "issue_baseline.md").write_text(markdown(data))
