@@ -3,19 +3,23 @@
 Two measurements, written to results/ancf/radau_plane.{json,md} with provenance:
 
 ``growth``
-    The one-layer pendulum scene (planar: it starts in the X-Y plane, and nothing
-    loads it out of it), started with a small out-of-plane velocity, SEED = 1e-12 m/s
-    (1/s for the gradients) on every coordinate that moves material out of the plane
-    (the Z parts of r, r_x, r_y and the X, Y parts of r_z; 24-coordinate elements):
-    round-off alone seeds such a motion at about 1e-19 m, too close to round-off to
-    measure its growth, which the seed makes reproducible.  Its size is the RMS over the
-    mass of the out-of-plane displacement, sqrt(u_z^T M u_z / m), and its growth rate
-    the least-squares slope of log(size) over 0.05-0.25 s.  Fixed steps of both
-    integrators, and Radau IIA error-controlled at rtol 1e-4 with and without the scene's
-    5 ms limit.  Where the steps resolve the motion every integrator gives the same
-    rate; where a rate stands out, the step amplifies the seed.  Two Radau runs once
-    more with the Newton iteration converged a million times tighter: is a large rate
-    the method's, or an unconverged iteration's?
+    The one-layer pendulum and rubber scenes (planar: they start in the X-Y plane, and
+    nothing loads them out of it), started with a small out-of-plane velocity, SEED =
+    1e-12 m/s (1/s for the gradients) on every coordinate that moves material out of
+    the plane (the Z parts of r, r_x, r_y and the X, Y parts of r_z; 24-coordinate
+    elements): round-off alone seeds such a motion at about 1e-19 m, too close to
+    round-off to measure its growth, which the seed makes reproducible.  Its size is the
+    RMS over the mass of the out-of-plane displacement, sqrt(u_z^T M u_z / m), and its
+    growth rate the least-squares slope of log(size) over 0.05-0.25 s.  Fixed steps of
+    both integrators (:data:`GROWTH`), and Radau IIA error-controlled at rtol 1e-4 with
+    and without a step limit (the pendulum scene's 5 ms; 2 ms on the rubber).  Where
+    the steps resolve the motion every integrator gives the same rate; where a rate
+    stands out, the step amplifies the seed.  At the first steps that amplify, Radau runs
+    once more from a seed of 1e-6 m/s, and with its Newton iteration converged a million
+    times tighter (to a correction below 1e-6 of the tolerance) from either seed: is a
+    large rate the method's, or what the simplified Newton iteration leaves of a motion
+    far below its convergence test?  (From 1e-12 m/s the converged iteration does not
+    resolve the seed either; from 1e-6 m/s it does.)
 ``limits``
     Radau IIA with error-controlled steps and no ``max_step`` over the whole second
     at rtol 1e-3, 1e-4, 1e-5, for the 3-layer rubber with surface-shear ties and the
@@ -56,6 +60,8 @@ OUT = Path(__file__).resolve().parents[1] / "results" / "ancf"
 PENDULUM = ("pendulum", [])                 # the one-layer scene
 STEPS = (1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 3e-2)   # s
 SEED = 1e-12                                # m/s (1/s for gradients): the out-of-plane start
+LARGE_SEED = 1e-6                           # one the converged Newton iteration resolves
+CONVERGED = "Radau IIA, Newton to FNEWT x 1e-6"
 WINDOW = (0.05, 0.25)                       # s: where the growth rate is fitted
 TOLERANCES = (1e-3, 1e-4, 1e-5)
 INTEGRATORS = {"Radau IIA": "radau", "generalized-alpha": "generalized-alpha"}
@@ -89,33 +95,46 @@ class _ConvergedNewton(radau.Stages):
         self.fnewt, self.nit = 1e-6 * self.fnewt, 40
 
 
-# (label, integrator, fixed step or None for error-controlled, its max_step, Newton converged tighter)
-RUNS = [(label, integrator, step, np.inf, False) for label, integrator in INTEGRATORS.items() for step in STEPS]
-RUNS += [("Radau IIA, Newton to FNEWT x 1e-6", "radau", step, np.inf, True) for step in (1e-2, 2e-2)]
-RUNS += [("Radau IIA rtol 1e-4", "radau", None, np.inf, False),
-         ("Radau IIA rtol 1e-4, h <= 5 ms", "radau", None, 5e-3, False)]
+def growth_runs(steps, newton_steps, limit):
+    """(label, integrator, fixed step or None for error-controlled, its max_step, Newton converged
+    tighter, seed) of one case: both integrators at each fixed step; at ``newton_steps`` Radau
+    once more with a seed of LARGE_SEED, and with its Newton iteration converged tighter from
+    either seed; Radau error-controlled at rtol 1e-4 without and with the step ``limit``."""
+    runs = [(label, integrator, step, np.inf, False, SEED) for label, integrator in INTEGRATORS.items()
+            for step in steps]
+    for step in newton_steps:
+        runs += [("Radau IIA", "radau", step, np.inf, False, LARGE_SEED)]
+        runs += [(CONVERGED, "radau", step, np.inf, True, seed) for seed in (SEED, LARGE_SEED)]
+    return runs + [("Radau IIA rtol 1e-4", "radau", None, np.inf, False, SEED),
+                   (f"Radau IIA rtol 1e-4, h <= {1e3 * limit:g} ms", "radau", None, limit, False, SEED)]
+
+
+# the planar one-layer scenes: (scene, overrides), and their runs (the rubber's steps are shorter)
+GROWTH = {"pendulum (scene)": (PENDULUM, growth_runs(STEPS, (2e-2, 3e-2), 5e-3)),
+          "rubber (scene)": (("rubber_cantilever", []), growth_runs((1e-3, 2e-3, 3e-3, 5e-3), (5e-3,), 2e-3))}
 
 
 def growth() -> list[dict]:
-    case = Case("pendulum (scene)", WINDOW[1] + 0.05, PENDULUM)
-    mask, norm = out_of_plane_mask(case.model), ErrorNorm(case.problem, 1.0, 0.0)
     rows = []
-    for label, integrator, step, max_step, converged_newton in RUNS:
-        steps = ({"adaptive": False, "time_step": step} if step else
-                 {"adaptive": True, "time_step": 1e-3, "rtol": 1e-4})
-        kept = radau.Stages
-        radau.Stages = _ConvergedNewton if converged_newton else kept
-        try:
-            trajectory, _ = case.run(integrator, v0=SEED * mask, max_step=max_step, **steps)
-        finally:
-            radau.Stages = kept
-        sizes = [norm.size(np.where(mask, q, 0.0)) for q in trajectory.q]
-        rows.append({"integrator": label, "step_ms": 1e3 * step if step else None,
-                     "largest_step_ms": 1e3 * max(trajectory.step_sizes), "steps": trajectory.steps,
-                     "converged": trajectory.converged, "newton": trajectory.newton_iterations,
-                     "rate_per_s": growth_rate(trajectory.t, sizes), "size_end_m": sizes[-1]})
-        print(f"  {label} {'error-controlled' if step is None else f'{1e3 * step:g} ms'}: "
-              f"{rows[-1]['rate_per_s']:.1f} 1/s", flush=True)
+    for name, (spec, runs) in GROWTH.items():
+        case = Case(name, WINDOW[1] + 0.05, spec)
+        mask, norm = out_of_plane_mask(case.model), ErrorNorm(case.problem, 1.0, 0.0)
+        for label, integrator, step, max_step, converged_newton, seed in runs:
+            steps = ({"adaptive": False, "time_step": step} if step else
+                     {"adaptive": True, "time_step": 1e-3, "rtol": 1e-4})
+            kept = radau.Stages
+            radau.Stages = _ConvergedNewton if converged_newton else kept
+            try:
+                trajectory, _ = case.run(integrator, v0=seed * mask, max_step=max_step, **steps)
+            finally:
+                radau.Stages = kept
+            sizes = [norm.size(np.where(mask, q, 0.0)) for q in trajectory.q]
+            rows.append({"case": name, "integrator": label, "seed": seed, "step_ms": 1e3 * step if step else None,
+                         "largest_step_ms": 1e3 * max(trajectory.step_sizes), "steps": trajectory.steps,
+                         "converged": trajectory.converged, "newton": trajectory.newton_iterations,
+                         "rate_per_s": growth_rate(trajectory.t, sizes), "size_end_m": sizes[-1]})
+            print(f"  {name}, {label}, seed {seed:g}, {'error-controlled' if step is None else f'{1e3 * step:g} ms'}: "
+                  f"{rows[-1]['rate_per_s']:.1f} 1/s", flush=True)
     return rows
 
 
@@ -153,13 +172,13 @@ def markdown(data: dict) -> str:
              "Written by `python -m benchmarks.radau_plane` (its docstring says what is measured; "
              "docs/ancf.md \"Radau IIA\" what follows from it).\n"]
     if "growth" in data:
-        lines += ["## Out-of-plane growth on the planar one-layer pendulum\n",
+        lines += ["## Out-of-plane growth on the planar one-layer scenes\n",
                   f"Growth rate of the RMS out-of-plane displacement over {WINDOW[0]:g}-{WINDOW[1]:g} s "
-                  f"(least squares on its logarithm), from an out-of-plane velocity of {SEED:g} m/s.\n",
-                  "| integrator | step (ms) | largest step (ms) | steps | Newton | converged | growth rate (1/s) "
-                  "| RMS out of plane at the end (m) |",
-                  "|---|---|---|---|---|---|---|---|"]
-        lines += [f"| {r['integrator']} | {_step(r)} | {r['largest_step_ms']:.3g} | {r['steps']} | {r['newton']} | "
+                  "(least squares on its logarithm), from an out-of-plane velocity of `seed` m/s.\n",
+                  "| case | integrator | seed (m/s) | step (ms) | largest step (ms) | steps | Newton | converged | "
+                  "growth rate (1/s) | RMS out of plane at the end (m) |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        lines += [f"| {r['case']} | {r['integrator']} | {r['seed']:g} | {_step(r)} | {r['largest_step_ms']:.3g} | {r['steps']} | {r['newton']} | "
                   f"{'yes' if r['converged'] else 'no'} | {r['rate_per_s']:.1f} | {r['size_end_m']:.2e} |"
                   for r in data["growth"]["rows"]]
     if "limits" in data:

@@ -204,9 +204,11 @@ LADDER = [("scene defaults", {}), ("GA rtol 1e-4", adaptive(GA, 1e-4)), ("GA rto
           ("GA rtol 1e-6", adaptive(GA, 1e-6)), ("GA fixed 0.5 ms", fixed(5e-4)), ("GA fixed 0.25 ms", fixed(2.5e-4)),
           ("Radau rtol 1e-3", adaptive("radau", 1e-3)), ("Radau rtol 1e-4", adaptive("radau", 1e-4)),
           ("Radau rtol 1e-4, h <= 5 ms", adaptive("radau", 1e-4, 5e-3))]
-# a 10 ms limit on the pendulum: where the out-of-plane growth begins (docs/ancf.md "Radau IIA")
+# a 10 ms limit on the pendulum, 2 ms on the rubber: below the steps at which Radau's
+# out-of-plane growth begins (docs/ancf.md "What sets the step")
 _TEN = ("Radau rtol 1e-4, h <= 10 ms", adaptive("radau", 1e-4, 1e-2))
-EXTRA = {"rubber-ss": [("Radau rtol 1e-5", adaptive("radau", 1e-5))],
+_TWO = ("Radau rtol 1e-4, h <= 2 ms", adaptive("radau", 1e-4, 2e-3))
+EXTRA = {"rubber (scene)": [_TWO], "rubber-ss": [("Radau rtol 1e-5", adaptive("radau", 1e-5)), _TWO],
          "pendulum (scene)": [("Radau rtol 1e-5", adaptive("radau", 1e-5)), ("Radau rtol 1e-6", adaptive("radau", 1e-6)),
                               _TEN],
          "pendulum-3": [_TEN]}
