@@ -168,6 +168,7 @@ def ladder(name: str, spec, runs) -> dict:
     case = Case(name, 1.0, spec)
     reference, ref_tips = case.run(**fixed(1.25e-4))
     out_of_plane = bool(abs(ref_tips[:, 2]).max() > 1e-3)
+    case.run("radau", end_time=0.02)    # Radau's own code loaded once, not charged to its first row
     rows = []
     for label, changes in runs:
         with profiled() as spent:

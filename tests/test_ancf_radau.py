@@ -303,8 +303,10 @@ def test_a_looser_tolerance_costs_no_more(whip):
     loose, _ = whip[1e-3]
     for rtol in (1e-5, 1e-7):
         tight, _ = whip[rtol]
-        # "no more" within 10 %: the counts are round-off paths (the NumPy kernels took 247 and
-        # 247 iterations at 1e-3 and 1e-5 where the compiled ones took 226 and 257); the
-        # defect this guards against cost twice the steps at the looser tolerance
+        # "no more" within the spread of round-off paths: the NumPy kernels took 247 and 247
+        # iterations at 1e-3 and 1e-5 where the compiled ones took 226 and 257; the steps at
+        # 1e-3 against 1e-7 were 106 and 91 (compiled) and 118 and 93 (NumPy kernels on
+        # another machine, 1.27 times).  The defect this guards against cost 2.2 times the
+        # steps at the looser tolerance (issue 21: 2027 against 920), which 1.5 still catches.
         assert loose.newton_iterations <= 1.1 * tight.newton_iterations, rtol
-        assert loose.steps <= 1.25 * tight.steps, rtol
+        assert loose.steps <= 1.5 * tight.steps, rtol
