@@ -89,12 +89,18 @@ def measure_at(commit: str, repeat: int) -> dict:
     """The figures of ``_MEASURE`` run at ``commit`` (a temporary worktree, removed after)."""
     with tempfile.TemporaryDirectory(prefix="issue-baseline-") as parent:
         tree = Path(parent) / "tree"
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), commit],
-                       check=True, capture_output=True, text=True)
+        added = subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), commit],
+                               capture_output=True, text=True)
+        if added.returncode:          # a shallow clone or an archive: say so in one line
+            raise SystemExit(f"issue_baseline: cannot check out commit {commit} "
+                             f"({(added.stderr.strip().splitlines() or ['no git'])[-1]})")
         try:
             env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
             done = subprocess.run([sys.executable, "-c", _MEASURE, str(repeat)], cwd=tree, env=env,
-                                  check=True, capture_output=True, text=True)
+                                  capture_output=True, text=True)
+            if done.returncode:
+                raise SystemExit(f"issue_baseline: the measurement at {commit} failed: "
+                                 f"{(done.stderr.strip().splitlines() or ['?'])[-1]}")
         finally:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)],
                            check=False, capture_output=True)

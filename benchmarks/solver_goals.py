@@ -78,12 +78,25 @@ GOALS = {
 }
 
 
-def machine_factor() -> float:
-    """How much faster issue 21's machine ran the issue's code than this one did
-    (results/ancf/issue_baseline.json; 1 when it was not measured): the issue's wall-time
-    goals divided by it are the goals on this machine."""
+def _machine(prov: dict) -> tuple:
+    m = prov.get("machine") or {}
+    return m.get("cpu"), m.get("system"), m.get("cores")
+
+
+def machine_factor(data: dict) -> tuple[float, str]:
+    """(factor, note): how much faster issue 21's machine ran the issue's code than this one
+    did (results/ancf/issue_baseline.json), the issue's wall-time goals divided by it being
+    the goals here; 1 and a note saying why when it was not measured, or was measured on
+    another machine than a stored section."""
     store = OUT / "issue_baseline.json"
-    return issue_baseline.machine_factor(json.loads(store.read_text())) if store.exists() else 1.0
+    if not store.exists():
+        return 1.0, "not measured (`python -m benchmarks.issue_baseline`): the goals are not scaled"
+    baseline = json.loads(store.read_text())
+    sections = {_machine(v["provenance"]) for v in data.values() if isinstance(v, dict) and v.get("provenance")}
+    if sections - {_machine(baseline["provenance"])}:
+        return 1.0, ("measured on another machine than these sections: the goals are not scaled "
+                     "(rerun `python -m benchmarks.issue_baseline` here)")
+    return issue_baseline.machine_factor(baseline), ""
 
 
 @contextmanager
@@ -301,13 +314,15 @@ def ladders(data: dict) -> list[dict]:
     return [case for name, case in data.get("accuracy", {}).items() if name != "provenance"]
 
 
-def markdown(data: dict, factor: float = 1.0) -> str:
+def markdown(data: dict, factor: float = 1.0, note: str = "") -> str:
     lines = ["# Solver goals (issue 21 item 4)\n",
              "Written by `python -m benchmarks.solver_goals` (its docstring says what is measured). "
-             "\"Before\" is the figure issue 21 measured, on its machine. This machine ran the issue's own "
-             f"code {factor:.2f} times as fast as that one (`results/ancf/issue_baseline.md`), so a wall-time "
-             "goal is met here below its bound divided by that factor (\"here\"). The machine of each section "
-             "is named below.\n",
+             "\"Before\" is the figure issue 21 measured, on its machine. "
+             + (f"The issue's own code on this machine: {note}. " if note else
+                f"This machine ran the issue's own code {factor:.2f} times as fast as that one "
+                "(`results/ancf/issue_baseline.md`), so a wall-time goal is met here below its bound divided "
+                "by that factor (\"here\"). ")
+             + "The machine of each section is named below.\n",
              "| what | before | measured | goal | goal here | met |", "|---|---|---|---|---|---|"]
     for key, measured, met in goal_rows(data, factor):
         what, before, goal, bound = GOALS[key]
@@ -394,7 +409,7 @@ def main(argv=None):
         data[name] = {**SECTIONS[name](args), "provenance": prov}
         OUT.mkdir(parents=True, exist_ok=True)
         store.write_text(json.dumps(data, indent=1))          # each section kept as soon as it is measured
-    text = markdown(data, machine_factor())
+    text = markdown(data, *machine_factor(data))
     (OUT / "solver_goals.md").write_text(text)
     print(text)
 

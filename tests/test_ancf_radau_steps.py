@@ -1,15 +1,15 @@
 """What sets Radau IIA's step: the error estimate where nothing else does, and ``analysis.max_step``.
 
 The one-layer pendulum scene (planar, 4 elements) over 0.3 s, while it falls from rest.
-Measured at this code (docs/ancf.md "Radau IIA"; results/ancf/radau_plane.md for the
-whole second): without a step limit, rtol 1e-3 and 1e-5 take 12-14 and 19 steps (two
+Measured at this code (docs/ancf.md "What sets the step"; results/ancf/radau_plane.md for
+the whole second): without a step limit, rtol 1e-3 and 1e-5 take 12-14 and 19 steps (two
 machines), the error estimate setting 16 of the 19 proposals at 1e-5 (the Newton-rate cap
-9-11 of 12-14 at 1e-3);
-with the scene's 5 ms limit (rtol 1e-4, 62 steps) the limit sets 60 proposals.  Out of the
-plane, round-off alone seeds a motion of about 1e-19 m; the planarity test seeds it itself
-(an out-of-plane velocity of SEED m/s or 1/s on every coordinate that moves material out of
-the plane), so that it asserts growth, not a round-off path: with the limit the seeded
-motion is 2.2e-13 m at 0.3 s, without it (16 steps up to 36 ms) 2.3e-5 m.
+9-11 of 12-14 at 1e-3); with the scene's 5 ms limit (rtol 1e-4, 62 steps) the limit sets
+60 proposals.  Out of the plane, round-off alone seeds a motion of about 1e-19 m; the
+planarity test seeds it itself (an out-of-plane velocity of SEED m/s or 1/s on every
+coordinate that moves material out of the plane), so that it asserts growth, not a
+round-off path: with the limit the seeded motion is 2.2e-13 m at 0.3 s, without it (16
+steps, up to 36 ms) 2.3e-5 m.
 """
 from __future__ import annotations
 
