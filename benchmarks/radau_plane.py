@@ -45,6 +45,7 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from unittest import mock
 
 import numpy as np
 
@@ -87,8 +88,9 @@ def growth_rate(times, sizes, window=WINDOW) -> float:
 
 
 class _ConvergedNewton(radau.Stages):
-    """Radau's stages with the Newton iteration run to FNEWT * 1e-6 (up to 40 iterations):
-    is the growth the method's, or an unconverged iteration's?"""
+    """Radau's stages with the Newton iteration run to FNEWT * 1e-6 (up to 40 iterations; a
+    correction below 1e-6 of the tolerance, round-off's level, also ends it): is the growth
+    the method's, or an unconverged iteration's?"""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
@@ -122,12 +124,8 @@ def growth() -> list[dict]:
         for label, integrator, step, max_step, converged_newton, seed in runs:
             steps = ({"adaptive": False, "time_step": step} if step else
                      {"adaptive": True, "time_step": 1e-3, "rtol": 1e-4})
-            kept = radau.Stages
-            radau.Stages = _ConvergedNewton if converged_newton else kept
-            try:
+            with mock.patch.object(radau, "Stages", _ConvergedNewton if converged_newton else radau.Stages):
                 trajectory, _ = case.run(integrator, v0=seed * mask, max_step=max_step, **steps)
-            finally:
-                radau.Stages = kept
             sizes = [norm.size(np.where(mask, q, 0.0)) for q in trajectory.q]
             rows.append({"case": name, "integrator": label, "seed": seed, "step_ms": 1e3 * step if step else None,
                          "largest_step_ms": 1e3 * max(trajectory.step_sizes), "steps": trajectory.steps,
@@ -146,11 +144,8 @@ def limits() -> list[dict]:
     cases = {}
     for name, spec, rtol, newton_rate in runs:
         case = cases.setdefault(name, Case(name, 1.0, spec))
-        kept, radau.NEWTON_RATE = radau.NEWTON_RATE, newton_rate or radau.NEWTON_RATE
-        try:
+        with mock.patch.object(radau, "NEWTON_RATE", newton_rate or radau.NEWTON_RATE):
             trajectory, _ = case.run("radau", adaptive=True, time_step=1e-3, rtol=rtol, max_step=np.inf)
-        finally:
-            radau.NEWTON_RATE = kept
         rows.append({"case": name, "rtol": rtol, "newton_rate_cap": newton_rate is None,
                      "converged": trajectory.converged, "steps": trajectory.steps,
                      "rejected": trajectory.rejected_steps, "newton": trajectory.newton_iterations,
@@ -178,8 +173,9 @@ def markdown(data: dict) -> str:
                   "| case | integrator | seed (m/s) | step (ms) | largest step (ms) | steps | Newton | converged | "
                   "growth rate (1/s) | RMS out of plane at the end (m) |",
                   "|---|---|---|---|---|---|---|---|---|---|"]
-        lines += [f"| {r['case']} | {r['integrator']} | {r['seed']:g} | {_step(r)} | {r['largest_step_ms']:.3g} | {r['steps']} | {r['newton']} | "
-                  f"{'yes' if r['converged'] else 'no'} | {r['rate_per_s']:.1f} | {r['size_end_m']:.2e} |"
+        lines += [f"| {r['case']} | {r['integrator']} | {r['seed']:g} | {_step(r)} | {r['largest_step_ms']:.3g} | "
+                  f"{r['steps']} | {r['newton']} | {'yes' if r['converged'] else 'no'} | {r['rate_per_s']:.1f} | "
+                  f"{r['size_end_m']:.2e} |"
                   for r in data["growth"]["rows"]]
     if "limits" in data:
         lines += ["", "## What set the step (error-controlled Radau IIA, no max_step, 0-1 s)\n",
