@@ -20,6 +20,12 @@ Two measurements, written to results/ancf/radau_plane.{json,md} with provenance:
     large rate the method's, or what the simplified Newton iteration leaves of a motion
     far below its convergence test?  (From 1e-12 m/s the converged iteration does not
     resolve the seed either; from 1e-6 m/s it does.)
+``contraction``
+    Radau IIA at fixed steps on both scenes from the 1e-6 m/s seed: the simplified Newton
+    iteration's corrections split into their in-plane and out-of-plane parts (each in the
+    error norm), and the median ratio of successive corrections of each part (its
+    contraction per iteration) over the steps after the first three.  The convergence
+    test sees their sum, which the in-plane part dominates.
 ``limits``
     Radau IIA with error-controlled steps and no ``max_step`` over the whole second
     at rtol 1e-3, 1e-4, 1e-5, for the 3-layer rubber with surface-shear ties and the
@@ -30,7 +36,7 @@ Two measurements, written to results/ancf/radau_plane.{json,md} with provenance:
 
 Usage::
 
-    .venv/bin/python -m benchmarks.radau_plane [--sections growth limits]
+    .venv/bin/python -m benchmarks.radau_plane [--sections growth contraction limits]
 
 One run each (the machine is shared): read the counts and rates, not the seconds.
 """
@@ -136,6 +142,47 @@ def growth() -> list[dict]:
     return rows
 
 
+CONTRACTION = {"pendulum (scene)": (PENDULUM, (5e-3, 1e-2, 2e-2, 3e-2)),
+               "rubber (scene)": (("rubber_cantilever", []), (2e-3, 3e-3, 5e-3))}
+
+
+class _SplitCorrections(radau.Stages):
+    """Radau's stages that keep, per Newton iteration of each step, the in-plane and the
+    out-of-plane part of the correction dW in the error norm (``mask``: out of the plane)."""
+    mask, steps = None, None
+
+    def newton(self, *args, **kwargs):
+        self.steps.append([])
+        return super().newton(*args, **kwargs)
+
+    def norm(self, x, sc):
+        if x.ndim == 3 and self.steps:           # a correction dW (3, 2, n), not an error estimate
+            self.steps[-1].append((self.error_norm.of_state(np.where(self.mask, 0.0, x), sc),
+                                   self.error_norm.of_state(np.where(self.mask, x, 0.0), sc)))
+        return super().norm(x, sc)
+
+
+def contraction() -> list[dict]:
+    rows = []
+    for name, (spec, steps) in CONTRACTION.items():
+        case = Case(name, 0.2, spec)
+        mask = out_of_plane_mask(case.model)
+        for step in steps:
+            spy = type("Spy", (_SplitCorrections,), {"mask": mask, "steps": []})
+            with mock.patch.object(radau, "Stages", spy):
+                trajectory, _ = case.run("radau", v0=LARGE_SEED * mask, max_step=np.inf, adaptive=False,
+                                         time_step=step)
+            pairs = [(a, b) for corrections in spy.steps[3:] for a, b in zip(corrections, corrections[1:])
+                     if a[0] > 0 and a[1] > 0]
+            rows.append({"case": name, "step_ms": 1e3 * step, "converged": trajectory.converged,
+                         "iterations_per_step": float(np.mean([len(c) for c in spy.steps])),
+                         "in_plane": float(np.median([b[0] / a[0] for a, b in pairs])),
+                         "out_of_plane": float(np.median([b[1] / a[1] for a, b in pairs]))})
+            print(f"  {name} {1e3 * step:g} ms: in-plane {rows[-1]['in_plane']:.3f}, "
+                  f"out-of-plane {rows[-1]['out_of_plane']:.3f}", flush=True)
+    return rows
+
+
 def limits() -> list[dict]:
     rows = []
     runs = [("rubber-ss", None, rtol, None) for rtol in TOLERANCES]
@@ -155,7 +202,7 @@ def limits() -> list[dict]:
     return rows
 
 
-SECTIONS = {"growth": growth, "limits": limits}
+SECTIONS = {"growth": growth, "contraction": contraction, "limits": limits}
 
 
 def _step(row: dict) -> str:
@@ -185,6 +232,14 @@ def markdown(data: dict) -> str:
             lines.append(f"| {r['case']} | {r['rtol']:g} | {'yes' if r['newton_rate_cap'] else 'no'} | "
                          f"{r['steps']} | {r['rejected']} | {r['newton']} | "
                          + " | ".join(str(r["limits"].get(k, 0)) for k in radau.STEP_LIMITS) + " |")
+    if "contraction" in data:
+        lines += ["", "## The simplified Newton iteration in and out of the plane (fixed steps, seed 1e-6 m/s)\n",
+                  "Median ratio of successive Newton corrections, each part in the error norm; the convergence "
+                  "test sees their sum.\n",
+                  "| case | step (ms) | Newton per step | in-plane contraction | out-of-plane contraction |",
+                  "|---|---|---|---|---|"]
+        lines += [f"| {r['case']} | {r['step_ms']:g} | {r['iterations_per_step']:.2f} | {r['in_plane']:.3f} | "
+                  f"{r['out_of_plane']:.3f} |" for r in data["contraction"]["rows"]]
     lines += ["", "## Provenance\n"]
     for name in SECTIONS:
         if name in data:
