@@ -93,7 +93,7 @@ def growth_rate(times, sizes, window=WINDOW) -> float:
     return float(np.polyfit(t[inside], np.log(s[inside]), 1)[0])
 
 
-class _ConvergedNewton(radau.Stages):
+class ConvergedNewton(radau.Stages):
     """Radau's stages with the Newton iteration run to FNEWT * 1e-6 (up to 40 iterations; a
     correction below 1e-6 of the tolerance, round-off's level, also ends it): is the growth
     the method's, or an unconverged iteration's?"""
@@ -130,7 +130,7 @@ def growth() -> list[dict]:
         for label, integrator, step, max_step, converged_newton, seed in runs:
             steps = ({"adaptive": False, "time_step": step} if step else
                      {"adaptive": True, "time_step": 1e-3, "rtol": 1e-4})
-            with mock.patch.object(radau, "Stages", _ConvergedNewton if converged_newton else radau.Stages):
+            with mock.patch.object(radau, "Stages", ConvergedNewton if converged_newton else radau.Stages):
                 trajectory, _ = case.run(integrator, v0=seed * mask, max_step=max_step, **steps)
             sizes = [norm.size(np.where(mask, q, 0.0)) for q in trajectory.q]
             rows.append({"case": name, "integrator": label, "seed": seed, "step_ms": 1e3 * step if step else None,

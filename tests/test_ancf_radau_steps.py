@@ -91,3 +91,30 @@ def test_the_step_limit_keeps_the_planar_pendulum_in_its_plane(pendulum):
     assert capped < 1e3 * SEED * END                    # measured 2.2e-13 m: the seed's drift
     # what the limit prevents: the same tolerance without it (measured 2.3e-5 m)
     assert uncapped > 1e3 * capped, (capped, uncapped)
+
+
+def test_what_grows_at_large_steps_is_the_unconverged_newton_iteration_not_the_collocation():
+    """At fixed 20 ms steps from an out-of-plane velocity of 1e-6 m/s: Radau's own iteration grows
+    the out-of-plane motion (measured 19.7 1/s over 0.05-0.25 s), the same steps with the Newton
+    iteration converged a million times tighter drift like every resolved run (6.8 1/s;
+    results/ancf/radau_plane.md)."""
+    from unittest import mock
+
+    from ancf.solvers import radau
+    from benchmarks.radau_plane import WINDOW, ConvergedNewton, growth_rate
+
+    s = scene("pendulum", f"analysis.end_time={WINDOW[1] + 0.05}", "lines.0.times=[]")
+    model = build_model(s, dynamic=True)
+    problem = DynamicProblem(model)
+    q0, mask = model.initial_free_coordinates(), out_of_plane_mask(model)
+    options = dataclasses.replace(DynamicOptions.from_scene(s), adaptive=False, time_step=2e-2, max_step=np.inf)
+    size = ErrorNorm(problem, 1.0, 0.0).size
+
+    def rate(stages):
+        with mock.patch.object(radau, "Stages", stages):
+            trajectory = integrate_radau(problem, q0, 1e-6 * mask, options)
+        assert trajectory.converged, trajectory.message
+        return growth_rate(trajectory.t, [size(np.where(mask, q, 0.0)) for q in trajectory.q])
+
+    assert rate(radau.Stages) > 12.0                    # measured 19.7 1/s
+    assert rate(ConvergedNewton) < 8.0                  # measured 6.8 1/s: a drift, no growth
