@@ -19,7 +19,8 @@ average at the start of each section).  Three sections, each replacing its store
     dynamic scene (:data:`MODELS`: the scene as it is, and the goals' 3-layer case:
     the rubber with surface-shear ties and sri, the 16-element pendulum with sri and
     NH), along a ladder of settings (:data:`LADDER`: the scene's defaults, tighter
-    generalized-alpha tolerances, fixed steps, Radau IIA).  One run each: read the
+    generalized-alpha tolerances, fixed steps, Radau IIA).  One run each (the scene
+    defaults, which the goals judge: the median wall time of three): read the
     ratios.  From it, per scene, the cheapest setting that keeps every model that stays
     in its plane within 1 mm (issue 21 item 2).
 
@@ -64,6 +65,7 @@ SCENES = ROOT / "studies" / "scenes"
 OUT = ROOT / "results" / "ancf"
 TREATMENTS = ("sri", "fbar-constant", "fbar-linear", "fbar-quadratic", "fbar-cubic")
 ACCURACY_MM = 1.0          # the goals' "within 1 mm over the second"
+DEFAULT_REPEATS = 3        # the scene defaults' wall time, which the goals judge, is a median of 3 runs
 # issue 21's table: what it measured before ("now") and the goal
 # key: (what, the issue's "before", the goal as it reads, its wall-time bound or None)
 GOALS = {
@@ -187,9 +189,12 @@ def ladder(name: str, spec, runs) -> dict:
         with profiled() as spent:
             trajectory, tips = case.run(**changes)
         d = distances(tips, ref_tips, reference.t, out_of_plane)
+        repeats = DEFAULT_REPEATS - 1 if label == LADDER[0][0] else 0     # the row the goals judge
+        walls = [trajectory.wall_time_s] + [case.run(**changes)[0].wall_time_s for _ in range(repeats)]
         rows.append({"run": label, "converged": trajectory.converged, "steps": trajectory.steps,
                      "rejected": trajectory.rejected_steps, "newton": trajectory.newton_iterations,
-                     "wall_s": trajectory.wall_time_s, "xy_mm_1s": d["xy_mm"][-1], "z_mm": d["z_mm"],
+                     "wall_s": statistics.median(walls), "wall_s_runs": walls,
+                     "xy_mm_1s": d["xy_mm"][-1], "z_mm": d["z_mm"],
                      "profile": per_iteration(spent, trajectory.wall_time_s, trajectory.newton_iterations)})
         print(f"  {name} {label}: {rows[-1]['wall_s']:.1f} s, {rows[-1]['xy_mm_1s']:.2f} mm", flush=True)
     return {"case": name, "scene": spec[0], "overrides": spec[1], "dofs": case.problem.n,
