@@ -40,6 +40,7 @@ ROWS = [
     (PENDULUM, ["analysis.end_time=0"], "analysis.end_time: must be > 0"),
     (PENDULUM, ["analysis.end_time=-1"], "analysis.end_time: must be > 0"),
     (PENDULUM, ["analysis.integrator=euler"], "analysis.integrator: unknown value 'euler'; allowed"),
+    (PENDULUM, ["analysis.max_step=-1e-3"], "analysis.max_step: must be >= 0"),
     (CANTILEVER, ["analysis.newton=quasi"], "analysis.newton: unknown value 'quasi'; allowed: mixed, penalty"),
     (PENDULUM, ["loads.0.force=[1, 0, 0]"], "loads.0.at: is required"),           # appended, incomplete
     (PENDULUM, ["loads.1.force=[1, 0, 0]"], "loads.1: there are only 0 entries (index 0 appends one)"),
