@@ -31,8 +31,10 @@ Two measurements, written to results/ancf/radau_plane.{json,md} with provenance:
     at rtol 1e-3, 1e-4, 1e-5, for the 3-layer rubber with surface-shear ties and the
     one-layer pendulum: the steps, and how often each of
     :data:`ancf.solvers.radau.STEP_LIMITS` set the step proposed after an accepted
-    step (``Trajectory.step_limits``).  The rubber once more with the Newton-rate cap
-    removed (``NEWTON_RATE`` = inf): does the error estimate then take larger steps?
+    step (``Trajectory.step_limits``), and the median factor h_new / h that the error
+    estimate alone proposed (how much larger the steps could be if Newton did not limit
+    them).  The rubber once more with the Newton-rate cap removed (``NEWTON_RATE`` = inf):
+    does the error estimate then take larger steps?
 
 Usage::
 
@@ -189,14 +191,21 @@ def limits() -> list[dict]:
     runs += [("pendulum (scene)", PENDULUM, rtol, None) for rtol in TOLERANCES]
     runs += [("rubber-ss", None, rtol, float("inf")) for rtol in TOLERANCES]
     cases = {}
+    accepted = radau._StepSize.accepted
     for name, spec, rtol, newton_rate in runs:
         case = cases.setdefault(name, Case(name, 1.0, spec))
-        with mock.patch.object(radau, "NEWTON_RATE", newton_rate or radau.NEWTON_RATE):
+        room = []                        # h_new / h that the error estimate alone proposes
+
+        def spy(self, h, err, newt, theta):
+            room.append(1.0 / self.quotient(err, newt))
+            return accepted(self, h, err, newt, theta)
+        with mock.patch.object(radau, "NEWTON_RATE", newton_rate or radau.NEWTON_RATE), \
+                mock.patch.object(radau._StepSize, "accepted", spy):
             trajectory, _ = case.run("radau", adaptive=True, time_step=1e-3, rtol=rtol, max_step=np.inf)
         rows.append({"case": name, "rtol": rtol, "newton_rate_cap": newton_rate is None,
                      "converged": trajectory.converged, "steps": trajectory.steps,
                      "rejected": trajectory.rejected_steps, "newton": trajectory.newton_iterations,
-                     "limits": trajectory.step_limits})
+                     "limits": trajectory.step_limits, "error_room": float(np.median(room))})
         print(f"  {name} rtol {rtol:g}{'' if newton_rate is None else ' no cap'}: {trajectory.steps} steps",
               flush=True)
     return rows
@@ -226,12 +235,16 @@ def markdown(data: dict) -> str:
                   for r in data["growth"]["rows"]]
     if "limits" in data:
         lines += ["", "## What set the step (error-controlled Radau IIA, no max_step, 0-1 s)\n",
+                  "Columns after Newton: how many proposed steps each limit set; last, the median "
+                  "factor h_new / h the error estimate alone proposed after an accepted step.\n",
                   "| case | rtol | Newton-rate cap | steps | rejected | Newton | "
-                  + " | ".join(radau.STEP_LIMITS) + " |", "|---" * (6 + len(radau.STEP_LIMITS)) + "|"]
+                  + " | ".join(radau.STEP_LIMITS) + " | error alone (x h) |",
+                  "|---" * (7 + len(radau.STEP_LIMITS)) + "|"]
         for r in data["limits"]["rows"]:
             lines.append(f"| {r['case']} | {r['rtol']:g} | {'yes' if r['newton_rate_cap'] else 'no'} | "
                          f"{r['steps']} | {r['rejected']} | {r['newton']} | "
-                         + " | ".join(str(r["limits"].get(k, 0)) for k in radau.STEP_LIMITS) + " |")
+                         + " | ".join(str(r["limits"].get(k, 0)) for k in radau.STEP_LIMITS)
+                         + f" | {r['error_room']:.2f} |")
     if "contraction" in data:
         lines += ["", "## The simplified Newton iteration in and out of the plane (fixed steps, seed 1e-6 m/s)\n",
                   "Median ratio of successive Newton corrections, each part in the error norm; the convergence "
