@@ -112,6 +112,26 @@ def machine_factor(data: dict) -> float:
     return statistics.median(ISSUE_FIGURES[k][2] / v for k, v in data["figures"].items())
 
 
+def _machine(prov: dict) -> tuple:
+    m = prov.get("machine") or {}
+    return m.get("cpu"), m.get("system"), m.get("cores")
+
+
+def factor_for(sections: dict, store: Path = OUT / "issue_baseline.json") -> tuple[float, str]:
+    """(factor, note) for measurements ``sections`` ({name: {..., "provenance"}}): the stored
+    :func:`machine_factor`, the issue's wall-time goals divided by it being the goals on
+    this machine; 1 and a note saying why when it was not measured, or was measured on
+    another machine than one of the sections."""
+    if not store.exists():
+        return 1.0, "not measured (`python -m benchmarks.issue_baseline`): the goals are not scaled"
+    baseline = json.loads(store.read_text())
+    machines = {_machine(v["provenance"]) for v in sections.values() if isinstance(v, dict) and v.get("provenance")}
+    if machines - {_machine(baseline["provenance"])}:
+        return 1.0, ("measured on another machine than these sections: the goals are not scaled "
+                     "(rerun `python -m benchmarks.issue_baseline` here)")
+    return machine_factor(baseline), ""
+
+
 def markdown(data: dict) -> str:
     p = data["provenance"]
     lines = ["# Issue 21's figures on this machine\n",

@@ -24,6 +24,10 @@ average at the start of each section).  Three sections, each replacing its store
     ratios.  From it, per scene, the cheapest setting that keeps every model that stays
     in its plane within 1 mm (issue 21 item 2).
 
+A wall-time goal is judged against its bound divided by the machine factor of
+:mod:`benchmarks.issue_baseline` (the issue's own code re-measured on this machine), when
+that was measured on the machine of these sections.
+
 Where a goal is not met, the profile says where the time of a Newton iteration goes: the
 element sums (``ElasticEnergy.element_terms``), the factorization and solves of the
 linear systems (``SparseSolver.factor`` and its solves), and the rest (reduction
@@ -78,27 +82,6 @@ GOALS = {
                      "at most GA's cost, < 10 % rejected, fewer steps at looser rtol", None),
     "pendulum": ("pendulum NoL 3, 16 elements, 1 s within 1 mm", "14-20 s", "< 3 s", 3.0),
 }
-
-
-def _machine(prov: dict) -> tuple:
-    m = prov.get("machine") or {}
-    return m.get("cpu"), m.get("system"), m.get("cores")
-
-
-def machine_factor(data: dict) -> tuple[float, str]:
-    """(factor, note): how much faster issue 21's machine ran the issue's code than this one
-    did (results/ancf/issue_baseline.json), the issue's wall-time goals divided by it being
-    the goals here; 1 and a note saying why when it was not measured, or was measured on
-    another machine than a stored section."""
-    store = OUT / "issue_baseline.json"
-    if not store.exists():
-        return 1.0, "not measured (`python -m benchmarks.issue_baseline`): the goals are not scaled"
-    baseline = json.loads(store.read_text())
-    sections = {_machine(v["provenance"]) for v in data.values() if isinstance(v, dict) and v.get("provenance")}
-    if sections - {_machine(baseline["provenance"])}:
-        return 1.0, ("measured on another machine than these sections: the goals are not scaled "
-                     "(rerun `python -m benchmarks.issue_baseline` here)")
-    return issue_baseline.machine_factor(baseline), ""
 
 
 @contextmanager
@@ -414,7 +397,7 @@ def main(argv=None):
         data[name] = {**SECTIONS[name](args), "provenance": prov}
         OUT.mkdir(parents=True, exist_ok=True)
         store.write_text(json.dumps(data, indent=1))          # each section kept as soon as it is measured
-    text = markdown(data, *machine_factor(data))
+    text = markdown(data, *issue_baseline.factor_for(data))
     (OUT / "solver_goals.md").write_text(text)
     print(text)
 

@@ -79,18 +79,21 @@ def test_a_planar_model_that_leaves_its_plane_by_more_than_the_accuracy_does_not
     assert goals.error_mm(case("pendulum-3", [], out_of_plane=True), loose) == 0.2
 
 
-def test_goals_are_not_scaled_by_a_baseline_from_another_machine(tmp_path, monkeypatch):
+def test_goals_are_not_scaled_by_a_baseline_from_another_machine(tmp_path):
     import json
-    monkeypatch.setattr(goals, "OUT", tmp_path)
+
+    from benchmarks import issue_baseline
+    store = tmp_path / "issue_baseline.json"
     here = {"machine": {"cpu": "A", "system": "Linux 1", "cores": 2}}
     data = {"statics": {"provenance": here}}
-    assert goals.machine_factor(data)[0] == 1.0 and "not measured" in goals.machine_factor(data)[1]
+    factor, note = issue_baseline.factor_for(data, store)
+    assert factor == 1.0 and "not measured" in note
     baseline = {"figures": {"table1_3layer": 0.4, "table1_all": 14.5, "ga_iteration": 3.0},
                 "provenance": {"machine": {"cpu": "A", "system": "Linux 2", "cores": 2}}}
-    (tmp_path / "issue_baseline.json").write_text(json.dumps(baseline))
-    factor, note = goals.machine_factor(data)
+    store.write_text(json.dumps(baseline))
+    factor, note = issue_baseline.factor_for(data, store)
     assert factor == 1.0 and "another machine" in note
     baseline["provenance"] = here
-    (tmp_path / "issue_baseline.json").write_text(json.dumps(baseline))
-    factor, note = goals.machine_factor(data)
+    store.write_text(json.dumps(baseline))
+    factor, note = issue_baseline.factor_for(data, store)
     assert abs(factor - 3.0) < 1e-12 and note == ""              # ratios 3, 2 and 3: their median
