@@ -37,6 +37,7 @@ import tempfile
 from pathlib import Path
 
 from benchmarks.bench_ancf import provenance
+from benchmarks.step_control import CASES
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "results" / "ancf"
@@ -50,8 +51,18 @@ ISSUE_FIGURES = {
     "rubber_radau": ("3-layer fbar-constant rubber, surface-shear, Radau IIA, 0.5 s (s)", "30.6 s", 30.6),
 }
 
-# Runs inside the worktree of ISSUE_COMMIT: only what that commit already had
-# (scene.load_scene, ancf.run.run_scene, benchmarks.bench_ancf.static_solves).
+# the issue's cases, the one definition solver_goals measures too: the 30 Table-1 cases
+# (material, treatment, layers), and the overrides of the cantilever and rubber scenes
+TREATMENTS = ("sri", "fbar-constant", "fbar-linear", "fbar-quadratic", "fbar-cubic")
+TABLE1 = [(m, t, n) for m in ("NH", "MR") for t in TREATMENTS for n in (1, 2, 3)]
+TABLE1_3LAYER = ["beam.layers=3"]
+GA_ITERATION = ["beam.layers=3", "analysis.end_time=0.1", "analysis.integrator=generalized-alpha",
+                "analysis.adaptive=false", "analysis.time_step=1e-3"]
+RUBBER_DEFAULTS = CASES["rubber-ss"][1]
+RUBBER_RADAU = CASES["rubber-fbar"][1] + ["analysis.integrator=radau", "analysis.end_time=0.5"]
+
+# Runs inside the worktree of ISSUE_COMMIT, on the cases above (argv[2], JSON): only what that
+# commit already had (scene.load_scene, ancf.run.run_scene, benchmarks.bench_ancf.static_solves).
 _MEASURE = r"""
 import json, statistics, sys
 from pathlib import Path
@@ -60,29 +71,27 @@ from ancf.run import run_scene
 from benchmarks.bench_ancf import static_solves
 import ancf
 assert Path(ancf.__file__).resolve().is_relative_to(Path.cwd().resolve()), ancf.__file__   # the old code
-repeat, scenes = int(sys.argv[1]), Path("studies/scenes")
+repeat, cases, scenes = int(sys.argv[1]), json.loads(sys.argv[2]), Path("studies/scenes")
 
 def median_of(scene, value):
     run_scene(scene)
     return statistics.median(value(run_scene(scene)) for _ in range(repeat))
 
+def rubber(overrides):
+    return load_scene(scenes / "rubber_cantilever.toml", overrides)
+
 out = {}
-out["table1_3layer"] = median_of(load_scene(scenes / "cantilever.toml", ["beam.layers=3"]),
+out["table1_3layer"] = median_of(load_scene(scenes / "cantilever.toml", cases["table1_3layer"]),
                                  lambda r: r["wall_time_s"])
-cases = [(m, t, n) for m in ("NH", "MR")
-         for t in ("sri", "fbar-constant", "fbar-linear", "fbar-quadratic", "fbar-cubic") for n in (1, 2, 3)]
-out["table1_all"] = sum(c["wall_time_s"] for c in static_solves(cases, repeat=3))
-rubber = ["beam.layers=3"]
-out["ga_iteration"] = median_of(load_scene(scenes / "rubber_cantilever.toml", rubber + [
-    "analysis.end_time=0.1", "analysis.integrator=generalized-alpha", "analysis.adaptive=false",
-    "analysis.time_step=1e-3"]), lambda r: 1e3 * r["timings"]["solve_s"] / r["newton_iterations"])
-ties = rubber + ["beam.continuity=surface-shear"]
-out["rubber_defaults"] = run_scene(load_scene(scenes / "rubber_cantilever.toml",
-                                              ties + ["locking.treatment=sri"]))["timings"]["solve_s"]
-out["rubber_radau"] = run_scene(load_scene(scenes / "rubber_cantilever.toml", ties + [
-    "locking.treatment=fbar-constant", "analysis.integrator=radau", "analysis.end_time=0.5"]))["timings"]["solve_s"]
+out["table1_all"] = sum(c["wall_time_s"] for c in static_solves([tuple(c) for c in cases["table1"]], repeat=3))
+out["ga_iteration"] = median_of(rubber(cases["ga_iteration"]),
+                                lambda r: 1e3 * r["timings"]["solve_s"] / r["newton_iterations"])
+out["rubber_defaults"] = run_scene(rubber(cases["rubber_defaults"]))["timings"]["solve_s"]
+out["rubber_radau"] = run_scene(rubber(cases["rubber_radau"]))["timings"]["solve_s"]
 print(json.dumps(out))
 """
+CASE_SPECS = {"table1_3layer": TABLE1_3LAYER, "table1": TABLE1, "ga_iteration": GA_ITERATION,
+              "rubber_defaults": RUBBER_DEFAULTS, "rubber_radau": RUBBER_RADAU}
 
 
 def measure_at(commit: str, repeat: int) -> dict:
@@ -96,7 +105,8 @@ def measure_at(commit: str, repeat: int) -> dict:
                              f"({(added.stderr.strip().splitlines() or ['no git'])[-1]})")
         try:
             env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-            done = subprocess.run([sys.executable, "-c", _MEASURE, str(repeat)], cwd=tree, env=env,
+            done = subprocess.run([sys.executable, "-c", _MEASURE, str(repeat), json.dumps(CASE_SPECS)],
+                                  cwd=tree, env=env,
                                   capture_output=True, text=True)
             if done.returncode:
                 raise SystemExit(f"issue_baseline: the measurement at {commit} failed: "

@@ -67,7 +67,6 @@ from scene import load_scene
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "studies" / "scenes"
 OUT = ROOT / "results" / "ancf"
-TREATMENTS = ("sri", "fbar-constant", "fbar-linear", "fbar-quadratic", "fbar-cubic")
 ACCURACY_MM = 1.0          # the goals' "within 1 mm over the second"
 DEFAULT_REPEATS = 3        # the scene defaults' wall time, which the goals judge, is a median of 3 runs
 # issue 21's table: what it measured before ("now") and the goal
@@ -129,13 +128,13 @@ def per_iteration(spent: dict, total_s: float, iterations: int) -> dict:
 
 
 def statics(repeat: int) -> dict:
-    scene = load_scene(SCENES / "cantilever.toml", ["beam.layers=3"])
+    scene = load_scene(SCENES / "cantilever.toml", issue_baseline.TABLE1_3LAYER)
     run_scene(scene)                                       # compile and load once
     runs = [run_scene(scene) for _ in range(repeat)]
     with profiled() as spent:
         profile_run = run_scene(scene)
     solve = profile_run["timings"]["solve_s"]
-    all_cases = static_solves([(m, t, n) for m in ("NH", "MR") for t in TREATMENTS for n in (1, 2, 3)], repeat=3)
+    all_cases = static_solves(issue_baseline.TABLE1, repeat=3)
     return {"table1_3layer": {"wall_time_s": statistics.median(r["wall_time_s"] for r in runs),
                               "setup_s": statistics.median(r["timings"]["setup_s"] for r in runs),
                               "newton_iterations": runs[0]["newton_iterations"], "load_steps": runs[0]["load_steps"],
@@ -147,9 +146,7 @@ def statics(repeat: int) -> dict:
 
 
 def dynamics(repeat: int) -> dict:
-    scene = load_scene(SCENES / "rubber_cantilever.toml", ["beam.layers=3", "analysis.end_time=0.1",
-                                                           "analysis.integrator=generalized-alpha",
-                                                           "analysis.adaptive=false", "analysis.time_step=1e-3"])
+    scene = load_scene(SCENES / "rubber_cantilever.toml", issue_baseline.GA_ITERATION)
     run_scene(scene)
     runs = [run_scene(scene) for _ in range(repeat)]
     with profiled() as spent:
