@@ -266,23 +266,23 @@ def goal_rows(data: dict, factor: float = 1.0) -> list[tuple[str, str, str]]:
     if a and "rubber-ss" in a:
         case = a["rubber-ss"]
         rows = case["rows"]
-        err = {id(r): error_mm(case, r) for r in rows}
         default = rows[0]
-        out["rubber_defaults"] = (f"{default['wall_s']:.1f} s at {err[id(default)]:.2f} mm",
-                                  default["wall_s"] < bound["rubber_defaults"] and err[id(default)] <= ACCURACY_MM)
+        out["rubber_defaults"] = (f"{default['wall_s']:.1f} s at {error_mm(case, default):.2f} mm",
+                                  default["wall_s"] < bound["rubber_defaults"]
+                                  and error_mm(case, default) <= ACCURACY_MM)
         # the tolerance rungs, loosest first (not the step-limited ones)
         radau = [r for r in rows if r["run"].startswith("Radau rtol") and "h <=" not in r["run"] and r["converged"]]
-        within = [r for r in radau if err[id(r)] <= ACCURACY_MM]
+        within = [r for r in radau if error_mm(case, r) <= ACCURACY_MM]
         best = min(within, key=lambda r: r["wall_s"], default=None)
         looser_fewer = all(a_["steps"] <= b["steps"] for a_, b in zip(radau, radau[1:]))
         # generalized-alpha's cost at that accuracy: its cheapest run within 1 mm
         ga = [r["wall_s"] for r in rows if r["run"].startswith("GA") and r["converged"]
-              and err[id(r)] <= ACCURACY_MM]
+              and error_mm(case, r) <= ACCURACY_MM]
         if best:
             share = best["rejected"] / max(best["steps"] + best["rejected"], 1)
             against = f"GA within 1 mm: {min(ga):.1f} s" if ga else "no GA run within 1 mm"
             steps = ", ".join(str(r["steps"]) for r in radau)
-            out["rubber_radau"] = (f"{best['run']}: {best['wall_s']:.1f} s at {err[id(best)]:.2f} mm ({against}), "
+            out["rubber_radau"] = (f"{best['run']}: {best['wall_s']:.1f} s at {error_mm(case, best):.2f} mm ({against}), "
                                    f"{100 * share:.0f} % rejected; steps from the loosest rtol on: {steps}",
                                    best["wall_s"] <= min(ga, default=float("inf")) and share < 0.1 and looser_fewer)
     if a and "pendulum-3" in a:
