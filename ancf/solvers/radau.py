@@ -102,11 +102,14 @@ step proposed after an accepted step: the error estimate, the Newton-rate cap,
 the ceiling after a Newton failure, ``options.max_step`` (``analysis.max_step``)
 or the rule that a step after a rejection does not grow.
 
-Why ``analysis.max_step`` matters here: the error estimate cannot see a motion
-far below the tolerance, and large steps amplify an out-of-plane round-off
-seed of a planar pendulum faster than the motion itself grows it, so that a
-beam that is unstable out of its plane leaves it early (measured in
-docs/ancf.md "Radau IIA", from ``python -m benchmarks.radau_plane``).
+Why ``analysis.max_step`` matters here: the error estimate and the Newton
+convergence test cannot see a motion far below the tolerance, and at large
+steps the simplified Newton iteration leaves such a motion unconverged (on the
+planar pendulum its out-of-plane part contracts by 0.7 per iteration at 20 ms
+and diverges at 30 ms while the in-plane part converges), so that what it leaves
+grows and the beam leaves its plane early; the collocation solution itself does
+not amplify it (docs/ancf.md "What sets the step", from
+``python -m benchmarks.radau_plane``).
 """
 from __future__ import annotations
 
