@@ -49,6 +49,13 @@ def provenance(command):
             "machine": machine(), "load_average_at_start": os.getloadavg()}
 
 
+def provenance_line(p: dict) -> str:
+    """One Markdown line of a :func:`provenance`: command, date, commit, machine, load."""
+    return (f"`{p['command']}`, {p['date']}, commit {p['git']['commit'][:12]}"
+            f"{' (dirty)' if p['git'].get('dirty') else ''}, {p['machine'].get('cpu')} "
+            f"({p['machine'].get('system')}), load average at start {p['load_average_at_start'][0]:.1f}")
+
+
 def assembly_times():
     rows = []
     for layers in (1, 2, 3):

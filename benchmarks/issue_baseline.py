@@ -36,7 +36,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from benchmarks.bench_ancf import provenance
+from benchmarks.bench_ancf import provenance, provenance_line
 from benchmarks.step_control import CASES
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -143,7 +143,6 @@ def factor_for(sections: dict, store: Path = OUT / "issue_baseline.json") -> tup
 
 
 def markdown(data: dict) -> str:
-    p = data["provenance"]
     lines = ["# Issue 21's figures on this machine\n",
              f"Written by `python -m benchmarks.issue_baseline` (its docstring says what is measured): the code "
              f"of commit {data['commit']}, which issue 21 measured, run on this machine.\n",
@@ -154,9 +153,7 @@ def markdown(data: dict) -> str:
     lines += ["", f"Machine factor (the median ratio): {machine_factor(data):.2f}. The issue's wall-time goals, "
               "divided by it, are the goals on this machine (`results/ancf/solver_goals.md`).\n",
               "## Provenance\n",
-              f"* `{p['command']}`, {p['date']}, commit {p['git']['commit'][:12]}"
-              f"{' (dirty)' if p['git'].get('dirty') else ''}, {p['machine'].get('cpu')} "
-              f"({p['machine'].get('system')}), load average at start {p['load_average_at_start'][0]:.1f}"]
+              f"* {provenance_line(data['provenance'])}"]
     return "\n".join(lines) + "\n"
 
 

@@ -62,7 +62,7 @@ from scene.cli import refusals
 with refusals():               # ANCF_KERNELS=bogus: one line and exit status 2
     from ancf.solvers import radau
     from ancf.solvers.error_norm import ErrorNorm
-from benchmarks.bench_ancf import provenance
+from benchmarks.bench_ancf import provenance, provenance_line
 from benchmarks.step_control import Case
 
 OUT = Path(__file__).resolve().parents[1] / "results" / "ancf"
@@ -256,10 +256,7 @@ def markdown(data: dict) -> str:
     lines += ["", "## Provenance\n"]
     for name in SECTIONS:
         if name in data:
-            p = data[name]["provenance"]
-            lines.append(f"* {name}: `{p['command']}`, {p['date']}, commit {p['git']['commit'][:12]}"
-                         f"{' (dirty)' if p['git'].get('dirty') else ''}, {p['machine'].get('cpu')}, "
-                         f"load average at start {p['load_average_at_start'][0]:.1f}")
+            lines.append(f"* {name}: {provenance_line(data[name]['provenance'])}")
     return "\n".join(lines) + "\n"
 
 

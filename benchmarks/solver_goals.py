@@ -60,7 +60,7 @@ with refusals():               # ANCF_KERNELS=bogus: one line and exit status 2
     from ancf.run import run_scene
     from ancf.solvers import linear
 from benchmarks import issue_baseline
-from benchmarks.bench_ancf import provenance, static_solves
+from benchmarks.bench_ancf import provenance, provenance_line, static_solves
 from benchmarks.step_control import CASES, Case, distances
 from scene import load_scene
 
@@ -367,11 +367,7 @@ def markdown(data: dict, factor: float = 1.0, note: str = "") -> str:
     lines += ["", "## Provenance\n"]
     for name in ("statics", "dynamics", "accuracy"):
         if name in data and data[name].get("provenance"):
-            p = data[name]["provenance"]
-            lines.append(f"* {name}: `{p['command']}`, {p['date']}, commit {p['git']['commit'][:12]}"
-                         f"{' (dirty)' if p['git'].get('dirty') else ''}, {p['machine'].get('cpu')} "
-                         f"({p['machine'].get('system')}), load average at start "
-                         f"{p['load_average_at_start'][0]:.1f}")
+            lines.append(f"* {name}: {provenance_line(data[name]['provenance'])}")
     return "\n".join(lines) + "\n"
 
 
