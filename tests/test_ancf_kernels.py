@@ -112,6 +112,10 @@ def test_invariants_and_gradients_equal_the_numpy_path():
         for name in ("d1", "dJ") + (("d2",) if need_I2 else ()):
             assert close(getattr(new.x, name), getattr(old.x, name))
         assert close(new.H, old.H) and close(new.b, old.b) and close(new.cof, old.cof)
+        # dJ/de alone (the penalties' constraint, F-bar): the J row of b, on the compiled
+        # path computed without the other rows and equal to it bit for bit
+        alone = Kinematics(E, energy.volume, need_I2, only_J, backend="compiled").b_J
+        assert np.array_equal(alone, new.b[..., -1, :]) and close(alone, old.b_J)
 
 
 def test_reduction_on_a_fixed_pattern_equals_the_sparse_product():

@@ -138,6 +138,14 @@ class Kinematics:
         b = (D @ np.swapaxes(self.points.G, 1, 2)).reshape(q, n, m, 3, slots)
         return b.transpose(1, 0, 2, 4, 3).reshape(n, q, m, 3 * slots)
 
+    @cached_property
+    def b_J(self):
+        """dJ/de alone: (n, q, 3 slots), the row of :attr:`b` that the penalty's constraint
+        and the F-bar projection need (compiled: without the other rows)."""
+        if self.compiled and "b" not in self.__dict__:
+            return kernels.gradients(self.H, self.points.G, self.I1, False, False)[..., 0, :]
+        return self.b[..., -1, :]
+
     def force(self, W_x):
         """sum_q sum_a W_a b_a -> (n, 3 slots), for W_x (n, q, 3) with the weights included."""
         if self.compiled:

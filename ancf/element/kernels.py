@@ -53,36 +53,51 @@ def _jit(fn):
 @_jit
 def kinematics(U, G, with_I2):
     """H = U^T G (n, q, 3, 3) and the invariant excesses d1, d2, dJ (n, q) of
-    :class:`ancf.element.materials.Invariants` (d2 zero unless ``with_I2``)."""
+    :class:`ancf.element.materials.Invariants` (d2 zero unless ``with_I2``).
+
+    The nine sums H_ij = sum_k U_ki G_kj run over the slots in nine registers (an
+    (i, j, k) loop over the arrays ran at a third of the speed); each is summed in
+    slot order, and every other sum in the order of the loops it replaced, so the values
+    are those of the earlier kernel bit for bit (no fast-math: the compiler keeps the order)."""
     n, q, slots = U.shape[0], G.shape[0], G.shape[1]
     Hs = np.empty((n, q, 3, 3))
     d1, d2, dJ = np.empty((n, q)), np.zeros((n, q)), np.empty((n, q))
     S = np.empty((3, 3))
     for e in range(n):
+        Ue = U[e]
         for p in range(q):
+            Gp = G[p]
+            h00 = h01 = h02 = h10 = h11 = h12 = h20 = h21 = h22 = 0.0
+            for k in range(slots):
+                u0, u1, u2, g0, g1, g2 = Ue[k, 0], Ue[k, 1], Ue[k, 2], Gp[k, 0], Gp[k, 1], Gp[k, 2]
+                h00 += u0 * g0
+                h01 += u0 * g1
+                h02 += u0 * g2
+                h10 += u1 * g0
+                h11 += u1 * g1
+                h12 += u1 * g2
+                h20 += u2 * g0
+                h21 += u2 * g1
+                h22 += u2 * g2
             H = Hs[e, p]
-            for i in range(3):
-                for j in range(3):
-                    s = 0.0
-                    for k in range(slots):
-                        s += U[e, k, i] * G[p, k, j]
-                    H[i, j] = s
-            trH = H[0, 0] + H[1, 1] + H[2, 2]
-            HH = 0.0
-            for i in range(3):
-                for j in range(3):
-                    HH += H[i, j] * H[j, i]
-            det = (H[0, 0] * (H[1, 1] * H[2, 2] - H[1, 2] * H[2, 1])
-                   - H[0, 1] * (H[1, 0] * H[2, 2] - H[1, 2] * H[2, 0])
-                   + H[0, 2] * (H[1, 0] * H[2, 1] - H[1, 1] * H[2, 0]))
+            H[0, 0], H[0, 1], H[0, 2] = h00, h01, h02
+            H[1, 0], H[1, 1], H[1, 2] = h10, h11, h12
+            H[2, 0], H[2, 1], H[2, 2] = h20, h21, h22
+            trH = h00 + h11 + h22
+            HH = (0.0 + h00 * h00 + h01 * h10 + h02 * h20 + h10 * h01 + h11 * h11 + h12 * h21
+                  + h20 * h02 + h21 * h12 + h22 * h22)                              # tr H^2
+            det = (h00 * (h11 * h22 - h12 * h21) - h01 * (h10 * h22 - h12 * h20)
+                   + h02 * (h10 * h21 - h11 * h20))
             dJ[e, p] = trH + 0.5 * (trH * trH - HH) + det
-            # S = C - I = H + H^T + H^T H
-            for i in range(3):
-                for j in range(3):
-                    S[i, j] = H[i, j] + H[j, i] + H[0, i] * H[0, j] + H[1, i] * H[1, j] + H[2, i] * H[2, j]
-            trS = S[0, 0] + S[1, 1] + S[2, 2]
+            # S = C - I = H + H^T + H^T H; its trace from the diagonal
+            trS = ((h00 + h00 + h00 * h00 + h10 * h10 + h20 * h20)
+                   + (h11 + h11 + h01 * h01 + h11 * h11 + h21 * h21)
+                   + (h22 + h22 + h02 * h02 + h12 * h12 + h22 * h22))
             d1[e, p] = trS
             if with_I2:
+                for i in range(3):
+                    for j in range(3):
+                        S[i, j] = H[i, j] + H[j, i] + H[0, i] * H[0, j] + H[1, i] * H[1, j] + H[2, i] * H[2, j]
                 SS = 0.0
                 for i in range(3):
                     for j in range(3):
@@ -220,23 +235,30 @@ def forces_and_tangents(Hs, G, I1, W_x, W_x_tangent, W_xx, has_I1, has_I2):
                 W[i2, iJ], W[iJ, i2] = W_xx[e, p, 1, 2], W_xx[e, p, 2, 1]
                 W[i1, i1] += c2             # 4 W_2 f_ka f_lb = W_2 b_I1 b_I1^T (b_I1 = 2 f)
             W[iJ, iJ] = W_xx[e, p, 2, 2]
+            # the rows of this point in B and W B, and its W_xx entries, read once
             row = p * m
+            wJ1, wJ2, wJJ = W[iJ, i1], W[iJ, i2], W[iJ, iJ]
+            w11, w12, w1J = W[i1, i1], W[i1, i2], W[i1, iJ]
+            w21, w22, w2J = W[i2, i1], W[i2, i2], W[i2, iJ]
+            BJ, WBJ, B_1, WB_1 = B[row + iJ], WB[row + iJ], B[row + i1], WB[row + i1]
+            B_2, WB_2 = B[row + i2], WB[row + i2]
+            Qe, Gp = Q[e], G[p]
             for k in range(slots):
-                g0, g1, g2 = G[p, k, 0], G[p, k, 1], G[p, k, 2]
+                g0, g1, g2 = Gp[k, 0], Gp[k, 1], Gp[k, 2]
                 for i in range(3):
                     r = 3 * k + i
                     bJ = _b(DJ, i, g0, g1, g2)
                     b1 = _b(D1, i, g0, g1, g2) if has_I1 else 0.0
                     b2 = _b(D2, i, g0, g1, g2) if has_I2 else 0.0
-                    Q[e, r] += f1 * b1 + f2 * b2 + fJ * bJ
-                    B[row + iJ, r] = bJ
-                    WB[row + iJ, r] = W[iJ, i1] * b1 + W[iJ, i2] * b2 + W[iJ, iJ] * bJ if has_I1 else W[iJ, iJ] * bJ
+                    Qe[r] += f1 * b1 + f2 * b2 + fJ * bJ
+                    BJ[r] = bJ
+                    WBJ[r] = wJ1 * b1 + wJ2 * b2 + wJJ * bJ if has_I1 else wJJ * bJ
                     if has_I1:
-                        B[row + i1, r] = b1
-                        WB[row + i1, r] = W[i1, i1] * b1 + W[i1, i2] * b2 + W[i1, iJ] * bJ
+                        B_1[r] = b1
+                        WB_1[r] = w11 * b1 + w12 * b2 + w1J * bJ
                     if has_I2:
-                        B[row + i2, r] = b2
-                        WB[row + i2, r] = W[i2, i1] * b1 + W[i2, i2] * b2 + W[i2, iJ] * bJ
+                        B_2[r] = b2
+                        WB_2[r] = w21 * b1 + w22 * b2 + w2J * bJ
                         B1[p, r] = b1
                         C2B1[p, r] = c2 * b1
             if has_I1:

@@ -188,7 +188,7 @@ class FullPenalty:
             return 0.0, None, None, VolumetricConstraint(self.k, kin.x.dJ, None)
         if pressure is not None:
             W_x_tangent[..., J] += (pressure - self.k * kin.x.dJ) * self.weights
-        return 0.0, None, None, VolumetricConstraint(self.k, kin.x.dJ, kin.b[..., -1, :])
+        return 0.0, None, None, VolumetricConstraint(self.k, kin.x.dJ, kin.b_J)
 
     def pressure_at(self, U, local, kin):
         """k (J - 1) with the local J of ``kin`` (the :class:`Kinematics` of the element
@@ -227,7 +227,7 @@ class ReducedPenalty:
         line_xx = np.zeros(line.J.shape + (3, 3))
         line_xx[..., J, J] = d2U * w
         line_x[..., J] = curvature_multiplier(self.penalty.k, line.x.dJ, pressure) * w
-        constraint = VolumetricConstraint(self.penalty.k, line.x.dJ, line.b[..., 0, :])
+        constraint = VolumetricConstraint(self.penalty.k, line.x.dJ, line.b_J)
         return U, Q, line.tangent(line_x, line_xx), constraint
 
     def pressure_at(self, U, local, kin):
@@ -283,7 +283,7 @@ class ProjectedPenalty:
         if W_x_tangent is not W_x:
             W_x_tangent[..., J] += g_tangent * dphi
         W_xx[..., J, J] += g_tangent * (-2.0 * phi / (9.0 * kin.J**2))
-        beta = (self.R[None] * dphi[:, None, :]) @ kin.b[..., -1, :]                     # (n, p, c)
+        beta = (self.R[None] * dphi[:, None, :]) @ kin.b_J                   # (n, p, c)
         d2u = (9.0 * self.k * theta**4 + 6.0 * theta * m) * self.c
         constraint = VolumetricConstraint(self.k, theta3_excess, 3.0 * theta[..., None]**2 * beta)
         return U, None, np.swapaxes(beta * d2u[..., None], 1, 2) @ beta, constraint
