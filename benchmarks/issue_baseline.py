@@ -17,9 +17,12 @@ temporary git worktree, in a subprocess with this interpreter, the issue's own c
   integrated by Radau IIA to 0.5 s, one run each.
 
 Each figure's ratio to the issue's (:data:`ISSUE_FIGURES`; a range by its middle) is
-that figure's machine ratio; their median is :data:`machine_factor`, by which
-``benchmarks.solver_goals`` divides the issue's wall-time goals.  Written to
-results/ancf/issue_baseline.{json,md} with provenance.
+that figure's machine ratio; their median is :func:`machine_factor`.  Written to
+results/ancf/issue_baseline.{json,md} with provenance.  ``benchmarks.solver_goals``
+calls :func:`measure` itself, just before and just after its sections, and divides
+the issue's wall-time goals by the factor of both (:func:`pooled_factor`): the
+machine's speed drifts by tens of per cent within an hour, so a factor measured in
+another run does not judge a section.
 
 Usage::
 
@@ -122,24 +125,18 @@ def machine_factor(data: dict) -> float:
     return statistics.median(ISSUE_FIGURES[k][2] / v for k, v in data["figures"].items())
 
 
-def _machine(prov: dict) -> tuple:
-    m = prov.get("machine") or {}
-    return m.get("cpu"), m.get("system"), m.get("cores")
+def pooled_factor(measurements: list[dict]) -> float:
+    """The machine factor of several re-measurements (e.g. one before and one after a
+    benchmark's section): the median of all their figures' ratios."""
+    return statistics.median(ISSUE_FIGURES[k][2] / v for m in measurements for k, v in m["figures"].items())
 
 
-def factor_for(sections: dict, store: Path = OUT / "issue_baseline.json") -> tuple[float, str]:
-    """(factor, note) for measurements ``sections`` ({name: {..., "provenance"}}): the stored
-    :func:`machine_factor`, the issue's wall-time goals divided by it being the goals on
-    this machine; 1 and a note saying why when it was not measured, or was measured on
-    another machine than one of the sections."""
-    if not store.exists():
-        return 1.0, "not measured (`python -m benchmarks.issue_baseline`): the goals are not scaled"
-    baseline = json.loads(store.read_text())
-    machines = {_machine(v["provenance"]) for v in sections.values() if isinstance(v, dict) and v.get("provenance")}
-    if machines - {_machine(baseline["provenance"])}:
-        return 1.0, ("measured on another machine than these sections: the goals are not scaled "
-                     "(rerun `python -m benchmarks.issue_baseline` here)")
-    return machine_factor(baseline), ""
+def measure(repeat: int, command: str) -> dict:
+    """One re-measurement of the issue's figures here, with its provenance and factor."""
+    data = {"commit": ISSUE_COMMIT, "provenance": provenance(command),
+            "figures": measure_at(ISSUE_COMMIT, repeat)}
+    data["machine_factor"] = machine_factor(data)
+    return data
 
 
 def markdown(data: dict) -> str:
@@ -162,9 +159,7 @@ def main(argv=None):
     parser.add_argument("--repeat", type=int, default=5, help="runs per median (default 5)")
     args = parser.parse_args(argv)
     command = "python -m benchmarks.issue_baseline " + " ".join(sys.argv[1:] if argv is None else argv)
-    prov = provenance(command)
-    data = {"commit": ISSUE_COMMIT, "figures": measure_at(ISSUE_COMMIT, args.repeat), "provenance": prov}
-    data["machine_factor"] = machine_factor(data)
+    data = measure(args.repeat, command)
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "issue_baseline.json").write_text(json.dumps(data, indent=1))
     (OUT / "issue_baseline.md").write_text(markdown(data))

@@ -24,9 +24,13 @@ average at the start of each section).  Three sections, each replacing its store
     ratios.  From it, per scene, the cheapest setting that keeps every model that stays
     in its plane within 1 mm (issue 21 item 2).
 
-A wall-time goal is judged against its bound divided by the machine factor of
-:mod:`benchmarks.issue_baseline` (the issue's own code re-measured on this machine), when
-that was measured on the machine of these sections.
+A wall-time goal is judged against its bound divided by a machine factor measured in
+the same run: the issue's own code (:mod:`benchmarks.issue_baseline`) runs just before
+the run's first section and just after its last, and the median of the ten ratios of
+the issue's figures to those re-measurements is the factor of every section of the run
+(stored with it, beside the two factors it pools, whose difference shows how far the
+machine drifted meanwhile).  A section measured without it (``--no-baseline``) leaves
+its goals unscaled, and the report says so.
 
 Where a goal is not met, the profile says where the time of a Newton iteration goes: the
 element sums (``ElasticEnergy.element_terms``), the factorization and solves of the
@@ -36,7 +40,7 @@ timers.
 
 Usage::
 
-    .venv/bin/python -m benchmarks.solver_goals [--sections statics dynamics accuracy] [--repeat 5]
+    .venv/bin/python -m benchmarks.solver_goals [--sections statics dynamics accuracy] [--repeat 5] [--no-baseline]
 """
 from __future__ import annotations
 
@@ -70,16 +74,16 @@ OUT = ROOT / "results" / "ancf"
 ACCURACY_MM = 1.0          # the goals' "within 1 mm over the second"
 DEFAULT_REPEATS = 3        # the scene defaults' wall time, which the goals judge, is a median of 3 runs
 # issue 21's table: what it measured before ("now") and the goal
-# key: (what, the issue's "before", the goal as it reads, its wall-time bound or None)
+# key: (what, the issue's "before", the goal as it reads, its wall-time bound or None, the section measuring it)
 GOALS = {
-    "table1_3layer": ("3-layer static Table-1 cantilever", "1.0-1.4 s", "< 0.3 s", 0.3),
-    "table1_all": ("all 30 Table-1 cases", "29 s", "< 6 s", 6.0),
-    "ga_iteration": ("one Newton iteration, 3-layer rubber, all included (GA)", "9 ms", "< 3 ms", 3.0),
+    "table1_3layer": ("3-layer static Table-1 cantilever", "1.0-1.4 s", "< 0.3 s", 0.3, "statics"),
+    "table1_all": ("all 30 Table-1 cases", "29 s", "< 6 s", 6.0, "statics"),
+    "ga_iteration": ("one Newton iteration, 3-layer rubber, all included (GA)", "9 ms", "< 3 ms", 3.0, "dynamics"),
     "rubber_defaults": ("3-layer rubber (surface-shear), 1 s within 1 mm, scene defaults", "7.6 s but 12 mm off",
-                        "< 10 s at 1 mm", 10.0),
+                        "< 10 s at 1 mm", 10.0, "accuracy"),
     "rubber_radau": ("Radau, same case and accuracy", "30.6 s for 0.5 s, 27 % rejected",
-                     "at most GA's cost, < 10 % rejected, fewer steps at looser rtol", None),
-    "pendulum": ("pendulum NoL 3, 16 elements, 1 s within 1 mm", "14-20 s", "< 3 s", 3.0),
+                     "at most GA's cost, < 10 % rejected, fewer steps at looser rtol", None, "accuracy"),
+    "pendulum": ("pendulum NoL 3, 16 elements, 1 s within 1 mm", "14-20 s", "< 3 s", 3.0, "accuracy"),
 }
 
 
@@ -249,10 +253,16 @@ def cheapest_within(data: dict, scene: str):
 
 # -- the report ------------------------------------------------------------------------------------
 
-def goal_rows(data: dict, factor: float = 1.0) -> list[tuple[str, str, str]]:
+def section_factor(data: dict, section: str) -> float | None:
+    """The machine factor measured in the run of ``section`` (None: not measured with it)."""
+    return ((data.get(section) or {}).get("machine") or {}).get("factor")
+
+
+def goal_rows(data: dict) -> list[tuple[str, str, str]]:
     """(key, measured, met) of each goal from the stored sections, a wall-time goal met when
-    below its bound divided by the machine ``factor``."""
-    bound = {key: goal[3] / factor for key, goal in GOALS.items() if goal[3] is not None}
+    below its bound divided by the machine factor of its section's run (1 if none)."""
+    bound = {key: goal[3] / (section_factor(data, goal[4]) or 1.0)
+             for key, goal in GOALS.items() if goal[3] is not None}
     out = {}
     s, d, a = data.get("statics"), data.get("dynamics"), data.get("accuracy")
     if s:
@@ -295,23 +305,24 @@ def goal_rows(data: dict, factor: float = 1.0) -> list[tuple[str, str, str]]:
 
 
 def ladders(data: dict) -> list[dict]:
-    """The stored ladders of the accuracy section (its other key is the provenance)."""
-    return [case for name, case in data.get("accuracy", {}).items() if name != "provenance"]
+    """The stored ladders of the accuracy section (its other keys: the provenance, the machine factor)."""
+    return [case for name, case in data.get("accuracy", {}).items() if name not in ("provenance", "machine")]
 
 
-def markdown(data: dict, factor: float = 1.0, note: str = "") -> str:
+def markdown(data: dict) -> str:
     lines = ["# Solver goals (issue 21 item 4)\n",
              "Written by `python -m benchmarks.solver_goals` (its docstring says what is measured). "
-             "\"Before\" is the figure issue 21 measured, on its machine. "
-             + (f"The issue's own code on this machine: {note}. " if note else
-                f"This machine ran the issue's own code {factor:.2f} times as fast as that one "
-                "(`results/ancf/issue_baseline.md`), so a wall-time goal is met here below its bound divided "
-                "by that factor (\"here\"). ")
-             + "The machine of each section is named below.\n",
+             "\"Before\" is the figure issue 21 measured, on its machine. The issue's own code (commit "
+             f"{issue_baseline.ISSUE_COMMIT}) ran on this machine just before and just after each run of these "
+             "sections (`benchmarks.issue_baseline`); the median ratio of the issue's figures to those is the "
+             "run's machine factor, and a wall-time goal is met here below its bound divided by the factor of "
+             "the section that measures it (\"goal here\").\n",
              "| what | before | measured | goal | goal here | met |", "|---|---|---|---|---|---|"]
-    for key, measured, met in goal_rows(data, factor):
-        what, before, goal, bound = GOALS[key]
-        here = goal.replace(f"{bound:g}", f"{bound / factor:.2g}", 1) if bound is not None else "the same"
+    for key, measured, met in goal_rows(data):
+        what, before, goal, bound, section = GOALS[key]
+        factor = section_factor(data, section)
+        here = ("the same" if bound is None else "not scaled" if factor is None
+                else goal.replace(f"{bound:g}", f"{bound / factor:.2g}", 1))
         lines.append(f"| {what} | {before} | {measured} | {goal} | {here} | {'yes' if met else 'no'} |")
     lines += ["", "## Where a Newton iteration's time goes\n",
               "One run with the element sums and the linear solves timed (ms per Newton iteration; "
@@ -364,6 +375,16 @@ def markdown(data: dict, factor: float = 1.0, note: str = "") -> str:
                   "| material | treatment | layers | Newton | wall (s) |", "|---|---|---|---|---|"]
         lines += [f"| {c['material']} | {c['treatment']} | {c['layers']} | {c['newton_iterations']} | "
                   f"{c['wall_time_s']:.2f} |" for c in data["statics"]["table1_all"]["cases"]]
+    lines += ["", "## The machine factor of each section\n",
+              "How many times as fast as the issue's machine this one ran the issue's code, just before and "
+              "just after the run that measured the section, and the factor of both (the median of their "
+              "figures' ratios).\n",
+              "| section | before the run | after the run | factor |", "|---|---|---|---|"]
+    for name in SECTIONS:
+        if name in data:
+            m = data[name].get("machine")
+            lines.append(f"| {name} | {m['start']:.2f} | {m['end']:.2f} | {m['factor']:.2f} |" if m else
+                         f"| {name} | not measured with it: its goals are not scaled | | |")
     lines += ["", "## Provenance\n"]
     for name in ("statics", "dynamics", "accuracy"):
         if name in data and data[name].get("provenance"):
@@ -380,17 +401,34 @@ def main(argv=None):
     parser.add_argument("--sections", nargs="*", default=list(SECTIONS), choices=list(SECTIONS),
                         help="the sections to measure (none: rewrite the Markdown from the stored JSON)")
     parser.add_argument("--repeat", type=int, default=5, help="runs per median (default 5)")
+    parser.add_argument("--no-baseline", action="store_true",
+                        help="do not run the issue's code before and after the sections (their goals are then "
+                             "not scaled)")
     args = parser.parse_args(argv)
     store = OUT / "solver_goals.json"
     data = json.loads(store.read_text()) if store.exists() else {}
     command = "python -m benchmarks.solver_goals " + " ".join(sys.argv[1:] if argv is None else argv)
+    measure_baseline = args.sections and not args.no_baseline
+    if measure_baseline:
+        print("== the issue's code, before", flush=True)
+        before = issue_baseline.measure(args.repeat, command)
+    measured = {}
     for name in args.sections:
-        prov = provenance(command)
         print(f"== {name}", flush=True)
-        data[name] = {**SECTIONS[name](args), "provenance": prov}
+        prov = provenance(command)                            # the load average at the section's start
+        measured[name] = {**SECTIONS[name](args), "provenance": prov}
+        data[name] = measured[name]
         OUT.mkdir(parents=True, exist_ok=True)
         store.write_text(json.dumps(data, indent=1))          # each section kept as soon as it is measured
-    text = markdown(data, *issue_baseline.factor_for(data))
+    if measure_baseline:
+        print("== the issue's code, after", flush=True)
+        after = issue_baseline.measure(args.repeat, command)
+        machine = {"factor": issue_baseline.pooled_factor([before, after]), "start": before["machine_factor"],
+                   "end": after["machine_factor"], "figures": [before["figures"], after["figures"]]}
+        for section in measured.values():
+            section["machine"] = machine
+        store.write_text(json.dumps(data, indent=1))
+    text = markdown(data)
     (OUT / "solver_goals.md").write_text(text)
     print(text)
 

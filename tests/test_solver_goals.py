@@ -53,15 +53,39 @@ def test_the_radau_goal_needs_fewer_steps_at_the_looser_tolerance():
     assert rows["rubber_defaults"][1] is False
 
 
+def machine(factor):
+    """A section's machine factor as solver_goals stores it (measured before and after its run)."""
+    return {"factor": factor, "start": factor, "end": factor, "figures": []}
+
+
 def test_a_wall_time_goal_is_scaled_by_how_much_faster_this_machine_runs_the_issues_code():
     data = {"accuracy": {"pendulum-3": case("pendulum-3", [row("scene defaults", 2.0, 0.8)])}}
-    met = {key: met for key, _, met in goals.goal_rows(data, factor=1.0)}
+    met = {key: met for key, _, met in goals.goal_rows(data)}
     assert met["pendulum"] is True                             # 2.0 s < 3 s on the issue's machine
-    met = {key: met for key, _, met in goals.goal_rows(data, factor=3.0)}
+    data["accuracy"]["machine"] = machine(3.0)
+    met = {key: met for key, _, met in goals.goal_rows(data)}
     assert met["pendulum"] is False                            # here 3x as fast: the bound is 1 s
-    report = goals.markdown(data, factor=3.0)
+    report = goals.markdown(data)
     assert "| pendulum NoL 3, 16 elements, 1 s within 1 mm | 14-20 s | scene defaults: 2.0 s at 0.80 mm | " \
            "< 3 s | < 1 s | no |" in report
+
+
+def test_each_goal_is_scaled_by_the_factor_measured_with_its_own_section():
+    statics = {"table1_3layer": {"wall_time_s": 0.2, "setup_s": 0.02, "newton_iterations": 35, "dofs": 1440,
+                                 "profile": row("", 0, 0)["profile"]},
+               "table1_all": {"wall_time_s": 5.0, "cases": []}, "machine": machine(2.0)}
+    data = {"statics": statics, "accuracy": {"pendulum-3": case("pendulum-3", [row("scene defaults", 1.2, 0.8)])}}
+    met = {key: met for key, _, met in goals.goal_rows(data)}
+    # statics at factor 2: 0.2 s < 0.15 s no, 5 s < 3 s no; the pendulum's section has no factor: 1.2 s < 3 s
+    assert (met["table1_3layer"], met["table1_all"], met["pendulum"]) == (False, False, True)
+    report = goals.markdown(data)
+    assert "| 3-layer static Table-1 cantilever | 1.0-1.4 s | 0.20 s (35 Newton, set-up 0.02 s) | < 0.3 s | " \
+           "< 0.15 s | no |" in report
+    assert "| < 3 s | not scaled | yes |" in report
+    assert "| accuracy | not measured with it: its goals are not scaled | | |" in report
+    data["accuracy"]["machine"] = {"factor": 2.5, "start": 2.2, "end": 2.8, "figures": []}
+    assert not {key: met for key, _, met in goals.goal_rows(data)}["pendulum"]      # 1.2 s > 3 / 2.5 s
+    assert "| accuracy | 2.20 | 2.80 | 2.50 |" in goals.markdown(data)
 
 
 def test_the_machine_factor_is_the_median_ratio_of_the_issues_figures_to_their_remeasurement():
@@ -79,21 +103,8 @@ def test_a_planar_model_that_leaves_its_plane_by_more_than_the_accuracy_does_not
     assert goals.error_mm(case("pendulum-3", [], out_of_plane=True), loose) == 0.2
 
 
-def test_goals_are_not_scaled_by_a_baseline_from_another_machine(tmp_path):
-    import json
-
+def test_the_factor_of_a_run_pools_the_ratios_measured_before_and_after_it():
     from benchmarks import issue_baseline
-    store = tmp_path / "issue_baseline.json"
-    here = {"machine": {"cpu": "A", "system": "Linux 1", "cores": 2}}
-    data = {"statics": {"provenance": here}}
-    factor, note = issue_baseline.factor_for(data, store)
-    assert factor == 1.0 and "not measured" in note
-    baseline = {"figures": {"table1_3layer": 0.4, "table1_all": 14.5, "ga_iteration": 3.0},
-                "provenance": {"machine": {"cpu": "A", "system": "Linux 2", "cores": 2}}}
-    store.write_text(json.dumps(baseline))
-    factor, note = issue_baseline.factor_for(data, store)
-    assert factor == 1.0 and "another machine" in note
-    baseline["provenance"] = here
-    store.write_text(json.dumps(baseline))
-    factor, note = issue_baseline.factor_for(data, store)
-    assert abs(factor - 3.0) < 1e-12 and note == ""              # ratios 3, 2 and 3: their median
+    before = {"figures": {"table1_3layer": 0.4, "table1_all": 14.5, "ga_iteration": 3.0}}   # ratios 3, 2, 3
+    after = {"figures": {"table1_3layer": 0.6, "table1_all": 29.0, "ga_iteration": 4.5}}    # ratios 2, 1, 2
+    assert abs(issue_baseline.pooled_factor([before, after]) - 2.0) < 1e-12     # median of 3, 3, 2, 2, 2, 1
