@@ -134,3 +134,22 @@ def test_an_error_just_above_a_tolerance_does_not_read_as_the_tolerance():
     assert recommendations._percent(0.05004) == "5.004"
     assert recommendations._percent(0.01) == "1"                 # exactly the tolerance
     assert recommendations._percent(0.0123) == "1.2"             # two digits where they decide
+
+
+def test_a_cost_is_the_wall_time_without_the_solids_form_compilation():
+    """One rule for every cost table (studies.reports.results.cost_time): the solid's one-off
+    compilation of its forms is not charged, so which case of a sweep compiled first does not
+    decide its place on a Pareto front; an ANCF time (no such term) is its wall time."""
+    from studies.reports.results import cost_time
+    assert cost_time({"wall_time_s": 1.8, "timings": {"jit_s": 1.5, "solve_s": 0.28}}) == pytest.approx(0.3)
+    assert cost_time({"wall_time_s": 0.2, "timings": {"setup_s": 0.02, "solve_s": 0.17}}) == 0.2
+    assert cost_time({"converged": False}) is None
+    # the cost table charges it: every solid row's time is its record's wall time less its jit_s
+    from studies.reports import cost
+    from studies.reports.reference import from_file, stored_runs
+    rows, _ = cost.points(stored_study("cost", RESULTS), from_file("neo-hookean"))
+    charged = {r["case"]: r["time"] for r in rows if r["study"] == "reference"}
+    runs = [run for run in stored_runs("neo-hookean") if run["case_id"] in charged]
+    assert len(runs) == len(charged) > 10
+    for run in runs:
+        assert charged[run["case_id"]] == pytest.approx(run["wall_time_s"] - run["timings"]["jit_s"])

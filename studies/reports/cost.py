@@ -7,9 +7,9 @@ the solid reference (the records of the study ``reference``: q2-q1,
 q2-dpc1, s2-dpc1, q1-dg0 on uniform, graded and along-X meshes up to
 [80,2,2] and [48,4,4]) is one point: its tip error against the converged
 solid reference (|r - r_ref| / |r_ref| in the X-Y plane), its DOFs and its
-wall time (the solve as measured in the case's own process; for the solid
-including the form compilation or cache load).  A case id is a hash of the
-solver and the scene keys it reads, so a configuration stored by two
+wall time (the solve as measured in the case's own process, without the
+solid's one-off form compilation: :func:`studies.reports.results.cost_time`).  A
+case id is a hash of the solver and the scene keys it reads, so a configuration stored by two
 studies is counted once; a solid case of a study that repeats a stored run
 is left to the stored run.  Nothing is rerun: the other studies' records
 are read (:func:`studies.reports.reporting.other_study`), so ``cost`` runs after
@@ -31,6 +31,7 @@ from studies.reports import models, plots
 from studies.runner.definition import StudyError
 from studies.reports.reference import from_file, stored_runs, stored_twin
 from studies.reports.reporting import Table, not_shown, other_study, provenance, stamp
+from studies.reports.results import cost_time
 
 SOURCES = ("cantilever", "convergence")
 SOLID_MARKERS = {"q2-q1": "o", "q2-dpc1": "s", "s2-dpc1": "D", "q1-dg0": "^", "q1": "v"}
@@ -52,7 +53,7 @@ def configurations(results) -> list:
 def _point(case, study: str, reference) -> dict:
     """One configuration: what it is, its error, DOFs and time, and how to draw it."""
     tip = case.value("tip_displacement")
-    row = {"study": study, "case": case.case_id, "error": reference.error(tip), "time": case.wall_time_s,
+    row = {"study": study, "case": case.case_id, "error": reference.error(tip), "time": case.cost_time_s,
            "dofs": case.value("dofs"), "record": case}
     if case.solver == "ancf":
         beam, treatment = case.scene["beam"], case.scene["locking"]["treatment"]
@@ -68,7 +69,7 @@ def _point(case, study: str, reference) -> dict:
 def _stored_point(row: dict, reference) -> dict:
     """One stored run of the solid reference (results/reference/cases/)."""
     return {"study": "reference", "case": row["case_id"],
-            "error": reference.error(row["tip"]), "time": row["wall_time_s"], "dofs": row["dofs"],
+            "error": reference.error(row["tip"]), "time": cost_time(row), "dofs": row["dofs"],
             "label": f"solid {row['element']} {row['mesh']}" + (f" q{row['quadrature']}" if row["quadrature"] != 4 else ""),
             "kind": f"solid {row['element']}",
             "in_reference": row["sequence"] == "graded" and row["element"] in ("q2-q1", "q2-dpc1")}
@@ -153,7 +154,8 @@ def report(results):
              "Rows of study `reference` are the solid reference's own runs (one core each); the others "
              "are case records of the studies named.",
              "Wall times were measured on a shared 2-core machine with other jobs running: compare "
-             "orders of magnitude, not per cent.", ""] + not_shown(results)
+             "orders of magnitude, not per cent. A solid run's time leaves out the compilation of its "
+             "forms (once per machine, like the ANCF kernels').", ""] + not_shown(results)
     if unusable:   # never dropped silently
         notes += ["Converged configurations without a wall time or an error (not in the table):", ""]
         notes += [f"- `{r['label']}` (study {r['study']}, case {r['case']})" for r in unusable] + [""]

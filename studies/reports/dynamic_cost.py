@@ -7,7 +7,8 @@ sweeps, and every stored solid run of the study ``reference``, is one point
 -- its error, the largest distance of the tip from the solid reference in
 the X-Y plane over the whole second (the solid interpolated on the run's
 output times), against the wall time of its solve as its record measured
-it.  A run that stopped before the end has no error over the second: it is
+it (a solid run's without the compilation of its forms:
+:func:`studies.reports.results.cost_time`).  A run that stopped before the end has no error over the second: it is
 listed, not drawn.  The solid reference itself (the finest stored run,
 :func:`studies.reports.series.stored_solid_runs`) has no error against
 itself; the distance between it and the next finer-or-equal stored run is
@@ -23,6 +24,7 @@ from __future__ import annotations
 from studies.reports import models, plots
 from studies.reports.refinement import planar_distance
 from studies.reports.reporting import Table, not_shown, other_study, provenance, stamp
+from studies.reports.results import cost_time
 from studies.reports.series import from_case, stored_solid_runs
 
 # scene: (the other studies whose ANCF runs are points, the tip's key in both solvers' series)
@@ -72,12 +74,12 @@ def points(results, scene: str, end: float = END) -> tuple[list, list, object]:
         run = from_case(case, label(case))
         rows.append({"label": run.label, "kind": f"ANCF {case.scene['locking']['treatment']}",
                      "layers": case.scene["beam"]["layers"], "element": models.element(case),
-                     "time": case.wall_time_s, "study": study,
+                     "time": case.cost_time_s, "study": study,
                      "source": f"case {case.case_id}", "dofs": case.value("dofs"), "record": case,
                      "error": planar_error(run, reference, key, end) if reference else None})
     for run in solids[1:]:
         rows.append({"label": run.label, "kind": "solid", "layers": None, "element": None,
-                     "time": run.result.get("wall_time_s"),
+                     "time": cost_time(run.result),
                      "study": "reference", "source": run.source, "dofs": run.result.get("dofs"), "record": run,
                      "error": planar_error(run, reference, key, end) if run.result.get("converged") else None})
     unusable = [r for r in rows if r["time"] is None or r["error"] is None]

@@ -39,6 +39,7 @@ from studies.reports import cost, dynamic_cost, modal, models, out_of_plane_stat
 from studies.reports.budget import reference_uncertainty
 from studies.reports.reference import RESULTS, from_file
 from studies.reports.reporting import other_study
+from studies.reports.results import cost_time
 from studies.reports.series import from_case, stored_solid_runs
 
 
@@ -74,7 +75,7 @@ def ancf_point(case, error: float, dynamic: bool = False) -> Point:
     dynamics, the integrator and how it stepped: ``generalized-alpha rtol 1e-05``)."""
     steps = f", {case.scene['analysis']['integrator']} {dynamic_cost.stepping(case)}" if dynamic else ""
     n, model = case.scene["beam"]["elements"], models.describe(case)
-    return Point(f"{model}, {n} el.{steps}", error, case.wall_time_s, case.result.get("dofs"), False,
+    return Point(f"{model}, {n} el.{steps}", error, case.cost_time_s, case.result.get("dofs"), False,
                  model + steps, n, case)
 
 
@@ -125,7 +126,7 @@ def stress_quantities(root) -> list[Quantity]:
             if None in e:
                 continue
             points.append(ancf_point(case, max(e)) if case.solver == "ancf" else
-                          solid_point(f"solid {case.label('mesh')}", max(e), case.wall_time_s,
+                          solid_point(f"solid {case.label('mesh')}", max(e), case.cost_time_s,
                                       case.result.get("dofs"), case))
         found.append(Quantity(name, "stresses", f"max over the 21 points of |{quantity} - {quantity}_solid| "
                               "(the worse side at a node)", f"max |{quantity}_solid| through the height",
@@ -143,7 +144,7 @@ def _balance(study) -> Quantity:
                          if name != f"section_{stresses.CLAMP}"]   # away from the clamp, as the study reads it
             if not residuals:
                 continue
-            points.append(solid_point(f"solid {case.label('mesh')}", max(residuals), case.wall_time_s,
+            points.append(solid_point(f"solid {case.label('mesh')}", max(residuals), case.cost_time_s,
                                       case.result.get("dofs"), case) if sweep == "solid"
                           else ancf_point(case, max(residuals)))
     return Quantity("section resultants' balance (NH)", "stresses",
@@ -173,7 +174,7 @@ def modal_quantities(root) -> list[Quantity]:
                 if f is None or r is reference:
                     continue
                 e = abs(f / f_ref - 1.0)
-                points.append(solid_point(r["model"], e, r["case"].wall_time_s, r["case"].result["dofs"], r["case"])
+                points.append(solid_point(r["model"], e, r["case"].cost_time_s, r["case"].result["dofs"], r["case"])
                               if r["model"].startswith("solid") else ancf_point(r["case"], e))
             out.append(Quantity(f"first {kind} frequency, {geometry}", "modal", "|f - f_solid|",
                                 f"f_solid = {f_ref:.4g} Hz", tuple(points), reference["model"]))
@@ -200,7 +201,7 @@ def out_of_plane_quantities(root) -> list[Quantity]:
                         continue
                     e = abs(out_of_plane_statics.measured(case)[kind] / v_ref - 1.0)
                     points.append(ancf_point(case, e) if sweep == ancf else
-                                  solid_point(f"solid q2-q1 {case.label('mesh')}", e, case.wall_time_s,
+                                  solid_point(f"solid q2-q1 {case.label('mesh')}", e, case.cost_time_s,
                                               case.result.get("dofs"), case))
             name = "tip twist" if kind == "twist" else "lateral tip deflection"
             unit = "rad" if kind == "twist" else "m"
@@ -271,7 +272,7 @@ def jacobian_quantity(root) -> list[Quantity]:
     for run in solids[1:]:
         e = j_range_error(run, reference) if run.result.get("converged") else None
         if e is not None:
-            points.append(solid_point(run.label, e, run.result.get("wall_time_s"), run.result.get("dofs"), run.case))
+            points.append(solid_point(run.label, e, cost_time(run.result), run.result.get("dofs"), run.case))
     low, high = pendulum.J_range(reference, "J_A")
     return [Quantity("J at A in the pendulum, its range over 0-1 s (NH)", "pendulum",
                      "max(|min J - min J_solid|, |max J - max J_solid|)",

@@ -24,6 +24,20 @@ from studies.runner.definition import Study, value_label
 from studies.runner.plan import Case
 
 
+def cost_time(result: dict) -> float | None:
+    """What a run costs in time, the one rule of every cost table and Pareto front: its wall
+    time without the one-off compilation of the solid's forms (``timings.jit_s``).  That term
+    is 1-2 s for a form this machine has not compiled yet and a hundredth of it from dolfinx's
+    cache, so it falls on whichever case of a sweep ran first: on the cantilever the graded
+    [12,1,1] runs showed 1.8 s against 0.3 s for the uniform ones of the same size.  The ANCF
+    solver has no such term (its numba kernels are loaded from their cache, compiled once per
+    machine), so its time is the wall time."""
+    wall = result.get("wall_time_s")
+    if wall is None:
+        return None
+    return wall - ((result.get("timings") or {}).get("jit_s") or 0.0)
+
+
 @dataclass(frozen=True)
 class _Entry:
     name: str            # "sweep/axis=label/..."
@@ -46,6 +60,11 @@ class CaseResult(_Entry):
     @property
     def wall_time_s(self) -> float:
         return self.result.get("wall_time_s", self.provenance.get("wall_time_s"))
+
+    @property
+    def cost_time_s(self) -> float:
+        """The wall time a cost table charges (:func:`cost_time`)."""
+        return cost_time(self.result) if "wall_time_s" in self.result else self.wall_time_s
 
     def value(self, key: str):
         """A result entry by dotted key, list items by index: ``value("tip_displacement.1")``."""
