@@ -168,6 +168,11 @@ SCHEMA = Table({
         "max_step": _f(0.0, low=0.0, unit="s", readers=_ANCF, analyses=_DYNAMIC, omit_default=True,
                        doc="largest ANCF adaptive time step; 0: no limit (the error control alone); "
                            "fixed steps are analysis.time_step"),
+        "radau_newton": Leaf("str", "simplified", choices=("simplified", "full"), readers=_ANCF,
+                             analyses=_DYNAMIC, omit_default=True,
+                             doc="Radau IIA's stage iteration: simplified (one Jacobian per step, "
+                                 "RADAU5's) or full (a tangent per stage and iteration, which converges "
+                                 "what a section's rotation within a step does; docs/ancf.md)"),
         "rtol": _f(1e-4, above=0.0, doc="relative local error tolerance of adaptive steps",
                    analyses=_DYNAMIC),
         "atol": _f(1e-6, above=0.0, doc="absolute local error tolerance of adaptive steps (m)",

@@ -119,6 +119,7 @@ import numpy as np
 
 from ancf.element.admissible import InadmissibleState
 
+from .radau_coupled import CoupledStages
 from .radau_stages import NewtonFailed, Stages
 from .radau_tableau import C, collocation_weights
 from .time_integration import DynamicOptions, Trajectory, _Recorder, initial_state_problem, output_grid, stopped_at_start
@@ -210,7 +211,8 @@ def integrate_radau(problem, q0, v0, options: DynamicOptions, velocity_scale: fl
     """
     start = time.perf_counter()
     rtol = 0.1 * options.rtol ** (2.0 / 3.0)
-    stages = Stages(problem, rtol, options.atol * rtol / options.rtol, options.max_iterations, velocity_scale)
+    iteration = CoupledStages if options.radau_newton == "full" else Stages
+    stages = iteration(problem, rtol, options.atol * rtol / options.rtol, options.max_iterations, velocity_scale)
     control = _StepSize(options.max_iterations)
     y = np.stack([np.array(q0, float), np.array(v0, float)])
     reason = initial_state_problem(y[0], y[1])

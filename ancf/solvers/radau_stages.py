@@ -63,13 +63,49 @@ MIN_ITERATIONS = 2
 NEGLIGIBLE = 1e-6          # a correction this small (in units of the tolerance) is round-off
 
 
-
 class NewtonFailed(StepFailed):
     """A rejected step, with the factor to apply to h (1/2 unless RADAU5 predicts better)."""
 
     def __init__(self, message, factor=0.5):
         super().__init__(message)
         self.factor = factor
+
+
+class NewtonTest:
+    """RADAU5's test of one step's Newton iteration (module docstring): the rate THETA from
+    the sizes of successive corrections, a diverging or too slow iteration rejected
+    (NewtonFailed, with RADAU5's step factor for the latter), and convergence when
+    FACCON |dW| <= FNEWT after at least MIN_ITERATIONS.  FACCON lives on ``stages``: it
+    carries over from step to step."""
+
+    def __init__(self, stages):
+        self.stages = stages
+        stages.faccon = max(stages.faccon, UROUND) ** 0.8
+        self.theta, self.last, self.last_ratio = 1e-3, None, None
+
+    def converged(self, newt: int, size: float) -> bool:
+        """After the newt-th correction, of size ``size`` in the error norm."""
+        s, nit = self.stages, self.stages.nit
+        if not np.isfinite(size):
+            raise NewtonFailed("non-finite Newton correction")
+        if 1 < newt < nit and self.last <= NEGLIGIBLE:
+            self.theta = 0.0     # the first correction was round-off: the next ratio is noise
+        elif 1 < newt < nit:
+            ratio = size / self.last
+            self.theta = ratio if self.last_ratio is None else np.sqrt(ratio * self.last_ratio)
+            self.last_ratio = ratio
+            if self.theta >= 0.99 and (newt > 2 or ratio >= 1.0):
+                raise NewtonFailed(f"Newton iteration diverges (rate {self.theta:.3g})")
+            if self.theta < 0.99:
+                s.faccon = self.theta / (1.0 - self.theta)
+                # predicted error after the remaining iterations, relative to FNEWT
+                dyth = s.faccon * size * self.theta ** (nit - 1 - newt) / s.fnewt
+                if dyth >= 1.0:
+                    qnewt = max(1e-4, min(20.0, dyth))
+                    raise NewtonFailed(f"Newton iteration too slow (rate {self.theta:.3g})",
+                                       0.8 * qnewt ** (-1.0 / (4.0 + nit - 1 - newt)))
+        self.last = max(size, UROUND)
+        return newt >= MIN_ITERATIONS and s.faccon * size <= s.fnewt
 
 
 class Stages:
@@ -166,11 +202,10 @@ class Stages:
         """Simplified Newton for the stage increments Z (3, 2, n) and the stage pressures
         (from p0 at every stage).  Returns Z, the stage pressures (3, ...) or None, the
         iterations and THETA; raises NewtonFailed.  FACCON carries over from step to step."""
-        faccon = self.faccon = max(self.faccon, UROUND) ** 0.8
+        test = NewtonTest(self)
         W = np.tensordot(TI, Z, 1)
         P = None if p0 is None else np.stack([p0] * 3)
         PW = None if p0 is None else np.tensordot(TI, P, 1)
-        theta, dyno_old, thq_old = 1e-3, None, None
         _, real, cplx = self.matrices
         for newt in range(1, self.nit + 1):
             stages = [self.rhs(y[0] + Z[i, 0], y[1] + Z[i, 1], t + C[i] * h, None if P is None else P[i])
@@ -186,33 +221,14 @@ class Stages:
             dW[0, 0], dW[0, 1] = x0, u0
             dW[1:, 0], dW[1:, 1] = (x.real, x.imag), (u.real, u.imag)
             self.counts["newton_iterations"] += 1
-            dyno = self.norm(dW, sc)
-            if not np.isfinite(dyno):
-                raise NewtonFailed("non-finite Newton correction")
-            if 1 < newt < self.nit and dyno_old <= NEGLIGIBLE:
-                theta = 0.0          # the first correction was round-off: the next ratio is noise
-            elif 1 < newt < self.nit:
-                thq = dyno / dyno_old
-                theta = thq if thq_old is None else np.sqrt(thq * thq_old)
-                thq_old = thq
-                if theta >= 0.99 and (newt > 2 or thq >= 1.0):
-                    raise NewtonFailed(f"Newton iteration diverges (rate {theta:.3g})")
-                if theta < 0.99:
-                    faccon = self.faccon = theta / (1.0 - theta)
-                    # predicted error after the remaining iterations, relative to FNEWT
-                    dyth = faccon * dyno * theta ** (self.nit - 1 - newt) / self.fnewt
-                    if dyth >= 1.0:
-                        qnewt = max(1e-4, min(20.0, dyth))
-                        raise NewtonFailed(f"Newton iteration too slow (rate {theta:.3g})",
-                                           0.8 * qnewt ** (-1.0 / (4.0 + self.nit - 1 - newt)))
-            dyno_old = max(dyno, UROUND)
+            converged = test.converged(newt, self.norm(dW, sc))
             W += dW
             Z = np.tensordot(T, W, 1)
             if P is not None:
                 PW += np.stack([dp0, dp.real, dp.imag])
                 P = np.tensordot(T, PW, 1)
-            if newt >= MIN_ITERATIONS and faccon * dyno <= self.fnewt:
-                return Z, P, newt, theta
+            if converged:
+                return Z, P, newt, test.theta
         raise NewtonFailed(f"Newton did not converge in {self.nit} iterations")
 
     def error(self, t, y, f0, Z, p0, sc, refine):

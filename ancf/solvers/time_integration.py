@@ -53,6 +53,7 @@ class DynamicOptions:
     output_times: tuple = ()         # where the trajectory is reported (end_time if empty)
     min_step: float = 1e-9
     max_step: float = np.inf         # analysis.max_step (0 there: no limit)
+    radau_newton: str = "simplified"  # analysis.radau_newton: Radau's stage iteration
     max_steps: int = 1_000_000
     max_iterations: int = 8          # Newton iterations per step before the step is cut
 
@@ -66,7 +67,8 @@ class DynamicOptions:
         times = np.unique(np.concatenate([np.clip(grid, 0.0, end), [end], np.asarray(extra_times, float)]))
         return cls(end_time=end, time_step=a["time_step"], adaptive=a["adaptive"], rtol=a["rtol"],
                    atol=a["atol"], rho_inf=a["rho_inf"], output_times=tuple(times),
-                   max_step=(a["max_step"] or np.inf) if a["adaptive"] else np.inf)
+                   max_step=(a["max_step"] or np.inf) if a["adaptive"] else np.inf,
+                   radau_newton=a["radau_newton"])
 
 
 @dataclass
