@@ -1,6 +1,6 @@
 """What holds Radau IIA's step, and what its large steps do out of the plane (issue 21 items 1, 4).
 
-Two measurements, written to results/ancf/radau_plane.{json,md} with provenance:
+Four measurements, written to results/ancf/radau_plane.{json,md} with provenance:
 
 ``growth``
     The one-layer pendulum and rubber scenes (planar: they start in the X-Y plane, and
@@ -26,6 +26,12 @@ Two measurements, written to results/ancf/radau_plane.{json,md} with provenance:
     error norm), and the median ratio of successive corrections of each part (its
     contraction per iteration) over the steps after the first three.  The convergence
     test sees their sum, which the in-plane part dominates.
+``coupled``
+    Both stage iterations of Radau IIA (``analysis.radau_newton``: simplified, and full
+    with a tangent per stage, :mod:`ancf.solvers.radau_coupled`) where the simplified
+    one amplifies: the growth runs at fixed steps of 20 and 30 ms (pendulum) and 5 ms
+    (rubber) and error-controlled at rtol 1e-4 without a limit, and at the fixed steps
+    the contraction of each part of the correction, as above.
 ``limits``
     Radau IIA with error-controlled steps and no ``max_step`` over the whole second
     at rtol 1e-3, 1e-4, 1e-5, for the 3-layer rubber with surface-shear ties and the
@@ -164,24 +170,60 @@ class _SplitCorrections(radau.Stages):
         return super().norm(x, sc)
 
 
+def split_contraction(case: Case, mask, step: float, iteration: str = "simplified") -> dict:
+    """Radau IIA at fixed ``step`` from the LARGE_SEED seed with the stage ``iteration``: the
+    Newton iterations per step and the median contraction of each part of the correction."""
+    stages = radau.CoupledStages if iteration == "full" else radau.Stages
+    spy = type("Spy", (_SplitCorrections, stages), {"mask": mask, "steps": []})
+    with mock.patch.object(radau, "CoupledStages" if iteration == "full" else "Stages", spy):
+        trajectory, _ = case.run("radau", v0=LARGE_SEED * mask, max_step=np.inf, adaptive=False,
+                                 time_step=step, radau_newton=iteration)
+    pairs = [(a, b) for corrections in spy.steps[3:] for a, b in zip(corrections, corrections[1:])
+             if a[0] > 0 and a[1] > 0]
+    return {"converged": trajectory.converged,
+            "iterations_per_step": float(np.mean([len(c) for c in spy.steps])),
+            "in_plane": float(np.median([b[0] / a[0] for a, b in pairs])),
+            "out_of_plane": float(np.median([b[1] / a[1] for a, b in pairs]))}
+
+
 def contraction() -> list[dict]:
     rows = []
     for name, (spec, steps) in CONTRACTION.items():
         case = Case(name, 0.2, spec)
         mask = out_of_plane_mask(case.model)
         for step in steps:
-            spy = type("Spy", (_SplitCorrections,), {"mask": mask, "steps": []})
-            with mock.patch.object(radau, "Stages", spy):
-                trajectory, _ = case.run("radau", v0=LARGE_SEED * mask, max_step=np.inf, adaptive=False,
-                                         time_step=step)
-            pairs = [(a, b) for corrections in spy.steps[3:] for a, b in zip(corrections, corrections[1:])
-                     if a[0] > 0 and a[1] > 0]
-            rows.append({"case": name, "step_ms": 1e3 * step, "converged": trajectory.converged,
-                         "iterations_per_step": float(np.mean([len(c) for c in spy.steps])),
-                         "in_plane": float(np.median([b[0] / a[0] for a, b in pairs])),
-                         "out_of_plane": float(np.median([b[1] / a[1] for a, b in pairs]))})
+            rows.append({"case": name, "step_ms": 1e3 * step, **split_contraction(case, mask, step)})
             print(f"  {name} {1e3 * step:g} ms: in-plane {rows[-1]['in_plane']:.3f}, "
                   f"out-of-plane {rows[-1]['out_of_plane']:.3f}", flush=True)
+    return rows
+
+
+# where the simplified iteration amplified (growth, contraction), for both stage iterations
+COUPLED = {"pendulum (scene)": (PENDULUM, (2e-2, 3e-2)), "rubber (scene)": (("rubber_cantilever", []), (5e-3,))}
+
+
+def coupled() -> list[dict]:
+    rows = []
+    for name, (spec, steps) in COUPLED.items():
+        case, short = Case(name, WINDOW[1] + 0.05, spec), Case(name, 0.2, spec)
+        mask, norm = out_of_plane_mask(case.model), ErrorNorm(case.problem, 1.0, 0.0)
+        for iteration in ("simplified", "full"):
+            for step in steps + (None,):
+                fixed_or_not = ({"adaptive": False, "time_step": step} if step else
+                                {"adaptive": True, "time_step": 1e-3, "rtol": 1e-4})
+                trajectory, _ = case.run("radau", v0=SEED * mask, max_step=np.inf, radau_newton=iteration,
+                                         **fixed_or_not)
+                sizes = [norm.size(np.where(mask, q, 0.0)) for q in trajectory.q]
+                row = {"case": name, "iteration": iteration, "step_ms": 1e3 * step if step else None,
+                       "largest_step_ms": 1e3 * max(trajectory.step_sizes), "steps": trajectory.steps,
+                       "rejected": trajectory.rejected_steps, "newton": trajectory.newton_iterations,
+                       "converged": trajectory.converged, "rate_per_s": growth_rate(trajectory.t, sizes)}
+                if step:
+                    split = split_contraction(short, mask, step, iteration)
+                    row.update(in_plane=split["in_plane"], out_of_plane=split["out_of_plane"])
+                rows.append(row)
+                print(f"  {name}, {iteration}, {'error-controlled' if step is None else f'{1e3 * step:g} ms'}: "
+                      f"{row['rate_per_s']:.1f} 1/s", flush=True)
     return rows
 
 
@@ -211,7 +253,7 @@ def limits() -> list[dict]:
     return rows
 
 
-SECTIONS = {"growth": growth, "contraction": contraction, "limits": limits}
+SECTIONS = {"growth": growth, "contraction": contraction, "limits": limits, "coupled": coupled}
 
 
 def _step(row: dict) -> str:
@@ -253,6 +295,18 @@ def markdown(data: dict) -> str:
                   "|---|---|---|---|---|"]
         lines += [f"| {r['case']} | {r['step_ms']:g} | {r['iterations_per_step']:.2f} | {r['in_plane']:.3f} | "
                   f"{r['out_of_plane']:.3f} |" for r in data["contraction"]["rows"]]
+    if "coupled" in data:
+        lines += ["", "## Both stage iterations where the simplified one amplifies (seed 1e-12 m/s)\n",
+                  "Growth rate as in the first table, over the same window; at fixed steps also each part's "
+                  "median contraction per Newton iteration (from the 1e-6 m/s seed, as in the contraction "
+                  "table). Error-controlled: rtol 1e-4, no max_step.\n",
+                  "| case | iteration | step (ms) | largest step (ms) | steps | rejected | Newton | "
+                  "growth rate (1/s) | in-plane contraction | out-of-plane contraction |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        lines += [f"| {r['case']} | {r['iteration']} | {_step(r)} | {r['largest_step_ms']:.3g} | {r['steps']} | "
+                  f"{r['rejected']} | {r['newton']} | {r['rate_per_s']:.1f} | "
+                  + (f"{r['in_plane']:.3g} | {r['out_of_plane']:.3g} |" if "in_plane" in r else " | |")
+                  for r in data["coupled"]["rows"]]
     lines += ["", "## Provenance\n"]
     for name in SECTIONS:
         if name in data:

@@ -193,10 +193,11 @@ MODELS = {"rubber_cantilever": {"rubber (scene)": [], "rubber-ss": CASES["rubber
 GA = "generalized-alpha"
 
 
-def adaptive(integrator: str, rtol: float, max_step: float = float("inf")) -> dict:
+def adaptive(integrator: str, rtol: float, max_step: float = float("inf"), radau_newton: str = "simplified") -> dict:
     """Error-controlled steps from a first step of 1 ms, at most ``max_step`` (every key named:
-    a scene's default may be fixed, or limited)."""
-    return {"integrator": integrator, "adaptive": True, "time_step": 1e-3, "rtol": rtol, "max_step": max_step}
+    a scene's default may be fixed, or limited); Radau's stage iteration ``radau_newton``."""
+    return {"integrator": integrator, "adaptive": True, "time_step": 1e-3, "rtol": rtol, "max_step": max_step,
+            "radau_newton": radau_newton}
 
 
 def fixed(step: float) -> dict:
@@ -207,6 +208,8 @@ LADDER = [("scene defaults", {}), ("GA rtol 1e-4", adaptive(GA, 1e-4)), ("GA rto
           ("GA rtol 1e-6", adaptive(GA, 1e-6)), ("GA fixed 0.5 ms", fixed(5e-4)), ("GA fixed 0.25 ms", fixed(2.5e-4)),
           ("Radau rtol 1e-3", adaptive("radau", 1e-3)), ("Radau rtol 1e-4", adaptive("radau", 1e-4)),
           ("Radau rtol 1e-4, h <= 5 ms", adaptive("radau", 1e-4, 5e-3))]
+# Radau with a tangent per stage (analysis.radau_newton = "full"), unlimited steps
+LADDER += [(f"Radau full rtol {rtol:g}", adaptive("radau", rtol, radau_newton="full")) for rtol in (1e-3, 1e-4, 1e-5)]
 # a 10 ms limit on the pendulum, 2 ms on the rubber: below the steps at which Radau's
 # out-of-plane growth begins (docs/ancf.md "What sets the step")
 _TEN = ("Radau rtol 1e-4, h <= 10 ms", adaptive("radau", 1e-4, 1e-2))
@@ -280,21 +283,15 @@ def goal_rows(data: dict) -> list[tuple[str, str, str]]:
         out["rubber_defaults"] = (f"{default['wall_s']:.1f} s at {error_mm(case, default):.2f} mm",
                                   default["wall_s"] < bound["rubber_defaults"]
                                   and error_mm(case, default) <= ACCURACY_MM)
-        # the tolerance rungs, loosest first (not the step-limited ones)
-        radau = [r for r in rows if r["run"].startswith("Radau rtol") and "h <=" not in r["run"] and r["converged"]]
-        within = [r for r in radau if error_mm(case, r) <= ACCURACY_MM]
-        best = min(within, key=lambda r: r["wall_s"], default=None)
-        looser_fewer = all(a_["steps"] <= b["steps"] for a_, b in zip(radau, radau[1:]))
         # generalized-alpha's cost at that accuracy: its cheapest run within 1 mm
         ga = [r["wall_s"] for r in rows if r["run"].startswith("GA") and r["converged"]
               and error_mm(case, r) <= ACCURACY_MM]
-        if best:
-            share = best["rejected"] / max(best["steps"] + best["rejected"], 1)
+        judged = [radau_goal(case, rows, family, min(ga, default=float("inf"))) for family in RADAU_FAMILIES]
+        judged = [j for j in judged if j is not None]
+        if judged:
             against = f"GA within 1 mm: {min(ga):.1f} s" if ga else "no GA run within 1 mm"
-            steps = ", ".join(str(r["steps"]) for r in radau)
-            out["rubber_radau"] = (f"{best['run']}: {best['wall_s']:.1f} s at {error_mm(case, best):.2f} mm ({against}), "
-                                   f"{100 * share:.0f} % rejected; steps from the loosest rtol on: {steps}",
-                                   best["wall_s"] <= min(ga, default=float("inf")) and share < 0.1 and looser_fewer)
+            out["rubber_radau"] = ("; ".join(text for text, _ in judged) + f" ({against})",
+                                   any(met for _, met in judged))
     if a and "pendulum-3" in a:
         case = a["pendulum-3"]
         within = [r for r in case["rows"] if r["converged"] and error_mm(case, r) <= ACCURACY_MM]
@@ -302,6 +299,30 @@ def goal_rows(data: dict) -> list[tuple[str, str, str]]:
         out["pendulum"] = ((f"{best['run']}: {best['wall_s']:.1f} s at {error_mm(case, best):.2f} mm",
                             best["wall_s"] < bound["pendulum"]) if best else ("no run within 1 mm", False))
     return [(key, *out[key]) for key in GOALS if key in out]
+
+
+# Radau's tolerance rungs by stage iteration: the rows' label prefix and the family's name
+RADAU_FAMILIES = (("Radau rtol", "simplified"), ("Radau full rtol", "full"))
+
+
+def radau_goal(case: dict, rows: list[dict], family: tuple[str, str], ga_cost: float):
+    """(measured, met) of the Radau goal for one stage iteration: its cheapest tolerance rung
+    within 1 mm costs at most generalized-alpha's cheapest within 1 mm (``ga_cost``),
+    rejects fewer than 10 % of its steps, and the rungs take fewer steps the looser the
+    tolerance (loosest first); None if the family has no converged rung."""
+    prefix, name = family
+    rungs = [r for r in rows if r["run"].startswith(prefix + " ") and "h <=" not in r["run"] and r["converged"]]
+    if not rungs:
+        return None
+    steps = ", ".join(str(r["steps"]) for r in rungs)
+    looser_fewer = all(a["steps"] <= b["steps"] for a, b in zip(rungs, rungs[1:]))
+    best = min((r for r in rungs if error_mm(case, r) <= ACCURACY_MM), key=lambda r: r["wall_s"], default=None)
+    if best is None:
+        return f"{name}: no rung within 1 mm; steps from the loosest rtol on: {steps}", False
+    share = best["rejected"] / max(best["steps"] + best["rejected"], 1)
+    return (f"{best['run']}: {best['wall_s']:.1f} s at {error_mm(case, best):.2f} mm, {100 * share:.0f} % rejected; "
+            f"{name}, steps from the loosest rtol on: {steps}",
+            best["wall_s"] <= ga_cost and share < 0.1 and looser_fewer)
 
 
 def ladders(data: dict) -> list[dict]:

@@ -108,3 +108,22 @@ def test_the_factor_of_a_run_pools_the_ratios_measured_before_and_after_it():
     before = {"figures": {"table1_3layer": 0.4, "table1_all": 14.5, "ga_iteration": 3.0}}   # ratios 3, 2, 3
     after = {"figures": {"table1_3layer": 0.6, "table1_all": 29.0, "ga_iteration": 4.5}}    # ratios 2, 1, 2
     assert abs(issue_baseline.pooled_factor([before, after]) - 2.0) < 1e-12     # median of 3, 3, 2, 2, 2, 1
+
+
+def test_the_radau_goal_is_judged_for_each_stage_iteration():
+    simplified = [row("Radau rtol 1e-3", 2.0, 0.2, steps=300), row("Radau rtol 1e-4", 2.1, 0.2, steps=280),
+                  row("Radau rtol 1e-5", 2.2, 0.2, steps=260)]
+    full = [row("Radau full rtol 1e-3", 3.0, 1.2, steps=90, rejected=8),
+            row("Radau full rtol 1e-4", 3.5, 1.1, steps=100, rejected=9),
+            row("Radau full rtol 1e-5", 4.0, 0.6, steps=120, rejected=5)]
+    rows = [row("scene defaults", 2.0, 0.3), row("GA fixed 0.25 ms", 9.0, 0.7)] + simplified + full
+    data = {"accuracy": {"rubber-ss": case("rubber-ss", rows)}}
+    measured, met = {key: (m, ok) for key, m, ok in goals.goal_rows(data)}["rubber_radau"]
+    # the simplified rungs take more steps at the looser tolerance; the full ones fewer, their
+    # cheapest within 1 mm (rtol 1e-5) cost less than generalized-alpha and reject 4 %
+    assert met is True
+    assert "simplified, steps from the loosest rtol on: 300, 280, 260" in measured
+    assert "Radau full rtol 1e-5: 4.0 s at 0.60 mm, 4 % rejected; full, steps from the loosest rtol on: 90, 100, 120" \
+        in measured
+    full[2]["wall_s"] = 9.5                                      # dearer than generalized-alpha: not met
+    assert not {key: ok for key, _, ok in goals.goal_rows(data)}["rubber_radau"]
