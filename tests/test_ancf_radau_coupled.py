@@ -88,3 +88,14 @@ def test_the_full_iteration_is_accurate_against_a_fine_run():
     _, fine = converged(case, "generalized-alpha", adaptive=False, time_step=1.25e-4, max_step=np.inf)
     _, full = converged(case, "radau", rtol=1e-4, radau_newton="full", **UNLIMITED)
     assert np.abs(full - fine).max() < 5e-4                     # m
+
+
+def test_without_a_penalty_the_full_iteration_solves_the_plain_ode():
+    """St. Venant-Kirchhoff has no volumetric penalty: the stages have no pressure (the ODE
+    alone), and both iterations again agree at small steps."""
+    case = Case("pendulum, svk", 0.05, ("pendulum", ["lines.0.times=[]", "material.model=saint-venant-kirchhoff",
+                                                     "locking.treatment=full"]))
+    assert case.problem.penalty_weights() is None
+    fixed = dict(adaptive=False, time_step=2e-3, max_step=np.inf)
+    (_, simplified), (_, full) = converged(case, "radau", **fixed), converged(case, "radau", radau_newton="full", **fixed)
+    assert np.abs(full - simplified).max() < 1e-6

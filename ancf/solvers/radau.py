@@ -23,7 +23,9 @@ penalty of the locking treatment is carried in its mixed, index-1 form, the
 pressure at the treatment's points an algebraic unknown with 0 = g(q) - p/k:
 what the stages solve, and why, is :mod:`ancf.solvers.radau_stages` (the
 simplified Newton iteration on W = (T^-1 x I) Z, one real and one complex
-banded system per step, each condensed to n unknowns).  Starting values: zero
+banded system per step, each condensed to n unknowns), or, with
+``analysis.radau_newton = "full"``, :mod:`ancf.solvers.radau_coupled` (Newton with
+a tangent per stage and iteration: one coupled banded system of 3n unknowns).  Starting values: zero
 for the first step, otherwise the previous step's collocation polynomial
 extrapolated, the pressures at the previous step's end.
 
@@ -108,7 +110,8 @@ steps the simplified Newton iteration leaves such a motion unconverged (on the
 planar pendulum its out-of-plane part contracts by 0.7 per iteration at 20 ms
 and diverges at 30 ms while the in-plane part converges), so that what it leaves
 grows and the beam leaves its plane early; the collocation solution itself does
-not amplify it (docs/ancf.md "What sets the step", from
+not amplify it, and the full iteration, which converges every part, keeps the
+plane without a limit (docs/ancf.md "What sets the step", from
 ``python -m benchmarks.radau_plane``).
 """
 from __future__ import annotations
