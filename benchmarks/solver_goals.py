@@ -209,7 +209,8 @@ LADDER = [("scene defaults", {}), ("GA rtol 1e-4", adaptive(GA, 1e-4)), ("GA rto
           ("Radau rtol 1e-3", adaptive("radau", 1e-3)), ("Radau rtol 1e-4", adaptive("radau", 1e-4)),
           ("Radau rtol 1e-4, h <= 5 ms", adaptive("radau", 1e-4, 5e-3))]
 # Radau with a tangent per stage (analysis.radau_newton = "full"), unlimited steps
-LADDER += [(f"Radau full rtol {rtol:g}", adaptive("radau", rtol, radau_newton="full")) for rtol in (1e-3, 1e-4, 1e-5)]
+LADDER += [(f"Radau full rtol {label}", adaptive("radau", float(label), radau_newton="full"))
+           for label in ("1e-3", "1e-4", "1e-5")]
 # a 10 ms limit on the pendulum, 2 ms on the rubber: below the steps at which Radau's
 # out-of-plane growth begins (docs/ancf.md "What sets the step")
 _TEN = ("Radau rtol 1e-4, h <= 10 ms", adaptive("radau", 1e-4, 1e-2))
