@@ -24,8 +24,9 @@ a residual of the algebraic equation, scaled as a volume change, not as a force.
 A problem without a penalty (St. Venant-Kirchhoff, the tests' linear chains) is
 the ODE alone.
 
-Simplified Newton.  The Jacobian is frozen for the step at the state q0 the
-integrator chooses (the step's predicted middle, :mod:`ancf.solvers.radau`):
+Simplified Newton (``analysis.radau_newton = "simplified"``, the default; the
+iteration with a tangent per stage is :mod:`ancf.solvers.radau_coupled`).  The
+Jacobian is frozen for the step at the state q0 the integrator chooses (the step's predicted middle, :mod:`ancf.solvers.radau`):
 the tangent K_p = T^T (K_dev + sum_p c_p p0_p d2g_p + k sum_p c_p dg_p dg_p^T) T
 with the carried pressure p0 there
 (:meth:`~ancf.model.problems.DynamicProblem.linearize_pressure`) and the
