@@ -58,8 +58,10 @@ A second change: h_new <= max(h, h sqrt(NEWTON_RATE / THETA)), a step that
 the last Newton rate says would converge slowly is not proposed (the rate
 grows like h^2 when the sections rotate within a step); it stops the step's
 growth, never shrinks it.  With the pressure an unknown and the Jacobian at
-the middle the beams' steps are still set by it, not by the error estimate,
-at every tolerance of the studies (docs/ancf.md "Radau IIA").
+the middle the simplified iteration's steps on the beams are still set by it,
+not by the error estimate, at every tolerance of the studies; with a tangent
+per stage the error estimate sets most of them at rtol 1e-5 (docs/ancf.md
+"What sets the step").
 
 A third: a step at which Newton failed sets a ceiling, h_new <= CEILING h_fail,
 that rises by CEILING_GROWTH with every accepted step; without it the error
