@@ -61,22 +61,15 @@ class CoupledStages(Stages):
         self.coupled = SparseSolver((np.arange(3)[None, :] * n + order[:, None]).ravel())
 
     def _stage_tangent(self, q, t, p):
-        """(F, K~, G, rho) at one stage; G and rho None without a penalty."""
+        """(F, K~, G, k, rho) at one stage: :meth:`Stages.tangent`, and the constraint's
+        gradient, stiffness and residual g - p / k (G, k and rho None without a penalty)."""
         try:
-            if self.indexed:
-                F, K, constraint = self.problem.linearize_pressure(q, t, p)
-                G, rho = constraint.dg, constraint.g - p / self.k_penalty
-            else:
-                (F, K), G, rho = self.problem.force_and_stiffness(q, t), None, None
+            F, K, constraint = self.tangent(q, t, p)
         except InadmissibleState as err:
             raise NewtonFailed(str(err)) from None
-        if not (np.all(np.isfinite(F)) and np.all(np.isfinite(K.data))):
-            raise NewtonFailed("non-finite force or stiffness")
-        return F, K, G, rho
-
-    @property
-    def k_penalty(self) -> float:
-        return self.problem.penalty_stiffness()
+        if constraint is None:
+            return F, K, None, None, None
+        return F, K, constraint.dg, constraint.k, constraint.g - p / constraint.k
 
     def newton(self, t, h, y, Z, p0, sc):
         """Newton for the stage increments Z (3, 2, n) and the stage pressures (from p0 at
@@ -88,13 +81,11 @@ class CoupledStages(Stages):
         for newt in range(1, self.nit + 1):
             stages = [self._stage_tangent(y[0] + Z[i, 0], t + C[i] * h, None if P is None else P[i])
                       for i in range(3)]
-            self.counts["jacobian_evaluations"] += 3
             rq = y[1] + Z[:, 1] - np.tensordot(D, Z[:, 0], 1)                    # (3, n)
-            rv = -np.stack([F for F, _, _, _ in stages]) - self.mass_times(np.tensordot(D, Z[:, 1], 1))
+            rv = -np.stack([F for F, *_ in stages]) - self.mass_times(np.tensordot(D, Z[:, 1], 1))
             rhs = rv + self.mass_times(np.tensordot(D, rq, 1))
             if P is not None:
-                rhs -= self.k_penalty * np.stack([self.problem.constraint_force(G, rho)
-                                                  for _, _, G, rho in stages])
+                rhs -= np.stack([k * self.problem.constraint_force(G, rho) for _, _, G, k, rho in stages])
             matrix = sp.bmat([[D2[i, j] * self.M + stages[i][1] if i == j else D2[i, j] * self.M
                                for j in range(3)] for i in range(3)], format="csr")
             try:
@@ -107,8 +98,8 @@ class CoupledStages(Stages):
             converged = test.converged(newt, self.norm(np.tensordot(TI, dZ, 1), sc))
             Z = Z + dZ
             if P is not None:
-                P = P + self.k_penalty * np.stack([self.problem.constraint_rate(G, x[i]) + rho
-                                                   for i, (_, _, G, rho) in enumerate(stages)])
+                P = P + np.stack([k * (self.problem.constraint_rate(G, x[i]) + rho)
+                                  for i, (_, _, G, k, rho) in enumerate(stages)])
             if converged:
                 return Z, P, newt, test.theta
         raise NewtonFailed(f"Newton did not converge in {self.nit} iterations")

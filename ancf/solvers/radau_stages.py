@@ -161,19 +161,24 @@ class Stages:
             raise NewtonFailed("non-finite force")
         return np.stack([v, -F]), (None if g is None else g - p / self.k)
 
-    def jacobian(self, q, t, p):
-        """F at (q, t, p), and the frozen Jacobian there (K_p, G0); raises NewtonFailed or
-        InadmissibleState and then leaves the Jacobian as it was."""
+    def tangent(self, q, t, p):
+        """(F, K_p, constraint) at (q, t) with the pressure p (the constraint None without a
+        penalty); raises InadmissibleState, or NewtonFailed where F or K_p is not finite."""
         if self.indexed:
             F, K, constraint = self.problem.linearize_pressure(q, t, p)
-            G0, k = constraint.dg, constraint.k
         else:
-            F, K = self.problem.force_and_stiffness(q, t)
-            G0 = k = None
+            (F, K), constraint = self.problem.force_and_stiffness(q, t), None
         self.counts["jacobian_evaluations"] += 1
         if not (np.all(np.isfinite(F)) and np.all(np.isfinite(K.data))):
             raise NewtonFailed("non-finite force or stiffness")
-        self.K, self.G0, self.k, self.matrices = K, G0, k, None
+        return F, K, constraint
+
+    def jacobian(self, q, t, p):
+        """F at (q, t, p), and the frozen Jacobian there (K_p, G0); raises NewtonFailed or
+        InadmissibleState and then leaves the Jacobian as it was."""
+        F, K, constraint = self.tangent(q, t, p)
+        self.K, self.matrices = K, None
+        self.G0, self.k = (None, None) if constraint is None else (constraint.dg, constraint.k)
         return F
 
     def factor(self, h):
