@@ -130,23 +130,29 @@ GROWTH = {"pendulum (scene)": (PENDULUM, growth_runs(STEPS, (2e-2, 3e-2), 5e-3))
           "rubber (scene)": (("rubber_cantilever", []), growth_runs((1e-3, 2e-3, 3e-3, 5e-3), (5e-3,), 2e-3))}
 
 
+def seeded_run(case: Case, mask, norm, integrator: str, step, seed: float = SEED, **changes) -> dict:
+    """A run of ``case`` from the out-of-plane velocity ``seed`` at fixed ``step`` (None:
+    error-controlled at rtol 1e-4): its steps and the growth rate of its out-of-plane size."""
+    stepping = ({"adaptive": False, "time_step": step} if step else
+                {"adaptive": True, "time_step": 1e-3, "rtol": 1e-4})
+    trajectory, _ = case.run(integrator, v0=seed * mask, **stepping, **changes)
+    sizes = [norm.size(np.where(mask, q, 0.0)) for q in trajectory.q]
+    return {"step_ms": 1e3 * step if step else None, "largest_step_ms": 1e3 * max(trajectory.step_sizes),
+            "steps": trajectory.steps, "rejected": trajectory.rejected_steps, "converged": trajectory.converged,
+            "newton": trajectory.newton_iterations, "rate_per_s": growth_rate(trajectory.t, sizes),
+            "size_end_m": sizes[-1]}
+
+
 def growth() -> list[dict]:
     rows = []
     for name, (spec, runs) in GROWTH.items():
         case = Case(name, WINDOW[1] + 0.05, spec)
         mask, norm = out_of_plane_mask(case.model), ErrorNorm(case.problem, 1.0, 0.0)
         for label, integrator, step, max_step, converged_newton, seed in runs:
-            steps = ({"adaptive": False, "time_step": step} if step else
-                     {"adaptive": True, "time_step": 1e-3, "rtol": 1e-4})
             with mock.patch.object(radau, "Stages", ConvergedNewton if converged_newton else radau.Stages):
-                trajectory, _ = case.run(integrator, v0=seed * mask, max_step=max_step, **steps)
-            sizes = [norm.size(np.where(mask, q, 0.0)) for q in trajectory.q]
-            rows.append({"case": name, "integrator": label, "seed": seed, "step_ms": 1e3 * step if step else None,
-                         "largest_step_ms": 1e3 * max(trajectory.step_sizes), "steps": trajectory.steps,
-                         "converged": trajectory.converged, "newton": trajectory.newton_iterations,
-                         "rate_per_s": growth_rate(trajectory.t, sizes), "size_end_m": sizes[-1]})
-            print(f"  {name}, {label}, seed {seed:g}, {'error-controlled' if step is None else f'{1e3 * step:g} ms'}: "
-                  f"{rows[-1]['rate_per_s']:.1f} 1/s", flush=True)
+                run = seeded_run(case, mask, norm, integrator, step, seed, max_step=max_step)
+            rows.append({"case": name, "integrator": label, "seed": seed, **run})
+            print(f"  {name}, {label}, seed {seed:g}, {_step(run)}: {run['rate_per_s']:.1f} 1/s", flush=True)
     return rows
 
 
@@ -209,21 +215,13 @@ def coupled() -> list[dict]:
         mask, norm = out_of_plane_mask(case.model), ErrorNorm(case.problem, 1.0, 0.0)
         for iteration in ("simplified", "full"):
             for step in steps + (None,):
-                fixed_or_not = ({"adaptive": False, "time_step": step} if step else
-                                {"adaptive": True, "time_step": 1e-3, "rtol": 1e-4})
-                trajectory, _ = case.run("radau", v0=SEED * mask, max_step=np.inf, radau_newton=iteration,
-                                         **fixed_or_not)
-                sizes = [norm.size(np.where(mask, q, 0.0)) for q in trajectory.q]
-                row = {"case": name, "iteration": iteration, "step_ms": 1e3 * step if step else None,
-                       "largest_step_ms": 1e3 * max(trajectory.step_sizes), "steps": trajectory.steps,
-                       "rejected": trajectory.rejected_steps, "newton": trajectory.newton_iterations,
-                       "converged": trajectory.converged, "rate_per_s": growth_rate(trajectory.t, sizes)}
+                row = {"case": name, "iteration": iteration,
+                       **seeded_run(case, mask, norm, "radau", step, max_step=np.inf, radau_newton=iteration)}
                 if step:
                     split = split_contraction(short, mask, step, iteration)
                     row.update(in_plane=split["in_plane"], out_of_plane=split["out_of_plane"])
                 rows.append(row)
-                print(f"  {name}, {iteration}, {'error-controlled' if step is None else f'{1e3 * step:g} ms'}: "
-                      f"{row['rate_per_s']:.1f} 1/s", flush=True)
+                print(f"  {name}, {iteration}, {_step(row)}: {row['rate_per_s']:.1f} 1/s", flush=True)
     return rows
 
 
