@@ -8,9 +8,9 @@ q2-dpc1, s2-dpc1, q1-dg0 on uniform, graded and along-X meshes up to
 [80,2,2] and [48,4,4]) is one point: its tip error against the converged
 solid reference (|r - r_ref| / |r_ref| in the X-Y plane), its DOFs and its
 wall time (the solve as measured in the case's own process, without the
-solid's one-off form compilation: :func:`studies.reports.results.cost_time`).  A
-case id is a hash of the solver and the scene keys it reads, so a configuration stored by two
-studies is counted once; a solid case of a study that repeats a stored run
+solid's one-off form compilation: :func:`studies.reports.results.cost_time`).
+A case id is a hash of the solver and the scene keys it reads, so a
+configuration stored by two studies is counted once; a solid case of a study that repeats a stored run
 is left to the stored run.  Nothing is rerun: the other studies' records
 are read (:func:`studies.reports.reporting.other_study`), so ``cost`` runs after
 them (``main`` orders it so).

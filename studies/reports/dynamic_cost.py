@@ -8,8 +8,8 @@ sweeps, and every stored solid run of the study ``reference``, is one point
 the X-Y plane over the whole second (the solid interpolated on the run's
 output times), against the wall time of its solve as its record measured
 it (a solid run's without the compilation of its forms:
-:func:`studies.reports.results.cost_time`).  A run that stopped before the end has no error over the second: it is
-listed, not drawn.  The solid reference itself (the finest stored run,
+:func:`studies.reports.results.cost_time`).  A run that stopped before the end
+has no error over the second: it is listed, not drawn.  The solid reference itself (the finest stored run,
 :func:`studies.reports.series.stored_solid_runs`) has no error against
 itself; the distance between it and the next finer-or-equal stored run is
 its own uncertainty, drawn dashed.
