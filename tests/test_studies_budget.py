@@ -11,12 +11,12 @@ from studies.reports.series import Run
 T = np.linspace(0.0, 1.0, 101)
 
 
-def run(divisions, step, offset, pin="line", end=1.0):
+def run(divisions, step, offset, pin="line", end=1.0, rho_inf=0.9):
     """A solid run of the given level whose tip is offset * t (m) in X and 0 in Y, to ``end``."""
     t = T[T <= end + 1e-12]
     tip = np.stack([offset * t, 0 * t, 0 * t], axis=1)
-    scene = {"reference": {"divisions": list(divisions), "time_step": step, "pin": pin}}
-    case = SimpleNamespace(scene=scene, case_id=f"{divisions}{step}{pin}")
+    scene = {"reference": {"divisions": list(divisions), "time_step": step, "pin": pin, "rho_inf": rho_inf}}
+    case = SimpleNamespace(scene=scene, case_id=f"{divisions}{step}{pin}{rho_inf}")
     result = {"divisions": list(divisions), "converged": end >= 1.0,
               "time_series": {"t": t.tolist(), "tip_displacement": tip.tolist()}}
     return Run(f"{divisions} {step}", result, "test", case)
@@ -32,9 +32,9 @@ def test_pairs_differ_in_one_discretization_and_put_the_finer_run_first():
         run([80, 3, 3], 2e-3, 0.002), run([80, 2, 2], 2e-3, 0.0, pin="point"), run([40, 3, 3], 1e-3, 0.0))
     found = budget.pairs(levels(coarse_x, fine, fine_step, finer_section, other_pin, both))
     described = {(p.part, p.finer_level.describe(), p.coarser_level.describe()) for p in found}
-    assert ("length", "[80,2,2] 2 ms", "[40,2,2] 2 ms") in described
-    assert ("step", "[80,2,2] 1 ms", "[80,2,2] 2 ms") in described
-    assert ("section", "[80,3,3] 2 ms", "[80,2,2] 2 ms") in described
+    assert ("length", "[80,2,2] 2 ms, rho_inf 0.9", "[40,2,2] 2 ms, rho_inf 0.9") in described
+    assert ("step", "[80,2,2] 1 ms, rho_inf 0.9", "[80,2,2] 2 ms, rho_inf 0.9") in described
+    assert ("section", "[80,3,3] 2 ms, rho_inf 0.9", "[80,2,2] 2 ms, rho_inf 0.9") in described
     # another pin is another model, not a discretization; two parts at once are no pair
     assert all(p.finer_level.pin == p.coarser_level.pin for p in found)
     assert not any({id(p.finer), id(p.coarser)} == {id(fine), id(both)} for p in found)
@@ -60,3 +60,33 @@ def test_a_pair_that_stops_early_says_where_its_span_ends():
     assert pair.part == "section" and pair.common_end() == pytest.approx(0.9)
     assert budget._mm(pair.distance(1.0), pair, 1.0) == "9.00 (to 0.9 s)"
     assert budget._mm(None) == "not measured"
+
+
+def test_a_pair_reaching_the_end_is_preferred_and_dissipation_is_listed_not_added():
+    """The rubber's case: the finer section stops at 0.9 s at rho_inf 0.9 and reaches the end
+    at 0.5; that pair measures the section part, and the rho_inf pair stays out of the sum."""
+    reference = run([240, 2, 2], 1e-3, 0.0)
+    runs = levels(reference, run([120, 2, 2], 1e-3, 0.001), run([60, 2, 2], 1e-3, 0.002),
+                  run([60, 3, 3], 1e-3, 0.01, end=0.9), run([60, 2, 2], 1e-3, 0.003, rho_inf=0.5),
+                  run([60, 3, 3], 1e-3, 0.005, rho_inf=0.5))
+    found = budget.pairs(runs)
+    section = budget.budget_pair("section", runs[0][1], found)
+    assert section.finer_level.dissipation == 0.5 and section.common_end() == pytest.approx(1.0)
+    assert section.distance(1.0) == pytest.approx(0.002)
+    dissipation = budget.budget_pair("dissipation", runs[0][1], found)
+    assert (dissipation.finer_level.dissipation, dissipation.coarser_level.dissipation) == (0.9, 0.5)
+    assert dissipation.finer_level.section == (2, 2) and dissipation.distance(1.0) == pytest.approx(0.001)
+    assert all(p.part != "dissipation" or p.finer_level.step == p.coarser_level.step for p in found)
+
+
+def test_the_ancf_solid_tables_quote_the_budget_in_their_columns_to_the_solid():
+    """refinement_table's first row: the reference's uncertainty under each span's distance to
+    the solid (mm), nothing under the distances to the finest run; a span not measured stays empty."""
+    from studies.reports.refinement import SPANS, UNCERTAINTY_ROW, refinement_table
+    table, shown = refinement_table([], None, "tip_displacement", [("elements", lambda scene: 0)], "t",
+                                    uncertainty={0.2: 1e-3, 0.5: 2e-3, 0.8: None, 1.0: 4e-3})
+    row = dict(zip(table.header, table.rows[0]))
+    assert row["model"] == UNCERTAINTY_ROW and shown == []
+    assert [row[f"max |d| to the solid, 0-{t:g} s (mm)"] for t in SPANS] == pytest.approx([1.0, 2.0, None, 4.0])
+    assert all(row[f"max |d| to the finest, 0-{t:g} s (mm)"] is None for t in SPANS)
+    assert len(table.rows[0]) == len(table.header)

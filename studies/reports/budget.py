@@ -12,15 +12,23 @@ refining that one alone:
 ``step``
     the time step: the same mesh and pin.
 
+A fourth kind of pair, ``dissipation`` (the same mesh and step at another
+``reference.rho_inf``), is listed but not added: the step part already holds
+the time integration's error at the reference's own dissipation.  Lower
+dissipation (0.5 against the scenes' 0.9) is what lets the coarse rubber
+meshes and the finer section reach the second (docs/reference_fem.md,
+"Dynamics"), and the pair says what it changes at the tip.
+
 Every pair of stored runs that differ in exactly one of them is listed with
 the largest tip difference over 0-0.5 s and 0-1 s (the larger of X and Y, on
 the time span both runs cover).  The difference of a pair is the error of its
 coarser run to first order; the finer run's error is at most that when the
 coarser one is in the asymptotic range.  So the budget takes, for each part,
 the pair that contains the reference (the reference against the next coarser
-level) or, where the reference's own level has no partner, the pair on the
-finest mesh that has one (named in the table: the part is then *assumed* to
-carry over to the reference's mesh), and adds the three parts -- an upper
+level) or, where the reference's own level has no partner, the pair whose
+runs both reach furthest, of those the one on the finest mesh (named in the
+table: the part is then *assumed* to carry over to the reference's mesh and
+dissipation), and adds the three parts -- an upper
 estimate of the reference's distance from the converged solution, to be
 read beside the ANCF-solid distances it judges.  A part with no pair is
 reported as not measured, never as zero.
@@ -31,15 +39,18 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from scene.files import write_text_atomic
+from studies.reports.refinement import SPANS
 from studies.reports.reporting import Table, provenance
 from studies.reports.results import CaseResult
 from studies.reports.series import Run, difference, stored_solid_runs
 
 #: (scene name, material model) of each dynamic reference with a budget
 SCENES = (("rubber_cantilever", "neo-hookean"), ("pendulum", "neo-hookean"))
-#: the intervals a budget is given over (s)
-SPANS = (0.5, 1.0)
+#: the intervals a budget is given over (s): :data:`studies.reports.refinement.SPANS`, those of
+#: the ANCF-solid tables that quote it
 PARTS = ("length", "section", "step")
+#: pairs listed beside the budget but not added to it (module docstring)
+LISTED = ("dissipation",)
 
 
 @dataclass(frozen=True)
@@ -49,28 +60,34 @@ class Level:
     section: tuple
     step: float
     pin: str
+    dissipation: float         # reference.rho_inf: 1 is none
 
     def varies_only(self, other: "Level") -> str | None:
         """The one part in which the two levels differ (None if none or several)."""
-        differ = [part for part in PARTS if getattr(self, part) != getattr(other, part)]
+        differ = [part for part in PARTS + LISTED if getattr(self, part) != getattr(other, part)]
         return differ[0] if len(differ) == 1 and self.pin == other.pin else None
 
     def finer_in(self, part: str, other: "Level") -> bool:
+        """Finer: the smaller step, more elements, or the less dissipative integrator."""
         if part == "step":
             return self.step < other.step
+        if part == "dissipation":
+            return self.dissipation > other.dissipation
         if part == "length":
             return self.length > other.length
         return self.section[0] * self.section[1] > other.section[0] * other.section[1]
 
     def describe(self) -> str:
-        return f"[{self.length},{self.section[0]},{self.section[1]}] {1e3 * self.step:g} ms"
+        return (f"[{self.length},{self.section[0]},{self.section[1]}] {1e3 * self.step:g} ms, "
+                f"rho_inf {self.dissipation:g}")
 
 
 def level(run: Run) -> Level:
-    """The level of a stored solid run (its case's scene: divisions, time step, pin)."""
+    """The level of a stored solid run (its case's scene: divisions, time step, pin, rho_inf)."""
     reference = run.case.scene["reference"]
     divisions = reference["divisions"]
-    return Level(int(divisions[0]), tuple(divisions[1:]), float(reference["time_step"]), reference.get("pin", ""))
+    return Level(int(divisions[0]), tuple(divisions[1:]), float(reference["time_step"]), reference.get("pin", ""),
+                 float(reference["rho_inf"]))
 
 
 @dataclass(frozen=True)
@@ -98,18 +115,19 @@ def pairs(runs: list[tuple[Run, Level]]) -> list[Pair]:
             part = la.varies_only(lb)
             if part:
                 found.append(Pair(part, a, b, la, lb) if la.finer_in(part, lb) else Pair(part, b, a, lb, la))
-    return sorted(found, key=lambda p: (PARTS.index(p.part), -p.finer_level.length,
+    return sorted(found, key=lambda p: ((PARTS + LISTED).index(p.part), -p.finer_level.length,
                                         -p.finer_level.section[0], p.finer_level.step))
 
 
 def budget_pair(part: str, reference: Level, candidates: list[Pair]) -> Pair | None:
     """The pair of ``part`` that measures the reference's error (module docstring): the
-    reference against its nearest coarser level, else the pair on the finest mesh."""
+    reference against its nearest coarser level, else of the pairs that reach furthest
+    the one on the finest mesh (``candidates`` come finest first)."""
     of_part = [p for p in candidates if p.part == part]
     with_reference = [p for p in of_part if p.finer_level == reference]
     if with_reference:
         return min(with_reference, key=_gap)
-    return of_part[0] if of_part else None
+    return max(of_part, key=Pair.common_end, default=None)     # the first of the furthest-reaching
 
 
 def _gap(pair: Pair) -> float:
@@ -123,18 +141,19 @@ def _gap(pair: Pair) -> float:
 
 
 def scene_budget(scene: str, model: str, root: Path) -> dict | None:
-    """``{"reference", "parts": {part: (pair or None, {span: m})}, "total": {span: m or None}}``."""
+    """``{"reference", "parts": {part: (pair or None, {span: m})}, "total": {span: m or None}}``;
+    ``parts`` holds the listed parts too, ``total`` adds :data:`PARTS` alone."""
     runs = [(run, level(run)) for run in stored_solid_runs(scene, model, root)]
     if not runs:
         return None
     reference_run, reference = runs[0]
     every = pairs(runs)
     parts, total = {}, {span: 0.0 for span in SPANS}
-    for part in PARTS:
+    for part in PARTS + LISTED:
         pair = budget_pair(part, reference, every)
         values = {span: pair.distance(span) if pair else None for span in SPANS}
         parts[part] = (pair, values)
-        for span in SPANS:
+        for span in SPANS if part in PARTS else ():
             total[span] = None if values[span] is None or total[span] is None else total[span] + values[span]
     return {"reference": reference_run, "level": reference, "pairs": every, "parts": parts, "total": total}
 
@@ -159,24 +178,35 @@ def tables(root: Path) -> list[Table]:
         if budget is None:
             continue
         reference = budget["level"].describe()
-        for part in PARTS:
+
+        def add(part, name):
             pair, values = budget["parts"][part]
             how = "no pair of runs" if pair is None else (
                 f"{pair.finer_level.describe()} vs {pair.coarser_level.describe()}"
                 + ("" if pair.finer_level == budget["level"] else " (assumed to carry over)"))
-            summary.add([scene, reference, part, how, *(_mm(values[s], pair, s) for s in SPANS)])
+            summary.add([scene, reference, name, how, *(_mm(values[s], pair, s) for s in SPANS)])
+        for part in PARTS:
+            add(part, part)
         summary.add([scene, reference, "sum (upper estimate)", "", *(_mm(budget["total"][s]) for s in SPANS)])
+        for part in LISTED:
+            add(part, f"{part} (not added)")
         for pair in budget["pairs"]:
             every.add([scene, pair.part, pair.finer.label, pair.coarser.label,
                        *(_mm(pair.distance(s), pair, s) for s in SPANS), pair.common_end()])
     return [summary, every]
 
 
-def reference_uncertainty(scene: str, model: str, root: Path, span: float = 1.0) -> float | None:
-    """The budget's sum for one reference over 0-``span`` s (m), None if a part is not measured:
-    what an ANCF-solid distance of that scene is read beside."""
+def uncertainty(scene: str, model: str, root: Path) -> dict:
+    """``{span: m or None}``: the budget's sum for one reference over each of :data:`SPANS`
+    (None where a part is not measured, or without a reference): what an ANCF-solid
+    distance of that scene is read beside."""
     budget = scene_budget(scene, model, root)
-    return None if budget is None else budget["total"].get(span)
+    return {span: None if budget is None else budget["total"][span] for span in SPANS}
+
+
+def reference_uncertainty(scene: str, model: str, root: Path, span: float = 1.0) -> float | None:
+    """:func:`uncertainty` over 0-``span`` s alone (m)."""
+    return uncertainty(scene, model, root).get(span)
 
 
 def report(results) -> list[Path]:
@@ -188,8 +218,10 @@ def report(results) -> list[Path]:
     lines = [f"# {summary.title}", "", *summary.markdown(), "",
              "Each part is the largest tip difference of two runs that differ in that discretization alone "
              "(module docstring of studies/reports/budget.py): the pair containing the reference where one "
-             "exists, else the pair on the finest mesh that has one, assumed to carry over. The sum is an "
-             "upper estimate of the reference's own error, to read beside the ANCF-solid distances.",
+             "exists, else of the pairs whose runs reach furthest the one on the finest mesh, assumed to carry "
+             "over. The sum is an upper estimate of the reference's own error, to read beside the ANCF-solid "
+             "distances. The dissipation pair (the same mesh and step at another reference.rho_inf) is listed, "
+             "not added: the step part holds the time integration's error at the reference's dissipation.",
              "", f"## {every.title}", "", *every.markdown(), "", *provenance(results, list(cases.values()))]
     folder = results.output_dir
     folder.mkdir(parents=True, exist_ok=True)

@@ -11,8 +11,8 @@ it (a solid run's without the compilation of its forms:
 :func:`studies.reports.results.cost_time`).  A run that stopped before the end
 has no error over the second: it is listed, not drawn.  The solid reference itself (the finest stored run,
 :func:`studies.reports.series.stored_solid_runs`) has no error against
-itself; the distance between it and the next finer-or-equal stored run is
-its own uncertainty, drawn dashed.
+itself; its own uncertainty, its error budget (:mod:`studies.reports.budget`),
+is drawn dashed and quoted under the table.
 
 ``rubber.md``/``pendulum.md`` list every point sorted by time with the Pareto
 front (no other run both faster and closer), ``pareto.png`` draws both scenes.
@@ -21,7 +21,8 @@ and slow to compare; they are points like any other.
 """
 from __future__ import annotations
 
-from studies.reports import models, plots
+from studies.reports import budget, models, plots
+from studies.reports.reference import RESULTS
 from studies.reports.refinement import planar_distance
 from studies.reports.reporting import Table, not_shown, other_study, provenance, stamp
 from studies.reports.results import cost_time
@@ -119,7 +120,7 @@ def figure(panels):
         ax.step([r["time"] for r in front], [r["error"] for r in front], where="post", color="tab:red",
                 linewidth=1.3, label="Pareto front")
         if floor:
-            ax.axhline(floor, color="gray", linestyle="--", label="nearest solid run (the reference's uncertainty)")
+            ax.axhline(floor, color="gray", linestyle="--", label="the reference's error budget (budget.md)")
         ax.set_xscale("log")
         ax.set_yscale("log")
         plots.decorate(ax, "wall time of the solve (s)", f"max tip distance from the solid, 0-{END:g} s (mm)",
@@ -128,18 +129,21 @@ def figure(panels):
     return fig
 
 
-def uncertainty(rows) -> float | None:
-    """The closest stored solid run's distance from the reference: the reference's own uncertainty (mm)."""
-    solid = [r["error"] for r in rows if r["kind"] == "solid"]
-    return min(solid) if solid else None
+def uncertainty(scene: str) -> float | None:
+    """The reference's own uncertainty over 0-END (mm): its error budget (results/reference/budget.md)."""
+    value = budget.reference_uncertainty(scene, "neo-hookean", RESULTS, END)
+    return None if value is None else 1e3 * value
 
 
 def report(results):
     out, written, panels, cases = results.output_dir, [], {}, []
     for scene in SCENES:
         rows, unusable, reference = points(results, scene)
-        floor = uncertainty(rows)
+        floor = uncertainty(scene)
         notes = [f"Reference: {reference.label}, {reference.source}." if reference else "No stored solid run.",
+                 "The reference's own uncertainty over the second, its error budget (results/reference/budget.md): "
+                 + ("not measured." if floor is None else f"{floor:.2f} mm; a distance below it is finer than "
+                                                          "the reference decides."),
                  "The error is max(|dX|, |dY|) of the tip over the whole second; wall times are those the "
                  "records measured, on a shared 2-core machine with another case running: compare orders "
                  "of magnitude.", ""]

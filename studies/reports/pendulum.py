@@ -40,8 +40,8 @@ elements) is the convergence in the elements (``elements.md``,
 """
 from __future__ import annotations
 
-from studies.reports import models, plots
-from studies.reports.reference import model_of
+from studies.reports import budget, models, plots
+from studies.reports.reference import RESULTS, model_of
 from studies.reports.refinement import refinement_table
 from studies.reports.reporting import Table, not_shown, outcome, provenance, stamp
 from studies.reports.series import (PLANE_HEADER, SOLID_TABLE_NOTE, difference, from_case, model_label,
@@ -184,7 +184,8 @@ def convergence_table(results, sweep: str) -> tuple[Table, list]:
     solids = stored_solid_runs("pendulum", "neo-hookean")
     return refinement_table(models, solids[0] if solids else None, "tip",
                             [(column, lambda scene: abs(fineness(scene)))],
-                            f"Pendulum (NH): the tip against the {column} -- to the finest ANCF run and to the solid")
+                            f"Pendulum (NH): the tip against the {column} -- to the finest ANCF run and to the solid",
+                            uncertainty=budget.uncertainty("pendulum", "neo-hookean", RESULTS))
 
 
 def j_convergence_table(results) -> tuple[Table, list]:

@@ -35,16 +35,25 @@ def planar_distance(a: Run, b: Run, key: str, until: float) -> float | None:
     return None if None in d else max(d)
 
 
+UNCERTAINTY_ROW = "the solid reference's own uncertainty (results/reference/budget.md)"
+
+
 def refinement_table(models, solid: Run | None, key: str, columns, title: str,
-                     spans=SPANS) -> tuple[Table, list]:
+                     spans=SPANS, uncertainty: dict | None = None) -> tuple[Table, list]:
     """The table of :func:`distance` for ``models`` = [(label, [cases, coarse to fine])].
 
     ``columns`` = [(header, scene -> value)]: what tells a model's runs apart
-    (elements, rtol).  Returns the table and the cases shown (for the provenance)."""
+    (elements, rtol).  ``uncertainty`` ({span: m or None}, :func:`studies.reports.budget.uncertainty`):
+    the solid reference's error budget, the first row, in the columns to the solid, so that
+    each distance is read beside it.  Returns the table and the cases shown (for the provenance)."""
     header = ["model", *(name for name, _ in columns), "component"]
     header += [f"max |d| to the finest, 0-{t:g} s (mm)" for t in spans]
     header += [f"max |d| to the solid, 0-{t:g} s (mm)" for t in spans]
     table = Table(header + ["steps", "Newton it.", "wall (s)"], title=title)
+    if uncertainty is not None:
+        budget = [uncertainty.get(t) for t in spans]
+        table.add([UNCERTAINTY_ROW, *("" for _ in columns), "X, Y", *(None for _ in spans),
+                   *(None if b is None else 1e3 * b for b in budget), None, None, None])
     shown = []
     for label, cases in models:
         finest = from_case(cases[-1], "finest")

@@ -39,8 +39,9 @@ time error (rtol 1e-5 against 1e-6 on one mesh).
 """
 from __future__ import annotations
 
-from studies.reports import models, plots
-from studies.reports.refinement import planar_distance, refinement_table
+from studies.reports import budget, models, plots
+from studies.reports.reference import RESULTS
+from studies.reports.refinement import UNCERTAINTY_ROW, planar_distance, refinement_table
 from studies.reports.reporting import Table, not_shown, provenance, stamp
 from studies.reports.series import (PLANE_HEADER, SOLID_TABLE_NOTE, difference, from_case, plane_columns,
                                     plot_out_of_plane, plot_runs, solid_table, stored_solid_runs)
@@ -134,16 +135,20 @@ def convergence_models(results, table: str) -> list:
     return out
 
 
-def summary_table(groups, solid) -> Table:
-    """Per model: the X-Y distance from the solid at each mesh, from the finest run, and in time."""
+def summary_table(groups, solid, uncertainty: dict) -> Table:
+    """Per model: the X-Y distance from the solid at each mesh, from the finest run, and in time;
+    first the solid's own ``uncertainty`` ({span: m or None}, results/reference/budget.md)."""
     meshes = sorted({c.scene["beam"]["elements"] for _, cases in groups for c in cases})
     header = ["model"] + [f"{n} el. to the solid, 0-0.5 / 0-1 s (mm)" for n in meshes]
     header += [f"{meshes[0]} el. to the finest, 0-0.5 / 0-1 s (mm)", "rtol 1e-5 to 1e-6, finest mesh, 0-1 s (mm)"]
     table = Table(header, title="Rubber cantilever: does ANCF converge, and to the solid? (max of |dX|, |dY|)")
 
-    def pair(a, b):
-        d = [planar_distance(a, b, "tip_displacement", t) for t in (0.5, 1.0)]
+    def mm(d):
         return None if None in d else f"{1e3 * d[0]:.1f} / {1e3 * d[1]:.1f}"
+
+    def pair(a, b):
+        return mm([planar_distance(a, b, "tip_displacement", t) for t in (0.5, 1.0)])
+    table.add([UNCERTAINTY_ROW] + [mm([uncertainty.get(t) for t in (0.5, 1.0)])] * len(meshes) + [None, None])
     for label, cases in groups:
         runs = {(c.scene["beam"]["elements"], c.scene["analysis"]["rtol"]): from_case(c, label) for c in cases}
         finest = from_case(cases[-1], label)
@@ -163,13 +168,15 @@ def summary_table(groups, solid) -> Table:
 def convergence_tables(results, solids) -> list:
     """convergence.md, convergence_ties.md and convergence_summary.md (module docstring)."""
     out, solid, written, groups, cases = results.output_dir, (solids[0] if solids else None), [], [], []
+    uncertainty = budget.uncertainty("rubber_cantilever", "neo-hookean", RESULTS)
     for name in (n for n, (sweeps, _) in CONVERGENCE.items() if sweeps[0] in results.sweeps):
         found = convergence_models(results, name)
         table, shown = refinement_table(found, solid, "tip_displacement",
                                         [("elements", lambda sc: sc["beam"]["elements"]),
                                          ("rtol", lambda sc: sc["analysis"]["rtol"])],
                                         f"Rubber cantilever ({CONVERGENCE[name][1]}): the tip against the elements "
-                                        "and the tolerance -- to the finest ANCF run and to the solid")
+                                        "and the tolerance -- to the finest ANCF run and to the solid",
+                                        uncertainty=uncertainty)
         written += table.write(out / name, footer=provenance(results, shown), notes=[
             "The tip displacement of (L, 0, 0); the finest run is each model's last (120 elements per layer at "
             "the tightest tolerance), its own row empty; the solid is " + (solid.label if solid else "missing")
@@ -178,7 +185,7 @@ def convergence_tables(results, solids) -> list:
         groups += found
         cases += shown
     if groups:
-        written += summary_table(groups, solid).write(out / "convergence_summary", footer=provenance(results, cases),
+        written += summary_table(groups, solid, uncertainty).write(out / "convergence_summary", footer=provenance(results, cases),
                                                       notes=["Each mesh at the sweep's loosest tolerance (rtol "
                                                              "1e-5); the finest run: 120 elements at rtol 1e-6 "
                                                              "(NoL 1 and 3 of sri and fbar-constant with "
