@@ -57,3 +57,24 @@ def test_inverting_the_material_is_refused():
     outcome = Newton(disc, residual, bcs).solve(0.0)
     assert not outcome.converged
     assert "J <= 0" in outcome.message or "diverges" in outcome.message or "no convergence" in outcome.message
+
+
+@pytest.mark.slow
+def test_a_coarse_rubber_beam_runs_through_the_whip_when_its_unresolved_vibrations_are_damped():
+    """The rubber cantilever on [30,2,2] at 1 ms (about 2 min): at the scenes' rho_inf = 0.9
+    it stops near 0.89 s, where an unresolved vibration has grown until no step is admissible
+    (docs/reference_fem.md, "Dissipation and the runs that stop"); at 0.5 it runs through the
+    second with no step cut back (measured: 1000 steps, none rejected, smallest det F 0.30 at a
+    corner quadrature point, largest nodal acceleration 490 m/s^2)."""
+    from scene import load_scene
+    from reference_fem.run import run_scene
+    result = run_scene(load_scene(os.path.join(SCENES, "rubber_cantilever.toml"),
+                                  ["reference.divisions=[30,2,2]", "reference.time_step=1e-3",
+                                   "reference.rho_inf=0.5"]))
+    stats = result["statistics"]
+    assert result["converged"], result["message"]
+    assert stats["end_time_reached"] == pytest.approx(1.0)
+    assert stats["rejected_steps"] <= 10 and stats["min_step"] > 0.25e-3
+    assert min(result["time_series"]["min_J"]) > 0.2
+    tip = np.array(result["time_series"]["tip_displacement"])
+    assert np.all(np.isfinite(tip)) and np.abs(tip[:, 2]).max() < 1e-9     # and it stays in its plane
