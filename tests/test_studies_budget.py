@@ -11,12 +11,13 @@ from studies.reports.series import Run
 T = np.linspace(0.0, 1.0, 101)
 
 
-def run(divisions, step, offset, pin="line", end=1.0, rho_inf=0.9):
+def run(divisions, step, offset, pin="line", end=1.0, rho_inf=0.9, element="q2-q1"):
     """A solid run of the given level whose tip is offset * t (m) in X and 0 in Y, to ``end``."""
     t = T[T <= end + 1e-12]
     tip = np.stack([offset * t, 0 * t, 0 * t], axis=1)
-    scene = {"reference": {"divisions": list(divisions), "time_step": step, "pin": pin, "rho_inf": rho_inf}}
-    case = SimpleNamespace(scene=scene, case_id=f"{divisions}{step}{pin}{rho_inf}")
+    scene = {"reference": {"divisions": list(divisions), "time_step": step, "pin": pin, "rho_inf": rho_inf,
+                           "element": element}}
+    case = SimpleNamespace(scene=scene, case_id=f"{divisions}{step}{pin}{rho_inf}{element}")
     result = {"divisions": list(divisions), "converged": end >= 1.0,
               "time_series": {"t": t.tolist(), "tip_displacement": tip.tolist()}}
     return Run(f"{divisions} {step}", result, "test", case)
@@ -27,16 +28,18 @@ def levels(*runs):
 
 
 def test_pairs_differ_in_one_discretization_and_put_the_finer_run_first():
-    fine, coarse_x, fine_step, finer_section, other_pin, both = (
+    fine, coarse_x, fine_step, finer_section, other_pin, both, other_element = (
         run([80, 2, 2], 2e-3, 0.0), run([40, 2, 2], 2e-3, 0.004), run([80, 2, 2], 1e-3, 0.001),
-        run([80, 3, 3], 2e-3, 0.002), run([80, 2, 2], 2e-3, 0.0, pin="point"), run([40, 3, 3], 1e-3, 0.0))
-    found = budget.pairs(levels(coarse_x, fine, fine_step, finer_section, other_pin, both))
+        run([80, 3, 3], 2e-3, 0.002), run([80, 2, 2], 2e-3, 0.0, pin="point"), run([40, 3, 3], 1e-3, 0.0),
+        run([80, 3, 3], 2e-3, 0.0, element="q2-dpc1"))
+    found = budget.pairs(levels(coarse_x, fine, fine_step, finer_section, other_pin, both, other_element))
     described = {(p.part, p.finer_level.describe(), p.coarser_level.describe()) for p in found}
-    assert ("length", "[80,2,2] 2 ms, rho_inf 0.9", "[40,2,2] 2 ms, rho_inf 0.9") in described
-    assert ("step", "[80,2,2] 1 ms, rho_inf 0.9", "[80,2,2] 2 ms, rho_inf 0.9") in described
-    assert ("section", "[80,3,3] 2 ms, rho_inf 0.9", "[80,2,2] 2 ms, rho_inf 0.9") in described
-    # another pin is another model, not a discretization; two parts at once are no pair
+    assert ("length", "q2-q1 [80,2,2] 2 ms, rho_inf 0.9", "q2-q1 [40,2,2] 2 ms, rho_inf 0.9") in described
+    assert ("step", "q2-q1 [80,2,2] 1 ms, rho_inf 0.9", "q2-q1 [80,2,2] 2 ms, rho_inf 0.9") in described
+    assert ("section", "q2-q1 [80,3,3] 2 ms, rho_inf 0.9", "q2-q1 [80,2,2] 2 ms, rho_inf 0.9") in described
+    # another pin or element is another model, not a discretization; two parts at once are no pair
     assert all(p.finer_level.pin == p.coarser_level.pin for p in found)
+    assert all(p.finer_level.element == p.coarser_level.element for p in found)
     assert not any({id(p.finer), id(p.coarser)} == {id(fine), id(both)} for p in found)
     length = next(p for p in found if p.part == "length" and p.coarser is coarse_x)
     assert length.distance(1.0) == pytest.approx(0.004) and length.distance(0.5) == pytest.approx(0.002)

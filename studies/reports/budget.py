@@ -61,11 +61,14 @@ class Level:
     step: float
     pin: str
     dissipation: float         # reference.rho_inf: 1 is none
+    element: str = "q2-q1"     # reference.element: like the pin, another model, never a pair
 
     def varies_only(self, other: "Level") -> str | None:
-        """The one part in which the two levels differ (None if none or several)."""
+        """The one part in which the two levels differ (None if none or several, or if the
+        pin or the element differ)."""
         differ = [part for part in PARTS + LISTED if getattr(self, part) != getattr(other, part)]
-        return differ[0] if len(differ) == 1 and self.pin == other.pin else None
+        same_model = (self.pin, self.element) == (other.pin, other.element)
+        return differ[0] if len(differ) == 1 and same_model else None
 
     def finer_in(self, part: str, other: "Level") -> bool:
         """Finer: the smaller step, more elements, or the less dissipative integrator."""
@@ -78,16 +81,16 @@ class Level:
         return self.section[0] * self.section[1] > other.section[0] * other.section[1]
 
     def describe(self) -> str:
-        return (f"[{self.length},{self.section[0]},{self.section[1]}] {1e3 * self.step:g} ms, "
+        return (f"{self.element} [{self.length},{self.section[0]},{self.section[1]}] {1e3 * self.step:g} ms, "
                 f"rho_inf {self.dissipation:g}")
 
 
 def level(run: Run) -> Level:
-    """The level of a stored solid run (its case's scene: divisions, time step, pin, rho_inf)."""
+    """The level of a stored solid run (its case's scene: divisions, time step, pin, rho_inf, element)."""
     reference = run.case.scene["reference"]
     divisions = reference["divisions"]
     return Level(int(divisions[0]), tuple(divisions[1:]), float(reference["time_step"]), reference.get("pin", ""),
-                 float(reference["rho_inf"]))
+                 float(reference["rho_inf"]), reference["element"])
 
 
 @dataclass(frozen=True)
