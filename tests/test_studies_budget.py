@@ -93,3 +93,14 @@ def test_the_ancf_solid_tables_quote_the_budget_in_their_columns_to_the_solid():
     assert [row[f"max |d| to the solid, 0-{t:g} s (mm)"] for t in SPANS] == pytest.approx([1.0, 2.0, None, 4.0])
     assert all(row[f"max |d| to the finest, 0-{t:g} s (mm)"] is None for t in SPANS)
     assert len(table.rows[0]) == len(table.header)
+
+
+def test_the_other_technology_is_a_listed_cross_check_not_a_pair():
+    reference = run([240, 2, 2], 1e-3, 0.0)
+    runs = levels(reference, run([120, 2, 2], 1e-3, 0.001), run([60, 3, 3], 1e-3, 0.003, element="q2-dpc1"),
+                  run([120, 3, 3], 1e-3, 0.0, element="q2-dpc1", end=0.5), run([60, 2, 2], 1e-3, 0.005, element="q2-dpc1"))
+    cross = budget.technology_pair(runs)
+    # the first other-element run that reaches the reference's end: not the one that stopped
+    assert cross.finer is reference and cross.coarser is runs[2][0] and cross.distance(1.0) == pytest.approx(0.003)
+    assert not any(p.part == "technology" for p in budget.pairs(runs))
+    assert budget.technology_pair(runs[:2]) is None

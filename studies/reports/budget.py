@@ -12,12 +12,16 @@ refining that one alone:
 ``step``
     the time step: the same mesh and pin.
 
-A fourth kind of pair, ``dissipation`` (the same mesh and step at another
-``reference.rho_inf``), is listed but not added: the step part already holds
-the time integration's error at the reference's own dissipation.  Lower
-dissipation (0.5 against the scenes' 0.9) is what lets the coarse rubber
-meshes and the finer section reach the second (docs/reference_fem.md,
-"Dynamics"), and the pair says what it changes at the tip.
+Two more lines are listed but not added.  ``dissipation``: a pair at the
+same mesh and step and another ``reference.rho_inf``; the step part already
+holds the time integration's error at the reference's own dissipation.
+Lower dissipation (0.5 against the scenes' 0.9) is what lets the coarse
+rubber meshes and the finer section reach the second (docs/reference_fem.md,
+"Dynamics"), and the pair says what it changes at the tip.  ``technology``:
+the reference against the first stored run of another element (q2-dpc1
+against q2-q1) that reached as far, an independent check of the sum: two
+technologies converge to the same motion, so their distance bounds what the
+budget may have missed.
 
 Every pair of stored runs that differ in exactly one of them is listed with
 the largest tip difference over 0-0.5 s and 0-1 s (the larger of X and Y, on
@@ -49,8 +53,9 @@ SCENES = (("rubber_cantilever", "neo-hookean"), ("pendulum", "neo-hookean"))
 #: the intervals a budget is given over (s): :data:`studies.reports.refinement.SPANS`, those of
 #: the ANCF-solid tables that quote it
 PARTS = ("length", "section", "step")
-#: pairs listed beside the budget but not added to it (module docstring)
-LISTED = ("dissipation",)
+#: pairs listed beside the budget but not added to it (module docstring); only the first
+#: is a discretization a level varies in
+LISTED = ("dissipation", "technology")
 
 
 @dataclass(frozen=True)
@@ -66,7 +71,7 @@ class Level:
     def varies_only(self, other: "Level") -> str | None:
         """The one part in which the two levels differ (None if none or several, or if the
         pin or the element differ)."""
-        differ = [part for part in PARTS + LISTED if getattr(self, part) != getattr(other, part)]
+        differ = [part for part in PARTS + LISTED[:1] if getattr(self, part) != getattr(other, part)]
         same_model = (self.pin, self.element) == (other.pin, other.element)
         return differ[0] if len(differ) == 1 and same_model else None
 
@@ -133,6 +138,15 @@ def budget_pair(part: str, reference: Level, candidates: list[Pair]) -> Pair | N
     return max(of_part, key=Pair.common_end, default=None)     # the first of the furthest-reaching
 
 
+def technology_pair(runs: list[tuple[Run, Level]]) -> Pair | None:
+    """The reference (the first of ``runs``) against the first run of another element that
+    reaches as far (module docstring), or None."""
+    (reference, level), end = runs[0], runs[0][0].times()[-1]
+    other = next(((r, lv) for r, lv in runs[1:] if lv.element != level.element and r.times()[-1] >= end - 1e-9),
+                 None)
+    return None if other is None else Pair("technology", reference, other[0], level, other[1])
+
+
 def _gap(pair: Pair) -> float:
     """How far apart the pair's levels are in its part (the nearest coarser level first)."""
     f, c = pair.finer_level, pair.coarser_level
@@ -153,7 +167,7 @@ def scene_budget(scene: str, model: str, root: Path) -> dict | None:
     every = pairs(runs)
     parts, total = {}, {span: 0.0 for span in SPANS}
     for part in PARTS + LISTED:
-        pair = budget_pair(part, reference, every)
+        pair = technology_pair(runs) if part == "technology" else budget_pair(part, reference, every)
         values = {span: pair.distance(span) if pair else None for span in SPANS}
         parts[part] = (pair, values)
         for span in SPANS if part in PARTS else ():
