@@ -104,3 +104,11 @@ def test_the_other_technology_is_a_listed_cross_check_not_a_pair():
     assert cross.finer is reference and cross.coarser is runs[2][0] and cross.distance(1.0) == pytest.approx(0.003)
     assert not any(p.part == "technology" for p in budget.pairs(runs))
     assert budget.technology_pair(runs[:2]) is None
+
+
+def test_a_refinement_made_with_both_elements_counts_with_the_larger_difference():
+    reference = run([160, 2, 2], 2e-3, 0.0)
+    runs = levels(reference, run([40, 3, 3], 2e-3, 0.001), run([40, 2, 2], 2e-3, 0.004),
+                  run([40, 3, 3], 2e-3, 0.002, element="q2-dpc1"), run([40, 2, 2], 2e-3, 0.010, element="q2-dpc1"))
+    section = budget.budget_pair("section", runs[0][1], budget.pairs(runs))
+    assert section.finer_level.element == "q2-dpc1" and section.distance(1.0) == pytest.approx(0.008)

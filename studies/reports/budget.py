@@ -32,14 +32,15 @@ the pair that contains the reference (the reference against the next coarser
 level) or, where the reference's own level has no partner, the pair whose
 runs both reach furthest, of those the one on the finest mesh (named in the
 table: the part is then *assumed* to carry over to the reference's mesh and
-dissipation), and adds the three parts -- an upper
+dissipation; where both elements made that refinement, the larger of their
+differences), and adds the three parts -- an upper
 estimate of the reference's distance from the converged solution, to be
 read beside the ANCF-solid distances it judges.  A part with no pair is
 reported as not measured, never as zero.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from scene.files import write_text_atomic
@@ -130,12 +131,24 @@ def pairs(runs: list[tuple[Run, Level]]) -> list[Pair]:
 def budget_pair(part: str, reference: Level, candidates: list[Pair]) -> Pair | None:
     """The pair of ``part`` that measures the reference's error (module docstring): the
     reference against its nearest coarser level, else of the pairs that reach furthest
-    the one on the finest mesh (``candidates`` come finest first)."""
+    the one on the finest mesh (``candidates`` come finest first); where the same refinement
+    was also made with another element, the larger of the two."""
     of_part = [p for p in candidates if p.part == part]
     with_reference = [p for p in of_part if p.finer_level == reference]
     if with_reference:
         return min(with_reference, key=_gap)
-    return max(of_part, key=Pair.common_end, default=None)     # the first of the furthest-reaching
+    first = max(of_part, key=Pair.common_end, default=None)     # the first of the furthest-reaching
+    if first is None:
+        return None
+    # the same refinement with another element measures the same part: the larger is the estimate
+    same = [p for p in of_part if p.common_end() >= first.common_end() - 1e-9
+            and _without_element(p.finer_level) == _without_element(first.finer_level)
+            and _without_element(p.coarser_level) == _without_element(first.coarser_level)]
+    return max(same, key=lambda p: p.distance(SPANS[-1]))
+
+
+def _without_element(level: Level) -> Level:
+    return replace(level, element="")
 
 
 def technology_pair(runs: list[tuple[Run, Level]]) -> Pair | None:
@@ -235,10 +248,12 @@ def report(results) -> list[Path]:
     lines = [f"# {summary.title}", "", *summary.markdown(), "",
              "Each part is the largest tip difference of two runs that differ in that discretization alone "
              "(module docstring of studies/reports/budget.py): the pair containing the reference where one "
-             "exists, else of the pairs whose runs reach furthest the one on the finest mesh, assumed to carry "
-             "over. The sum is an upper estimate of the reference's own error, to read beside the ANCF-solid "
+             "exists, else of the pairs whose runs reach furthest the one on the finest mesh (made with both "
+             "elements: the larger), assumed to carry over. The sum is an upper estimate of the reference's own error, to read beside the ANCF-solid "
              "distances. The dissipation pair (the same mesh and step at another reference.rho_inf) is listed, "
-             "not added: the step part holds the time integration's error at the reference's dissipation.",
+             "not added: the step part holds the time integration's error at the reference's dissipation; so is "
+             "the technology cross-check, the reference against the first run of the other element that reaches "
+             "as far.",
              "", f"## {every.title}", "", *every.markdown(), "", *provenance(results, list(cases.values()))]
     folder = results.output_dir
     folder.mkdir(parents=True, exist_ok=True)
