@@ -103,9 +103,11 @@ def stored_solid_runs(scene: str, model: str, root: Path = RESULTS) -> list[Run]
     """The solid's dynamic runs of scene ``scene`` (``pendulum``, ``rubber_cantilever``) and
     material ``model``: the records of the study ``reference`` under ``root``.
 
-    The runs that reached the end first, then the finest mesh and, on one
-    mesh, the smallest time step (ties in the study's declaration order: the
-    pendulum's line pin before its point pin).  The first is the reference.
+    The runs that reached the end first, then the most elements along the
+    beam, then the finest section and, on one mesh, the smallest time step
+    (ties in the study's declaration order: the pendulum's line pin before its
+    point pin, the scenes' own rho_inf before the damped runs').  The first is
+    the reference: a finer section on a shorter mesh does not outrank it.
     A run that stopped early (not converged) still holds the time series of
     every step that converged; it is kept, and its label says where it
     stopped, so a comparison covers only that span."""
@@ -122,7 +124,12 @@ def stored_solid_runs(scene: str, model: str, root: Path = RESULTS) -> list[Run]
         if not result.get("converged"):     # a run that stopped keeps the steps that converged
             label += f", stopped at t = {series['t'][-1]:.2f} s"
         runs.append(Run(label, result, f"`results/reference/cases/{entry.case_id}.json`", entry))
-    return sorted(runs, key=lambda r: (not r.result.get("converged"), -_cells(r), _step(r)))
+    return sorted(runs, key=lambda r: (not r.result.get("converged"), -_along(r), -_cells(r), _step(r)))
+
+
+def _along(run: Run) -> int:
+    """The elements along the beam: what the references' convergence rests on (docs/reference_fem.md)."""
+    return int((run.result.get("divisions") or [0])[0])
 
 
 def _cells(run: Run) -> int:
