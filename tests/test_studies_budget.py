@@ -11,12 +11,12 @@ from studies.reports.series import Run
 T = np.linspace(0.0, 1.0, 101)
 
 
-def run(divisions, step, offset, pin="line", end=1.0, rho_inf=0.9, element="q2-q1"):
+def run(divisions, step, offset, pin="line", end=1.0, rho_inf=0.9, element="q2-q1", joints=()):
     """A solid run of the given level whose tip is offset * t (m) in X and 0 in Y, to ``end``."""
     t = T[T <= end + 1e-12]
     tip = np.stack([offset * t, 0 * t, 0 * t], axis=1)
     scene = {"reference": {"divisions": list(divisions), "time_step": step, "pin": pin, "rho_inf": rho_inf,
-                           "element": element}}
+                           "element": element}, "joints": list(joints)}
     case = SimpleNamespace(scene=scene, case_id=f"{divisions}{step}{pin}{rho_inf}{element}")
     result = {"divisions": list(divisions), "converged": end >= 1.0,
               "time_series": {"t": t.tolist(), "tip_displacement": tip.tolist()}}
@@ -112,3 +112,14 @@ def test_a_refinement_made_with_both_elements_counts_with_the_larger_difference(
                   run([40, 3, 3], 2e-3, 0.002, element="q2-dpc1"), run([40, 2, 2], 2e-3, 0.010, element="q2-dpc1"))
     section = budget.budget_pair("section", runs[0][1], budget.pairs(runs))
     assert section.finer_level.element == "q2-dpc1" and section.distance(1.0) == pytest.approx(0.008)
+
+
+def test_a_line_pin_through_element_middles_is_another_pin():
+    """Three elements across the height put the pin line Y = 0 through the middle of a row of
+    faces, two or four on a line of vertices: the odd section pairs with neither."""
+    joint = [{"type": "spherical"}]
+    runs = levels(run([40, 2, 2], 2e-3, 0.0, joints=joint), run([40, 3, 3], 2e-3, 0.008, joints=joint),
+                  run([40, 4, 4], 2e-3, 0.0025, joints=joint),
+                  run([30, 3, 3], 1e-3, 0.0), run([30, 2, 2], 1e-3, 0.001))      # a clamped beam: no joint
+    found = {(p.finer_level.section, p.coarser_level.section, p.finer_level.length) for p in budget.pairs(runs)}
+    assert found == {((4, 4), (2, 2), 40), ((3, 3), (2, 2), 30)}

@@ -92,10 +92,19 @@ class Level:
 
 
 def level(run: Run) -> Level:
-    """The level of a stored solid run (its case's scene: divisions, time step, pin, rho_inf, element)."""
+    """The level of a stored solid run (its case's scene: divisions, time step, pin, rho_inf, element).
+
+    The line pin of a joint (the line Y = 0 of the end face) is a line of element vertices when the
+    elements across the height are even in number, and runs through the middle of a row
+    of element faces when they are odd: another constraint, so another pin.  On the
+    pendulum the odd sections are 5-8 mm away from both neighbouring even ones
+    (docs/reference_fem.md, "Dynamics references")."""
     reference = run.case.scene["reference"]
     divisions = reference["divisions"]
-    return Level(int(divisions[0]), tuple(divisions[1:]), float(reference["time_step"]), reference.get("pin", ""),
+    pin = reference.get("pin", "")
+    if pin == "line" and run.case.scene.get("joints") and int(divisions[1]) % 2:   # a pinned joint, not a clamp
+        pin = "line through element middles"
+    return Level(int(divisions[0]), tuple(divisions[1:]), float(reference["time_step"]), pin,
                  float(reference["rho_inf"]), reference["element"])
 
 
@@ -152,11 +161,11 @@ def _without_element(level: Level) -> Level:
 
 
 def technology_pair(runs: list[tuple[Run, Level]]) -> Pair | None:
-    """The reference (the first of ``runs``) against the first run of another element that
-    reaches as far (module docstring), or None."""
+    """The reference (the first of ``runs``) against the first run of another element and the
+    same pin that reaches as far (module docstring), or None."""
     (reference, level), end = runs[0], runs[0][0].times()[-1]
-    other = next(((r, lv) for r, lv in runs[1:] if lv.element != level.element and r.times()[-1] >= end - 1e-9),
-                 None)
+    other = next(((r, lv) for r, lv in runs[1:] if lv.element != level.element and lv.pin == level.pin
+                  and r.times()[-1] >= end - 1e-9), None)
     return None if other is None else Pair("technology", reference, other[0], level, other[1])
 
 
