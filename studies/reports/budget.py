@@ -1,9 +1,9 @@
 """The error budget of the solid's dynamic references (issue 21 item 5): ``budget.md``.
 
 A dynamic reference (the first of :func:`studies.reports.series.stored_solid_runs`
-for its scene and material: the finest mesh that reached the end, on it the
-smallest step) is uncertain in three discretizations, each measured by
-refining that one alone:
+for its scene and material: of the runs that reached the end, the one with
+the most elements along the beam, then across, then the smallest step) is
+uncertain in three discretizations, each measured by refining that one alone:
 
 ``length``
     the elements along X: two runs with the same section, step and pin;
@@ -11,6 +11,10 @@ refining that one alone:
     the elements across the height and width: the same length, step and pin;
 ``step``
     the time step: the same mesh and pin.
+
+Runs pair only within one model: the same pin and the same element.  A
+joint's line pin with an odd number of elements across the height is
+another pin than with an even number (:func:`level`).
 
 Two more lines are listed but not added.  ``dissipation``: a pair at the
 same mesh and step and another ``reference.rho_inf``; the step part already
@@ -24,8 +28,8 @@ technologies converge to the same motion, so their distance bounds what the
 budget may have missed.
 
 Every pair of stored runs that differ in exactly one of them is listed with
-the largest tip difference over 0-0.5 s and 0-1 s (the larger of X and Y, on
-the time span both runs cover).  The difference of a pair is the error of its
+the largest tip difference over each of :data:`SPANS` (the larger of X and Y,
+on the time span both runs cover).  The difference of a pair is the error of its
 coarser run to first order; the finer run's error is at most that when the
 coarser one is in the asymptotic range.  So the budget takes, for each part,
 the pair that contains the reference (the reference against the next coarser
@@ -44,15 +48,15 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from scene.files import write_text_atomic
-from studies.reports.refinement import SPANS
+from studies.reports import refinement
 from studies.reports.reporting import Table, provenance
 from studies.reports.results import CaseResult
 from studies.reports.series import Run, difference, stored_solid_runs
 
 #: (scene name, material model) of each dynamic reference with a budget
 SCENES = (("rubber_cantilever", "neo-hookean"), ("pendulum", "neo-hookean"))
-#: the intervals a budget is given over (s): :data:`studies.reports.refinement.SPANS`, those of
-#: the ANCF-solid tables that quote it
+#: the intervals a budget is given over (s): those of the ANCF-solid tables that quote it
+SPANS = refinement.SPANS
 PARTS = ("length", "section", "step")
 #: pairs listed beside the budget but not added to it (module docstring); only the first
 #: is a discretization a level varies in
