@@ -23,7 +23,7 @@ Lower dissipation (0.5 against the scenes' 0.9) is what lets the coarse
 rubber meshes and the finer section reach the second (docs/reference_fem.md,
 "Dynamics"), and the pair says what it changes at the tip.  ``technology``:
 the reference against the first stored run of another element (q2-dpc1
-against q2-q1) that reached as far, an independent check of the sum: two
+against q2-q1) and the same pin that reached as far, an independent check of the sum: two
 technologies converge to the same motion, so their distance bounds what the
 budget may have missed.
 
@@ -58,8 +58,9 @@ SCENES = (("rubber_cantilever", "neo-hookean"), ("pendulum", "neo-hookean"))
 #: the intervals a budget is given over (s): those of the ANCF-solid tables that quote it
 SPANS = refinement.SPANS
 PARTS = ("length", "section", "step")
-#: pairs listed beside the budget but not added to it (module docstring); only the first
-#: is a discretization a level varies in
+#: what two levels of one model may differ in to form a pair: the parts and the dissipation
+VARIES = PARTS + ("dissipation",)
+#: lines listed beside the budget but not added to it (module docstring)
 LISTED = ("dissipation", "technology")
 
 
@@ -71,12 +72,12 @@ class Level:
     step: float
     pin: str
     dissipation: float         # reference.rho_inf: 1 is none
-    element: str = "q2-q1"     # reference.element: like the pin, another model, never a pair
+    element: str               # reference.element: like the pin, another model, never a pair
 
     def varies_only(self, other: "Level") -> str | None:
         """The one part in which the two levels differ (None if none or several, or if the
         pin or the element differ)."""
-        differ = [part for part in PARTS + LISTED[:1] if getattr(self, part) != getattr(other, part)]
+        differ = [part for part in VARIES if getattr(self, part) != getattr(other, part)]
         same_model = (self.pin, self.element) == (other.pin, other.element)
         return differ[0] if len(differ) == 1 and same_model else None
 
@@ -100,9 +101,9 @@ def level(run: Run) -> Level:
 
     The line pin of a joint (the line Y = 0 of the end face) is a line of element vertices when the
     elements across the height are even in number, and runs through the middle of a row
-    of element faces when they are odd: another constraint, so another pin.  On the
-    pendulum the odd sections are 5-8 mm away from both neighbouring even ones
-    (docs/reference_fem.md, "Dynamics references")."""
+    of element faces when they are odd: another constraint, so another pin (on the
+    pendulum the odd sections stand apart from both even neighbours: docs/reference_fem.md,
+    "Dynamics references")."""
     reference = run.case.scene["reference"]
     divisions = reference["divisions"]
     pin = reference.get("pin", "")
@@ -137,7 +138,7 @@ def pairs(runs: list[tuple[Run, Level]]) -> list[Pair]:
             part = la.varies_only(lb)
             if part:
                 found.append(Pair(part, a, b, la, lb) if la.finer_in(part, lb) else Pair(part, b, a, lb, la))
-    return sorted(found, key=lambda p: ((PARTS + LISTED).index(p.part), -p.finer_level.length,
+    return sorted(found, key=lambda p: (VARIES.index(p.part), -p.finer_level.length,
                                         -p.finer_level.section[0], p.finer_level.step))
 
 
