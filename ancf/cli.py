@@ -1,8 +1,11 @@
-"""Command line: ``ancf run SCENE.toml [--set KEY=VALUE ...] [--json] [--progress]`` and ``ancf keys``.
+"""Command line: ``ancf run SCENE.toml [--set KEY=VALUE ...] [--json] [--progress]
+[--checkpoints DIR] [--resume DIR]`` and ``ancf keys``.
 
 Exit status (:data:`scene.cli.EXIT_STATUS`): 0 converged, 1 ran but did not
 converge or was inadmissible (the result says why), 2 bad input (one line on
-stderr naming the key; nothing is written).  With ``output.directory`` set,
+stderr naming the key; nothing is written), 130 / 143 stopped by SIGINT /
+SIGTERM after a step (one line on stderr: where, the checkpoint, how to
+resume; the partial result is written as usual, docs/ancf.md "Long runs").  With ``output.directory`` set,
 the result goes to ``DIRECTORY/NAME.json`` (NAME = ``scene.name``, by default
 the scene file's name) and, with ``output.vtk``, the deformed beam to
 ``DIRECTORY/NAME.pvd`` and ``DIRECTORY/NAME_NNNN.vtu``; nothing else is written.
@@ -14,7 +17,9 @@ import tempfile
 from pathlib import Path
 
 from scene import SceneError, describe_keys, load_scene
-from scene.cli import EXIT_STATUS, ArgumentParser, UsageError, add_scene_arguments, wants_progress
+from scene import interruption
+from scene.cli import (EXIT_STATUS, ArgumentParser, UsageError, add_scene_arguments, checkpoint_folder, stopped_line,
+                       wants_progress)
 from scene.files import json_text, write_json_atomic
 
 
@@ -88,21 +93,29 @@ def main(argv=None) -> int:
         return 2
     from .model.constraints import ConstraintError  # noqa: PLC0415 (keep `ancf keys` light)
     from .run import check_scene, run_scene          # noqa: PLC0415
-    try:
-        scene = load_scene(args.scene, args.overrides)
-        check_scene(scene)
-        folder = output_directory(scene)
-        result = run_scene(scene, progress=wants_progress(args))
-    except (SceneError, ConstraintError) as err:
-        print(f"ancf: error: {err}", file=sys.stderr)
-        return 2
-    except MemoryError:
-        print("ancf: error: out of memory during the run (try fewer beam.elements or quadrature points)",
-              file=sys.stderr)
-        return 1
-    if folder is not None:
-        folder.mkdir(parents=True, exist_ok=True)
-        write_json_atomic(folder / f"{scene['scene']['name']}.json", result)
+    with interruption.catching("ancf"):
+        try:
+            scene = load_scene(args.scene, args.overrides)
+            check_scene(scene)
+            folder = output_directory(scene)
+            result = run_scene(scene, progress=wants_progress(args), checkpoint_dir=checkpoint_folder(args),
+                               resume=bool(args.resume))
+        except (SceneError, ConstraintError) as err:
+            print(f"ancf: error: {err}", file=sys.stderr)
+            return 2
+        except MemoryError:
+            print("ancf: error: out of memory during the run (try fewer beam.elements or quadrature points)",
+                  file=sys.stderr)
+            return 1
+        if folder is not None:
+            folder.mkdir(parents=True, exist_ok=True)
+            write_json_atomic(folder / f"{scene['scene']['name']}.json", result)
+        if result.get("status") == "interrupted":
+            folder = checkpoint_folder(args) or scene["output"]["directory"]
+            print(stopped_line("ancf", result, f"the same command and --resume {folder}"), file=sys.stderr)
+            if args.json:
+                print(json_text(result, indent=None, sort_keys=False))
+            return interruption.exit_status(interruption.requested())
     print(json_text(result, indent=None, sort_keys=False) if args.json else _summary(result))
     return 0 if result["converged"] else 1
 

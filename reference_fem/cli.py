@@ -18,7 +18,9 @@ from __future__ import annotations
 import sys
 
 from scene import SceneError, describe_keys, load_scene, parse_override
-from scene.cli import EXIT_STATUS, ArgumentParser, UsageError, add_scene_arguments, wants_progress
+from scene import interruption
+from scene.cli import (EXIT_STATUS, ArgumentParser, UsageError, add_scene_arguments, checkpoint_folder, stopped_line,
+                       wants_progress)
 from scene.files import json_text
 
 _EXAMPLES = {
@@ -37,7 +39,7 @@ def _parser():
     for name, text in (("run", "run one scene"), ("converge", "mesh-convergence sequence of a scene")):
         p = sub.add_parser(name, help=text, description=text, epilog=f"{_EXAMPLES[name]}\n\n{EXIT_STATUS}",
                            formatter_class=argparse.RawDescriptionHelpFormatter)
-        add_scene_arguments(p)
+        add_scene_arguments(p, long_runs=name == "run")
         if name == "converge":
             p.add_argument("--levels", type=int, default=3, help="number of meshes (default 3)")
             p.add_argument("--ratio", type=int, default=2, help="refinement ratio per level (default 2)")
@@ -65,6 +67,12 @@ def _summary(result) -> str:
     lines.append(f"{work}, wall time {result['wall_time_s']:.1f} s "
                  f"(JIT {result['timings']['jit_s']:.1f} s, solve {result['timings']['solve_s']:.1f} s)")
     return "\n".join(lines)
+
+
+def result_signal(result) -> int:
+    """The number of the signal a result names (a rank that was not signalled itself)."""
+    import signal
+    return int(signal.Signals[result["signal"]])
 
 
 def _abort_all_ranks_on_error(comm):
@@ -103,7 +111,17 @@ def main(argv=None) -> int:
         on_rank0(comm, check_scene, scene)
         if args.command == "run":
             from .run import run_scene
-            result = run_scene(scene, comm=comm, progress=progress)
+            with interruption.catching("reference-fem"):
+                result = run_scene(scene, comm=comm, progress=progress, checkpoint_dir=checkpoint_folder(args),
+                                   resume=bool(args.resume))
+            if result.get("status") == "interrupted":
+                if comm.rank == 0:
+                    folder = checkpoint_folder(args) or scene["output"]["directory"]
+                    print(stopped_line("reference-fem", result, f"the same command and --resume {folder}"),
+                          file=sys.stderr)
+                    if args.json:
+                        print(json_text(result, indent=None, sort_keys=False))
+                return interruption.exit_status(interruption.requested() or result_signal(result))
             text = json_text(result, indent=None, sort_keys=False) if args.json else _summary(result)
             ok = result["converged"]
         else:

@@ -43,6 +43,7 @@ repeating them with half the step (results/reference/).
 """
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -70,6 +71,7 @@ class DynamicResult:
     lines: dict
     statistics: dict = field(default_factory=dict)
     sections: dict = field(default_factory=dict)     # {name: {"times", "values"}} of the scene's sections
+    stopped_by: int | None = None                      # the signal that interrupted the march
 
 
 class DynamicSolver:
@@ -164,8 +166,14 @@ class DynamicSolver:
         count = comm.allreduce(len(dofs))
         return float(np.sqrt(total / max(count, 1)))
 
-    def solve(self, probes, fields=None, progress=None) -> DynamicResult:
-        """March to ``analysis.end_time``; ``progress``: a :func:`scene.progress.bar` over the simulated time."""
+    def solve(self, probes, fields=None, progress=None, long_run=None) -> DynamicResult:
+        """March to ``analysis.end_time``; ``progress``: a :func:`scene.progress.bar` over the simulated time.
+
+        ``long_run`` (:class:`scene.checkpoint.LongRun`): after each accepted step the ranks
+        agree whether a signal asked them to stop and whether a checkpoint is due; the
+        checkpoint gathers every rank's w_n, v_n, a_n (its local dofs, ghosts included) to
+        rank 0, which writes one file with the series so far (:meth:`_state`); with
+        ``long_run.resume`` the march continues from it, on the same number of ranks."""
         an, disc = self.analysis, self.disc
         end, out_step = an["end_time"], an["output_step"]
         n_out = int(round(end / out_step))
@@ -204,16 +212,23 @@ class DynamicSolver:
             if fields:
                 fields.write(t)
 
-        # the at-rest start; joints sit at r(0)
-        self.prescribe(0.0)
-        fem.set_bc(disc.w.x.array, self.bcs)
-        disc.w.x.scatter_forward()
-        self.w_n.x.array[:] = disc.w.x.array
-        record(0.0)
-        t, dt, message = 0.0, self.dt0, ""
         # the line probes may ask for times between output times: stop there too
         stops = sorted(set(out_times[1:]) | {s for ts in timed.values() for s in ts if 0 < s <= end})
-        stop_index = 0
+        resume = getattr(long_run, "resume", None)
+        if resume is None:
+            # the at-rest start; joints sit at r(0)
+            self.prescribe(0.0)
+            fem.set_bc(disc.w.x.array, self.bcs)
+            disc.w.x.scatter_forward()
+            self.w_n.x.array[:] = disc.w.x.array
+            record(0.0)
+            t, dt, message, stop_index = 0.0, self.dt0, "", 0
+        else:
+            t, dt, message, stop_index = self._restore(resume, series, probe_series, lines, sections, stats, fields)
+        stopped = None
+
+        def state():
+            return self._state(t, dt, message, stop_index, series, probe_series, lines, sections, stats, fields)
         while stop_index < len(stops):
             target = stops[stop_index]
             dt = min(dt, target - t, an["output_step"])
@@ -249,6 +264,9 @@ class DynamicSolver:
                         dt = dt * min(2.0, max(0.3, 0.9 * max(err, 1e-10) ** (-1 / 3)))
                     else:
                         dt = min(2 * dt, self.dt0)
+                    if long_run is not None and long_run.after_step(t, state):
+                        stopped = long_run.stopped_by
+                        break
                     continue
                 stats["rejected_steps"] += 1
                 stats["rejections"].append([t, dt, f"error estimate {err:.3g} > 1"])
@@ -263,10 +281,48 @@ class DynamicSolver:
                 message = f"time step below {MIN_STEP:g} s at t = {t:.6g} s: {message}"
                 break
         converged = stop_index == len(stops)
+        if stopped is not None:
+            from scene.interruption import signal_name
+            message = f"interrupted by {signal_name(stopped)} at t = {t:.6g} s"
         stats["min_step"] = stats["min_step"] if stats["steps"] else None
         stats["end_time_reached"] = t
         return DynamicResult(converged, "" if converged else message, {**series, **probe_series},
-                             probe_series, lines, stats, sections)
+                             probe_series, lines, stats, sections, stopped)
+
+    # -- checkpoints ----------------------------------------------------------
+    def _state(self, t, dt, message, stop_index, series, probe_series, lines, sections, stats, fields):
+        """The march's state on rank 0 (None on the others), every rank's arrays gathered."""
+        mine = {"w_n": self.w_n.x.array.copy(), "v_n": self.v_n.x.array.copy(), "a_n": self.a_n.x.array.copy()}
+        gathered = self.disc.mesh.comm.gather(mine, root=0)
+        if gathered is None:
+            return None
+        tables = {"series": series, "probe_series": probe_series, "lines": lines, "sections": sections,
+                  "stats": stats, "fields": None if fields is None else fields.entries}
+        return {"t": t, "dt": dt, "message": message, "stop_index": stop_index,
+                "ranks": {str(rank): arrays for rank, arrays in enumerate(gathered)},
+                "tables": json.dumps(tables, default=_plain)}
+
+    def _restore(self, state, series, probe_series, lines, sections, stats, fields):
+        """Put a checkpoint's state (:meth:`_state`) back on this rank; (t, dt, message, stop_index)."""
+        mine = state["ranks"][str(self.disc.mesh.comm.rank)]
+        for name, function in (("w_n", self.w_n), ("v_n", self.v_n), ("a_n", self.a_n)):
+            function.x.array[:] = mine[name]
+        self.disc.w.x.array[:] = mine["w_n"]
+        tables = json.loads(state["tables"])
+        for mine_table, name in ((series, "series"), (probe_series, "probe_series"), (lines, "lines"),
+                                 (sections, "sections"), (stats, "stats")):
+            mine_table.clear()
+            mine_table.update(tables[name])
+        if fields is not None and tables["fields"] is not None:
+            fields.entries = [tuple(entry) for entry in tables["fields"]]
+        return state["t"], state["dt"], state["message"], state["stop_index"]
+
+
+def _plain(value):
+    """JSON of what the series hold besides floats and lists (numpy arrays and scalars)."""
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    raise TypeError(f"a {type(value).__name__} in a checkpoint's series")
 
 
 def write_time_series(path, series) -> None:

@@ -32,7 +32,9 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from scene import SceneError
+from scene import SceneError, interruption
+from scene.checkpoint import Checkpoints, LongRun, checkpoint_path, read, scene_hash
+from scene.interruption import signal_name
 from scene.progress import bar
 
 from . import jit
@@ -77,7 +79,35 @@ def _prepare_output(scene):
     return str(out_dir) if out_dir else None
 
 
-def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False) -> dict:
+def long_run(scene: dict, comm, checkpoint_dir=None, resume: bool = False) -> LongRun:
+    """The run's :class:`scene.checkpoint.LongRun`: its ranks agree on stopping and writing;
+    a dynamic run with a checkpoint folder (``checkpoint_dir``, else ``output.directory``)
+    checkpoints there, one file gathered on rank 0 for all ranks (``ranks`` in its identity:
+    it resumes on as many), and with ``resume`` continues from it."""
+    def agree(flags):
+        return tuple(comm.allreduce(int(flag), op=MPI.MAX) for flag in flags)
+    folder = checkpoint_dir if checkpoint_dir is not None else scene["output"]["directory"]
+    if scene["analysis"]["type"] != "dynamic" or not folder:
+        if resume:
+            raise SceneError("--resume", "only a dynamic run with a checkpoint folder can resume")
+        return LongRun(agree=agree)
+    import reference_fem
+    from scene.code import tree_hash
+    identity = {"solver": "reference_fem", "scene": scene_hash(scene),
+                "code": tree_hash(Path(reference_fem.__file__).parent), "ranks": comm.size}
+    path = checkpoint_path(folder, scene, "reference")
+    state = header = None
+    if resume:
+        state, header = read(path, identity)
+    checkpoints = Checkpoints(path, scene["analysis"]["checkpoint_every"], identity,
+                              elapsed_before_s=header["wall_time_s"] if header else 0.0)
+    resumed_from = None if header is None else {"file": str(path), "time": header["time"],
+                                                "written": header["written"], "wall_time_s": header["wall_time_s"]}
+    return LongRun(checkpoints, state, resumed_from, agree)
+
+
+def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False, checkpoint_dir=None,
+              resume: bool = False) -> dict:
     """Run one resolved scene; see the module docstring and docs/reference_fem.md."""
     from .dynamics import DynamicSolver
     from .statics import StaticSolver
@@ -85,6 +115,7 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False) -> di
     on_rank0(comm, check_scene, scene)
     ref, analysis = scene["reference"], scene["analysis"]
     out_dir = on_rank0(comm, _prepare_output, scene)
+    control = long_run(scene, comm, checkpoint_dir, resume)     # every rank reads the same file
     name = scene["scene"]["name"]
     modal = analysis["type"] == "modal"     # reads no effect, probe, line or VTK switch (SPEC 9)
     if not modal:
@@ -130,10 +161,14 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False) -> di
     elif analysis["type"] == "static":
         shown = bar(1.0, f"{name}: load factor", "", draw)
         try:
-            outcome = solver.solve(shown)
+            interruption.listen()
+            outcome = solver.solve(shown, control)
         finally:
             shown.close()
         t3 = time.perf_counter()
+        if outcome.stopped_by is not None:
+            result.update(status="interrupted", interrupted_at=outcome.load_factor,
+                          signal=signal_name(outcome.stopped_by))
         result.update(converged=outcome.converged, message=outcome.message,
                       newton_iterations=outcome.newton_iterations, load_steps=outcome.load_steps,
                       statistics={"load_steps": outcome.load_steps, "rejected_steps": outcome.rejected_steps,
@@ -152,12 +187,18 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False) -> di
             if probes.sections:
                 result["sections"] = {}
     else:
-        shown = bar(analysis["end_time"], f"{name}: simulated time", "s", draw)
+        shown = bar(analysis["end_time"], f"{name}: simulated time", "s", draw, forecast=comm.rank == 0)
         try:
-            outcome = solver.solve(probes, fields, shown)
+            interruption.listen()
+            outcome = solver.solve(probes, fields, shown, control)
         finally:
             shown.close()
         t3 = time.perf_counter()
+        if outcome.stopped_by is not None:
+            result.update(status="interrupted", interrupted_at=outcome.statistics["end_time_reached"],
+                          signal=signal_name(outcome.stopped_by))
+        control.finished()
+        result.update(control.summary())
         result.update(converged=outcome.converged, message=outcome.message,
                       newton_iterations=outcome.statistics["newton_iterations"],
                       statistics=outcome.statistics, time_series=outcome.time_series,
@@ -168,8 +209,11 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False) -> di
     if fields:
         fields.close()
     t4 = time.perf_counter()
-    result["wall_time_s"] = t4 - start
+    before = control.elapsed_before_s() if control.resumed_from is not None else 0.0
+    result["wall_time_s"] = t4 - start + before
     result["timings"] = {"mesh_s": t1 - t0, "jit_s": t2 - t1, "solve_s": t3 - t2, "output_s": t4 - t3}
+    if before:                                   # the wall time counts the runs it continues
+        result["timings"]["before_resume_s"] = before
     result["provenance"] = provenance(comm)
     result = strict(result)
     if out_dir and comm.rank == 0:

@@ -44,6 +44,7 @@ class StaticResult:
     rejected_steps: int = 0
     newton_iterations: int = 0
     history: list = field(default_factory=list)    # (lam, iterations) per accepted step
+    stopped_by: int | None = None                   # the signal that interrupted the load stepping
 
 
 class StaticSolver:
@@ -67,8 +68,10 @@ class StaticSolver:
         self.f_full = float(np.sqrt(disc.mesh.comm.allreduce(
             float(np.sum(vec.array_r[self.newton.u_owned] ** 2)))))
 
-    def solve(self, progress=None) -> StaticResult:
-        """Follow ``lam = 0 -> 1``; ``progress``: a :func:`scene.progress.bar` over the load factor."""
+    def solve(self, progress=None, long_run=None) -> StaticResult:
+        """Follow ``lam = 0 -> 1``; ``progress``: a :func:`scene.progress.bar` over the load factor;
+        ``long_run`` (:class:`scene.checkpoint.LongRun`): a signal stops the ranks together after
+        the current increment (no checkpoint: the statics take seconds to a minute)."""
         a = self.analysis
         w = self.disc.w.vector
         result = StaticResult(False)
@@ -104,6 +107,11 @@ class StaticSolver:
                     dlam = 1.5 * dlam_prev
                 else:
                     dlam = dlam_prev
+                if long_run is not None and lam < 1.0 and long_run.after_step(lam, lambda: None):
+                    from scene.interruption import signal_name
+                    result.stopped_by = long_run.stopped_by
+                    result.message = f"interrupted by {signal_name(result.stopped_by)} at load factor {lam:.6g}"
+                    break
                 continue
             # cut back: restore the last converged state and halve the increment
             result.rejected_steps += 1
@@ -115,7 +123,7 @@ class StaticSolver:
                 result.message = f"increment below analysis.min_increment at lam = {lam:.4g}: {outcome.message}"
                 break
         result.load_factor = lam
-        result.converged = lam >= 1.0
+        result.converged = lam >= 1.0 and result.stopped_by is None
         if result.converged:
             result.message = ""
         return result

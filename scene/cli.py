@@ -35,8 +35,9 @@ class ArgumentParser(argparse.ArgumentParser):
         raise UsageError(f"{message} (see {self.prog} --help)")
 
 
-def add_scene_arguments(parser: argparse.ArgumentParser) -> None:
-    """``SCENE``, ``--set``, ``--json`` and ``--progress``: how every solver command takes a scene."""
+def add_scene_arguments(parser: argparse.ArgumentParser, long_runs: bool = True) -> None:
+    """``SCENE``, ``--set``, ``--json`` and ``--progress``: how every solver command takes a scene;
+    with ``long_runs`` also ``--checkpoints DIR`` and ``--resume DIR`` (a run command's)."""
     parser.add_argument("scene", help="scene file (TOML)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help=SET_HELP)
@@ -45,6 +46,28 @@ def add_scene_arguments(parser: argparse.ArgumentParser) -> None:
                              "unless --progress)")
     parser.add_argument("--progress", action="store_true",
                         help="show progress on stderr even with --json")
+    if not long_runs:
+        return
+    parser.add_argument("--checkpoints", metavar="DIR",
+                        help="write a dynamic run's checkpoints into DIR (default: output.directory)")
+    parser.add_argument("--resume", metavar="DIR",
+                        help="continue a dynamic run from its checkpoint in DIR (and checkpoint there)")
+
+
+def checkpoint_folder(args) -> str | None:
+    """Where the run's checkpoints go: ``--resume DIR``, else ``--checkpoints DIR``, else None
+    (the scene's ``output.directory``)."""
+    return getattr(args, "resume", None) or getattr(args, "checkpoints", None)
+
+
+def stopped_line(prog: str, result: dict, resume_hint: str) -> str:
+    """The one line of a run a signal stopped: where, and how to go on."""
+    reached = result["interrupted_at"]
+    where = f"t = {reached:.6g} s" if result["analysis"] == "dynamic" else f"load factor {reached:.6g}"
+    checkpoint = (result.get("checkpoints") or {}).get("file")
+    then = (f"checkpoint {checkpoint}; continue with {resume_hint}" if checkpoint
+            else "no checkpoint (a dynamic run with output.directory or --checkpoints DIR keeps one)")
+    return f"{prog}: interrupted by {result['signal']} at {where}; {then}"
 
 
 def wants_progress(args) -> bool:

@@ -181,6 +181,10 @@ SCHEMA = Table({
                       readers=_ANCF, analyses=_DYNAMIC),
         "output_step": _f(0.01, above=0.0, unit="s", doc="interval of the reported time series",
                           analyses=_DYNAMIC),
+        "checkpoint_every": _f(600.0, low=0.0, unit="s", analyses=_DYNAMIC, omit_default=True,
+                               doc="wall time between checkpoints of a dynamic run (written into "
+                                   "output.directory, or --checkpoints DIR; also when interrupted); "
+                                   "0: only when interrupted (docs/ancf.md \"Long runs\")"),
         # modal
         "modes": _i(6, low=1, doc="how many of the lowest natural frequencies and mode shapes",
                     analyses=_MODAL),
@@ -315,6 +319,11 @@ def _check_consistency(scene: dict) -> None:
         seen.add(name)
     if scene["analysis"]["type"] == "dynamic":
         end = scene["analysis"]["end_time"]
+        samples = output_samples(scene)
+        if samples > MAX_SAMPLES:
+            raise SceneError("analysis.output_step", f"end_time {end:g} s / output_step "
+                                                     f"{scene['analysis']['output_step']:g} s is {samples:.3g} "
+                                                     f"output states; at most {MAX_SAMPLES:.0e}")
         for group in ("lines", "sections"):
             for n, item in enumerate(scene[group]):
                 outside = [t for t in item["times"] if not 0.0 <= t <= end]
@@ -322,6 +331,17 @@ def _check_consistency(scene: dict) -> None:
                     raise SceneError(f"{group}.{n}.times", f"{outside[0]!r} is outside [0, analysis.end_time] "
                                                            f"= [0, {end:g}] (set {group}.{n}.times too; [] is "
                                                            "the final time)")
+
+
+# A time series longer than this is a slip of an exponent, not a study (1e7 states of the
+# tip alone are 0.5 GB of JSON); each solver also checks its memory for what it keeps.
+MAX_SAMPLES = 10_000_000
+
+
+def output_samples(scene: dict) -> float:
+    """The output states of a dynamic run: end_time / output_step + 1 (a float: it may be huge)."""
+    analysis = scene["analysis"]
+    return analysis["end_time"] / analysis["output_step"] + 1.0
 
 
 # File names come from scene.name: refuse anything that could leave output.directory
@@ -338,7 +358,8 @@ RESERVED_NAMES = frozenset({
     "wall_time_s", "provenance", "resolved_scene", "integrator", "final_time", "steps",
     "factorizations", "time_series", "element", "cell", "divisions", "quadrature_degree", "material",
     "statistics", "nonfinite", "files", "frequencies_hz", "highest_frequencies_hz", "modes",
-    "eigensolver", "grading", "sections"})
+    "eigensolver", "grading", "sections", "status", "interrupted_at", "signal", "checkpoints",
+    "resumed_from"})
 
 
 def _check_name(name: str) -> None:

@@ -30,11 +30,16 @@ def _umask() -> int:
 
 def write_text_atomic(path, text: str) -> Path:
     """Replace ``path`` by ``text`` so that a reader sees the old file or the new one, whole."""
+    return write_bytes_atomic(path, text.encode("utf-8"))
+
+
+def write_bytes_atomic(path, data: bytes) -> Path:
+    """Replace ``path`` by ``data`` so that a reader sees the old file or the new one, whole."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
             handle.flush()
             os.fchmod(handle.fileno(), 0o666 & ~_umask())
             os.fsync(handle.fileno())

@@ -135,7 +135,8 @@ def _main(argv=None) -> int:
         print(f"{PROG}: {line}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"{PROG}: interrupted; finished cases are stored, a rerun does the rest", file=sys.stderr)
+        print(f"{PROG}: interrupted; finished cases are stored, long ones keep their checkpoints, a rerun does the rest",
+              file=sys.stderr)
         return 130
     except BrokenPipeError:    # `... --dry-run | head`: the reader left, nothing to say
         sys.stderr.close()

@@ -18,6 +18,19 @@ PER_POINT_BYTES = 1500.0          # 24 coordinates
 PER_ELEMENT_BYTES = 40e3
 
 
+def unknowns(scene: dict) -> float:
+    """Coordinates of the layered beam before the ties: 3 slots per node and layer."""
+    beam = scene["beam"]
+    per_node = 3.0 * ELEMENTS[beam["element"]].slots_per_node
+    return per_node * (beam["elements"] + 1) * beam["layers"] * beam["layers_z"]
+
+
+def trajectory_bytes_per_sample(scene: dict) -> float:
+    """What one output state of a dynamic run keeps: q and v, and the state the reports
+    evaluate (the full coordinates), 8 bytes each."""
+    return 8.0 * 3 * unknowns(scene)
+
+
 def memory_estimate(scene: dict) -> float:
     """Bytes a run of ``scene`` needs at least (see the module docstring)."""
     beam, quad = scene["beam"], scene["quadrature"]

@@ -6,30 +6,79 @@ dict is strict JSON (no NaN, no infinity: :func:`ancf.run.report.complete`) and
 always says whether the run converged; a quantity of a state that did not
 converge is ``None``.  A scene this code refuses raises
 :class:`scene.SceneError` before anything is built (exit status 2).
+
+Long runs (docs/ancf.md "Long runs"): a signal (:mod:`scene.interruption`) stops
+a static or dynamic run after its current step; the result then has
+``"status": "interrupted"``, ``interrupted_at`` (the time or load factor
+reached) and ``signal``.  A dynamic run writes its checkpoint
+(:mod:`scene.checkpoint`) into ``checkpoint_dir`` (by default
+``output.directory``; none without one) every ``analysis.checkpoint_every``
+seconds of wall time and when interrupted; ``resume=True`` continues from the
+checkpoint there.
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 from scene import SceneError
+from scene.checkpoint import Checkpoints, LongRun, checkpoint_path, read, scene_hash
 from scene.progress import bar
 from scene.resources import check_memory
 
-from ancf.model.budget import memory_estimate
+from ancf.model.budget import memory_estimate, trajectory_bytes_per_sample
 
 
 def check_scene(scene: dict) -> None:
     """The cheap ANCF checks of a resolved scene that need no model; SceneError if refused."""
     from ancf.element.treatments import check_treatment     # noqa: PLC0415 (only it reads the treatment)
+    from ancf.element.quadrature import check_rule          # noqa: PLC0415
     beam = scene["beam"]
     check_treatment(scene["locking"]["treatment"], beam["element"], scene["quadrature"]["axial"], beam["elements"])
+    check_rule(scene["quadrature"]["axial"], scene["quadrature"]["cross"])
     if scene["analysis"]["type"] == "static":
         for n, joint in enumerate(scene["joints"]):
             if joint["base_motion"] is not None:
                 raise SceneError(f"joints.{n}.base_motion", "base motion needs analysis.type = dynamic")
 
 
-def run_scene(scene: dict, progress: bool = False) -> dict:
+def check_samples_memory(scene: dict) -> None:
+    """Refuse a time series the machine cannot hold: every output state keeps q and v."""
+    if scene["analysis"]["type"] != "dynamic":
+        return
+    from scene.definition import output_samples     # noqa: PLC0415
+    samples = output_samples(scene)
+    check_memory(samples * trajectory_bytes_per_sample(scene), "analysis.output_step",
+                 f"{samples:.4g} output states (analysis.end_time / analysis.output_step)")
+
+
+def long_run(scene: dict, checkpoint_dir=None, resume: bool = False) -> LongRun:
+    """The run's :class:`scene.checkpoint.LongRun`: where its checkpoint goes (dynamics only)
+    and, with ``resume``, the checkpoint it continues from (CheckpointError if there is none
+    of this scene and code)."""
+    folder = checkpoint_dir if checkpoint_dir is not None else scene["output"]["directory"]
+    if scene["analysis"]["type"] != "dynamic" or not folder:
+        if resume:
+            raise SceneError("--resume", "only a dynamic run with a checkpoint folder can resume")
+        return LongRun()
+    import ancf                                     # noqa: PLC0415
+    from scene.code import tree_hash                # noqa: PLC0415
+    identity = {"solver": "ancf", "scene": scene_hash(scene), "code": tree_hash(Path(ancf.__file__).parent)}
+    path = checkpoint_path(folder, scene, "ancf")
+    state = header = None
+    if resume:
+        state, header = read(path, identity)
+    checkpoints = Checkpoints(path, scene["analysis"]["checkpoint_every"], identity,
+                              elapsed_before_s=header["wall_time_s"] if header else 0.0)
+    resumed_from = None if header is None else {"file": str(path), "time": header["time"],
+                                                "written": header["written"], "wall_time_s": header["wall_time_s"]}
+    return LongRun(checkpoints, state, resumed_from)
+
+
+def run_scene(scene: dict, progress: bool = False, checkpoint_dir=None, resume: bool = False) -> dict:
     """Run a resolved scene (:func:`scene.load_scene`); see the module docstring for the dict."""
     check_scene(scene)
+    control = long_run(scene, checkpoint_dir, resume)
+    check_samples_memory(scene)
     check_memory(memory_estimate(scene), "beam.elements",
                  f"{scene['beam']['elements']} elements x {scene['beam']['layers'] * scene['beam']['layers_z']} "
                  f"layer(s) x {scene['quadrature']['axial'] * scene['quadrature']['cross'] ** 2} points")
@@ -40,13 +89,13 @@ def run_scene(scene: dict, progress: bool = False) -> dict:
         run = run_static
     elif kind == "dynamic":
         from .dynamics import run_dynamic            # noqa: PLC0415
-        meter = bar(scene["analysis"]["end_time"], "ancf dynamics", "s", progress)
+        meter = bar(scene["analysis"]["end_time"], "ancf dynamics", "s", progress, forecast=True)
         run = run_dynamic
     else:                                            # "modal": small vibrations, SPEC section 9
         from .modal import run_modal                 # noqa: PLC0415
         meter = bar(1.0, "ancf modal", "", progress)
         run = run_modal
     try:
-        return run(scene, meter)
+        return run(scene, meter) if kind == "modal" else run(scene, meter, control)
     finally:
         meter.close()

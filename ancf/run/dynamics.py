@@ -5,18 +5,22 @@ import time
 
 import numpy as np
 
-from scene import tip_point
+from scene import interruption, tip_point
 
 from ancf.model import DynamicProblem, build_model
 from ancf.solvers import integrator
 from ancf.solvers.time_integration import DynamicOptions
 
 from .probes import State, line_points, probe
-from .report import complete, jacobian_statistics, line_values, monitored, probe_value, section_values, write_vtk
+from .report import (complete, interrupted_keys, jacobian_statistics, line_values, monitored, probe_value,
+                     section_values, write_vtk)
 
 
-def run_dynamic(scene: dict, bar) -> dict:
-    """Integrate ``scene`` (``analysis.type = dynamic``) and report it; ``bar`` shows the simulated time."""
+def run_dynamic(scene: dict, bar, long_run=None) -> dict:
+    """Integrate ``scene`` (``analysis.type = dynamic``) and report it; ``bar`` shows the simulated time.
+
+    ``long_run`` (:class:`scene.checkpoint.LongRun`): the checkpoints and the state a
+    resumed run starts from; an interrupted run reports the time series it reached."""
     start = time.perf_counter()
     model = build_model(scene, dynamic=True)
     problem = DynamicProblem(model)
@@ -26,8 +30,10 @@ def run_dynamic(scene: dict, bar) -> dict:
     options = DynamicOptions.from_scene(scene, line_times)
     setup = time.perf_counter() - start
     q0 = model.initial_free_coordinates()
+    interruption.listen()             # from here a signal stops the run after a step
     try:
-        trajectory = monitored(integrator(analysis["integrator"]), bar)(problem, q0, np.zeros_like(q0), options)
+        trajectory = monitored(integrator(analysis["integrator"]), bar)(problem, q0, np.zeros_like(q0), options,
+                                                                         long_run=long_run)
     except ArithmeticError as err:          # a state the integrator refuses (J <= 0, not finite)
         return _not_solved(model, scene, start, setup, f"inadmissible: {err}")
 
@@ -63,6 +69,13 @@ def run_dynamic(scene: dict, bar) -> dict:
         "lines": lines, "time_series": series,
         "timings": {"setup_s": setup, "solve_s": trajectory.wall_time_s},
     }
+    if trajectory.stopped_by is not None:
+        result.update(interrupted_keys(trajectory.stopped_by, trajectory.final_time))
+    if long_run is not None:
+        long_run.finished()
+        result.update(long_run.summary())
+        if long_run.resumed_from is not None:      # the wall time counts the runs it continues
+            result["timings"]["before_resume_s"] = long_run.elapsed_before_s()
     if sections:
         def resultants(state, sec):
             return section_values(state, sec, scene)

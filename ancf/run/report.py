@@ -82,7 +82,7 @@ def complete(result: dict, model, scene: dict, start: float) -> dict:
            "treatment": scene["locking"]["treatment"], "layers": scene["beam"]["layers"],
            "elements": scene["beam"]["elements"]}
     out.update(result)
-    out["wall_time_s"] = time.perf_counter() - start
+    out["wall_time_s"] = time.perf_counter() - start + out.get("timings", {}).get("before_resume_s", 0.0)
     bad = []
     for key in list(out):
         replaced = []
@@ -97,6 +97,13 @@ def complete(result: dict, model, scene: dict, start: float) -> dict:
     out["provenance"] = provenance()
     out["resolved_scene"] = finite(scene)
     return out
+
+
+def interrupted_keys(signum: int, reached: float) -> dict:
+    """The keys that mark a result a signal cut short (docs/ancf.md "Long runs"): where it
+    stopped (the time or the load factor reached) and by which signal."""
+    from scene.interruption import signal_name      # noqa: PLC0415
+    return {"status": "interrupted", "interrupted_at": reached, "signal": signal_name(signum)}
 
 
 def monitored(solve, bar):

@@ -7,13 +7,15 @@ from __future__ import annotations
 
 import time
 
+from scene import interruption
+
 from ancf.model import StaticProblem, build_model
 from ancf.solvers.statics import StaticOptions, solve_static
 
-from .report import complete, configuration, monitored, write_vtk
+from .report import complete, configuration, interrupted_keys, monitored, write_vtk
 
 
-def run_static(scene: dict, bar) -> dict:
+def run_static(scene: dict, bar, long_run=None) -> dict:
     """Solve ``scene`` (``analysis.type = static``) and report it; ``bar`` shows the load factor."""
     start = time.perf_counter()
     model = build_model(scene, dynamic=False)
@@ -21,8 +23,9 @@ def run_static(scene: dict, bar) -> dict:
     problem = StaticProblem(model)
     options = StaticOptions.from_scene(scene)
     q0 = model.initial_free_coordinates()
+    interruption.listen()             # from here a signal stops the run after a step
     try:
-        solution = monitored(solve_static, bar)(problem, q0, options)
+        solution = monitored(solve_static, bar)(problem, q0, options, long_run=long_run)
     except ArithmeticError as err:          # a state the statics refuse (J <= 0, not finite)
         return _not_solved(model, scene, start, setup, f"inadmissible: {err}")
     result = {
@@ -32,6 +35,8 @@ def run_static(scene: dict, bar) -> dict:
         "line_search_cuts": solution.line_search_cuts,
         "residual_history": solution.history,
     }
+    if solution.stopped_by is not None:
+        result.update(interrupted_keys(solution.stopped_by, solution.load_factor))
     outputs = configuration(model, scene, solution.q)
     if not solution.converged:
         outputs = {key: None for key in outputs}

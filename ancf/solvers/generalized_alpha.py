@@ -20,10 +20,12 @@ from ancf.element.admissible import InadmissibleState
 from .error_norm import ErrorNorm
 from .linear import SparseSolver
 from .time_integration import (DynamicOptions, StepFailed, Trajectory, _Recorder, admissibility, hermite,
-                               initial_acceleration, initial_state_problem, output_grid, stopped_at_start)
+                               initial_acceleration, initial_state_problem, interrupted_message, output_grid,
+                               stopped_at_start)
 
 
-def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions, monitor=None) -> Trajectory:
+def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions, monitor=None,
+                                long_run=None) -> Trajectory:
     """Chung-Hulbert generalized-alpha for M a + F(q, t) = 0 (see the module docstring).
 
     Balance at the intermediate instants (alpha_m, alpha_f from rho_inf):
@@ -36,6 +38,11 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions, monito
     Local error estimate (Zienkiewicz & Xie): h^2 (beta - 1/6) (a1 - a0), and
     for beta = 1/6 the step is fixed; its size is :class:`ancf.solvers.error_norm.ErrorNorm`'s,
     the RMS error of the material points' positions.
+
+    ``long_run`` (:class:`scene.checkpoint.LongRun`): after each accepted step the run
+    stops if a signal asked it to, and writes its checkpoint when one is due; with
+    ``long_run.resume`` it continues from that state instead of (q0, v0) at t = 0, and
+    takes the same steps the uninterrupted run takes, to the bit (docs/ancf.md "Long runs").
     """
     start = time.perf_counter()
     rho = options.rho_inf
@@ -58,6 +65,19 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions, monito
     t, h = 0.0, min(options.time_step, options.end_time)
     message, converged, sizes = "converged", True, []
     pressure = None                    # the penalty's pressure of the last accepted step
+    resume = getattr(long_run, "resume", None)
+    if resume is not None:
+        t, h, q, v, a, pressure = (resume["t"], resume["h"], resume["q"], resume["v"], resume["a"],
+                                   resume.get("pressure"))
+        stats, sizes = dict(resume["stats"]), list(resume["sizes"])
+        solver.restore(resume["solver"])
+        recorder.restore(resume["recorder"])
+
+    def state():
+        return {"integrator": "generalized-alpha", "t": t, "h": h, "q": q, "v": v, "a": a,
+                "pressure": pressure, "stats": dict(stats), "sizes": np.array(sizes, float),
+                "solver": solver.state(), "recorder": recorder.state()}
+    stopped = None
     while t < options.end_time * (1 - 1e-12):
         if stats["steps"] + stats["rejected_steps"] >= options.max_steps:
             message, converged = f"stopped after {options.max_steps} steps at t = {t:.6g} s", False
@@ -88,6 +108,10 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions, monito
                  else options.time_step)
             if monitor is not None:
                 monitor(t, newton=stats["newton_iterations"])
+            if long_run is not None and long_run.after_step(t, state):
+                stopped, converged = long_run.stopped_by, False
+                message = interrupted_message(stopped, t)
+                break
             continue
         stats["rejected_steps"] += 1
         h *= 0.5 if np.isinf(err) else max(0.2, 0.9 * err ** (-1.0 / 3.0))
@@ -95,7 +119,7 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions, monito
             why = reason if np.isinf(err) else f"local error {err:.3g} x tolerance"
             message, converged = f"step size below {options.min_step:g} s at t = {t:.6g} s ({why})", False
             break
-    return recorder.trajectory(converged=converged, message=message, final_time=t,
+    return recorder.trajectory(converged=converged, message=message, final_time=t, stopped_by=stopped,
                                wall_time_s=time.perf_counter() - start, step_sizes=sizes, **stats)
 
 

@@ -41,6 +41,14 @@ class SparseSolver:
         self.symmetric = symmetric
         self._spd, self._since_cholesky = True, 0
 
+    def state(self) -> dict:
+        """What decides the next factorization's kind (Cholesky tried or not), for a checkpoint:
+        a resumed run must factor as the uninterrupted one did, to the bit."""
+        return {"spd": self._spd, "since_cholesky": self._since_cholesky}
+
+    def restore(self, state: dict) -> None:
+        self._spd, self._since_cholesky = bool(state["spd"]), int(state["since_cholesky"])
+
     def _ordering(self, K: sp.csr_matrix):
         """perm, inverse, bandwidth and where K's entries go in the band storages (LU, and
         the lower triangle for Cholesky), computed once per sparsity pattern."""

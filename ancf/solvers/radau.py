@@ -127,7 +127,8 @@ from ancf.element.admissible import InadmissibleState
 from .radau_coupled import CoupledStages
 from .radau_stages import NewtonFailed, Stages
 from .radau_tableau import C, collocation_weights
-from .time_integration import DynamicOptions, Trajectory, _Recorder, initial_state_problem, output_grid, stopped_at_start
+from .time_integration import (DynamicOptions, Trajectory, _Recorder, initial_state_problem, interrupted_message,
+                               output_grid, stopped_at_start)
 
 THET = 0.001               # recompute the Jacobian when the Newton rate exceeded this
 QUOT1, QUOT2 = 1.0, 1.2    # keep h and the factorizations when h_new/h is in this range
@@ -207,12 +208,16 @@ def _jacobian_for_step(stages, y, t, h, p, previous):
 
 
 def integrate_radau(problem, q0, v0, options: DynamicOptions, velocity_scale: float = 1e-3,
-                    monitor=None) -> Trajectory:
+                    monitor=None, long_run=None) -> Trajectory:
     """Radau IIA (order 5) for ``problem`` (see the module docstring for the method).
 
     ``velocity_scale`` (s): velocity errors are weighted like the position
     error they cause over this time (0: positions only).  Output at
     ``output_grid(options)`` from the collocation polynomial (dense output).
+
+    ``long_run`` (:class:`scene.checkpoint.LongRun`): stop after an accepted step when a
+    signal asked for it, checkpoint when due, and with ``long_run.resume`` continue from
+    that state (:func:`_state`, :func:`_restore`): the same steps as without the stop.
     """
     start = time.perf_counter()
     rtol = 0.1 * options.rtol ** (2.0 / 3.0)
@@ -238,6 +243,15 @@ def integrate_radau(problem, q0, v0, options: DynamicOptions, velocity_scale: fl
     first, reject = True, False
     message, converged, sizes, rejected = "converged", True, [], 0
     limits = dict.fromkeys(STEP_LIMITS, 0)
+    resume = getattr(long_run, "resume", None)
+    if resume is not None:
+        t, h, y, f0, p, previous, first, reject, due, sizes, rejected, limits = _restore(
+            resume, stages, control, recorder)
+
+    def state():
+        return _state(t, h, y, f0, p, previous, first, reject, due, sizes, rejected, limits,
+                      stages, control, recorder)
+    stopped = None
     while t < end * (1 - 1e-12):
         if len(sizes) + rejected >= options.max_steps:
             message, converged = f"stopped after {options.max_steps} steps at t = {t:.6g} s", False
@@ -284,6 +298,10 @@ def integrate_radau(problem, q0, v0, options: DynamicOptions, velocity_scale: fl
                 h = end - t
             elif not (adaptive and theta <= THET and QUOT1 <= h_new / h <= QUOT2):
                 h = h_new    # otherwise keep h, and with it the factorizations
+            if long_run is not None and long_run.after_step(t, state):
+                stopped, converged = long_run.stopped_by, False
+                message = interrupted_message(stopped, t)
+                break
             continue
         # rejected: h/2 (or RADAU5's prediction) on failures; else by the error, by 10 on a first step
         rejected += 1
@@ -303,8 +321,32 @@ def integrate_radau(problem, q0, v0, options: DynamicOptions, velocity_scale: fl
         due = previous is not None
     trajectory = recorder.trajectory(
         converged=converged, message=message, final_time=t, steps=len(sizes), rejected_steps=rejected,
+        stopped_by=stopped,
         newton_iterations=stages.counts["newton_iterations"], factorizations=stages.counts["factorizations"],
         wall_time_s=time.perf_counter() - start, step_sizes=sizes)
     trajectory.jacobian_evaluations = stages.counts["jacobian_evaluations"]
     trajectory.step_limits = limits if adaptive else {}
     return trajectory
+
+
+def _state(t, h, y, f0, p, previous, first, reject, due, sizes, rejected, limits, stages, control, recorder):
+    """Everything the driver's loop carries from one step to the next, for a checkpoint:
+    the state and the step's controller, the last step's collocation polynomial, and
+    where the frozen Jacobian was taken (it is evaluated there again on resume,
+    :meth:`Stages.snapshot`)."""
+    return {"integrator": "radau", "t": t, "h": h, "y": y, "f0": f0, "p": p,
+            "previous": None if previous is None else {"Z": previous[0], "h": previous[1]},
+            "first": first, "reject": reject, "due": due, "sizes": np.array(sizes, float),
+            "rejected": rejected, "limits": dict(limits),
+            "control": {"h_acc": control.h_acc, "err_acc": control.err_acc, "ceiling": control.ceiling},
+            "stages": stages.snapshot(), "recorder": recorder.state()}
+
+
+def _restore(state, stages, control, recorder):
+    """The loop's variables from :func:`_state`, and the stages and controller as they were."""
+    stages.resume(state["stages"])
+    control.h_acc, control.err_acc, control.ceiling = (state["control"][k] for k in ("h_acc", "err_acc", "ceiling"))
+    recorder.restore(state["recorder"])
+    previous = None if state["previous"] is None else (state["previous"]["Z"], state["previous"]["h"])
+    return (state["t"], state["h"], state["y"], state["f0"], state.get("p"), previous, state["first"],
+            state["reject"], state["due"], list(state["sizes"]), state["rejected"], dict(state["limits"]))

@@ -121,6 +121,8 @@ class Stages:
         self.nit = max_iterations
         self.indexed = getattr(problem, "penalty_weights", lambda: None)() is not None
         self.K = self.G0 = self.k = None
+        self.jacobian_at = None     # (q, t, p) where K was taken, for a checkpoint
+        self.solver_before = None   # the solver's state before the factorization in use
         self.faccon = 1.0
         self.matrices = None        # (h, real (g, solve), complex (g, solve))
         self.counts = dict(newton_iterations=0, factorizations=0, jacobian_evaluations=0)
@@ -178,13 +180,14 @@ class Stages:
         InadmissibleState and then leaves the Jacobian as it was."""
         F, K, constraint = self.tangent(q, t, p)
         self.K, self.matrices = K, None
+        self.jacobian_at = (np.array(q), float(t), None if p is None else np.array(p))
         self.G0, self.k = (None, None) if constraint is None else (constraint.dg, constraint.k)
         return F
 
     def factor(self, h):
         if self.matrices is not None and self.matrices[0] == h:
             return
-        pairs = []
+        pairs, self.solver_before = [], self.solver.state()
         for g in (GAMMA / h, complex(ALPHA, BETA) / h):
             try:
                 pairs.append((g, self.solver.factor(g * g * self.M + self.K)))
@@ -192,6 +195,26 @@ class Stages:
                 raise NewtonFailed(f"singular iteration matrix ({err})") from None
         self.matrices = (h, *pairs)
         self.counts["factorizations"] += 1
+
+    def snapshot(self) -> dict:
+        """What a checkpoint keeps of the stages: where the frozen Jacobian was taken, the
+        step its factorizations are for, FACCON, the counts and the solver's state."""
+        q, t, p = self.jacobian_at
+        return {"jacobian_at": {"q": q, "t": t, "p": p},
+                "factored_h": None if self.matrices is None else self.matrices[0],
+                "solver_before": self.solver_before, "solver": self.solver.state(),
+                "faccon": self.faccon, "counts": dict(self.counts)}
+
+    def resume(self, snapshot: dict) -> None:
+        """The stages as :meth:`snapshot` saw them: the Jacobian evaluated at the same point
+        and factored for the same step as before (the same bits), the counts as they were."""
+        at = snapshot["jacobian_at"]
+        self.jacobian(at["q"], at["t"], at.get("p"))
+        if snapshot["factored_h"] is not None:
+            self.solver.restore(snapshot["solver_before"])
+            self.factor(snapshot["factored_h"])
+        self.solver.restore(snapshot["solver"])
+        self.faccon, self.counts = snapshot["faccon"], dict(snapshot["counts"])
 
     def solve(self, pair, a, b, rho=None):
         """(g B - J)(x, u, dp) = (a, b, rho), condensed (module docstring): x, u and dp."""

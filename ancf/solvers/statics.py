@@ -97,19 +97,23 @@ class StaticResult:
     line_search_cuts: int = 0
     history: list = field(default_factory=list)   # per accepted increment: lambda, residual norms
     wall_time_s: float = 0.0
+    stopped_by: int | None = None   # the signal that interrupted the solve (scene.interruption)
 
 
 class _StepFailed(Exception):
     pass
 
 
-def solve_static(problem, q0, options: StaticOptions, monitor=None) -> StaticResult:
+def solve_static(problem, q0, options: StaticOptions, monitor=None, long_run=None) -> StaticResult:
     """Load-stepped Newton solve of ``problem`` (see :class:`ancf.model.StaticProblem`).
 
     ``monitor(load_factor, newton=iterations so far)``, if given, is called after every
     accepted load increment (a progress bar).  A load, tolerance or start that is not
     finite ends the solve at once, not converged, with the reason (SPEC 8: the force
-    criterion tol |lambda T^T Q_e| must be a number).
+    criterion tol |lambda T^T Q_e| must be a number).  ``long_run``
+    (:class:`scene.checkpoint.LongRun`): a signal stops the solve after the current
+    increment, at the load factor reached (``stopped_by``; the statics are short and
+    write no checkpoint).
     """
     start = time.perf_counter()
     result = StaticResult(q=np.array(q0, float), converged=False, message="", load_factor=0.0)
@@ -147,6 +151,11 @@ def solve_static(problem, q0, options: StaticOptions, monitor=None) -> StaticRes
         increment = min(increment * _growth(len(norms) - 1), 1.0)
         if monitor is not None:
             monitor(lam, newton=result.newton_iterations)
+        if long_run is not None and lam < 1.0 and long_run.after_step(lam, lambda: None):
+            result.stopped_by = long_run.stopped_by
+            from scene.interruption import signal_name       # noqa: PLC0415
+            result.message = f"interrupted by {signal_name(result.stopped_by)} at load factor {lam:.6g}"
+            break
     else:
         result.converged = True
         result.message = "converged"

@@ -85,6 +85,13 @@ class Trajectory:
     final_time: float = 0.0
     wall_time_s: float = 0.0
     step_sizes: list = field(default_factory=list)
+    stopped_by: int | None = None    # the signal that interrupted the run (scene.interruption)
+
+
+def interrupted_message(signum: int, t: float) -> str:
+    """The message of a run a signal stopped after its step to t."""
+    from scene.interruption import signal_name      # noqa: PLC0415
+    return f"interrupted by {signal_name(signum)} at t = {t:.6g} s"
 
 
 class StepFailed(Exception):
@@ -139,6 +146,16 @@ class _Recorder:
             self.q.append(qk)
             self.v.append(vk)
             self.index += 1
+
+    def state(self) -> dict:
+        """The outputs recorded so far, for a checkpoint (:meth:`restore` takes it back)."""
+        n = len(self.q[0]) if self.q else 0
+        return {"index": self.index, "t": np.array(self.t, float), "q": np.array(self.q).reshape(-1, n),
+                "v": np.array(self.v).reshape(-1, n)}
+
+    def restore(self, state: dict) -> None:
+        self.index = int(state["index"])
+        self.t, self.q, self.v = list(state["t"]), list(state["q"]), list(state["v"])
 
     def trajectory(self, **stats) -> Trajectory:
         n = len(self.q[0]) if self.q else 0

@@ -88,14 +88,15 @@ class Outcome:
         return 1 if self.failures or self.report_failed or drifted else 0
 
 
-def why_run(case: plan.Case, record: dict | None, force: bool, hashes: dict) -> str:
+def why_run(case: plan.Case, record: dict | None, force: bool, hashes: dict, store: Store | None = None) -> str:
     """Why the case must run ('' if its stored record is reused); ``hashes`` caches file hashes."""
+    resumes = store is not None and store.checkpoint(case.case_id) is not None
     if force:
         return "forced"
     if record is None:
-        return "new"
+        return "new" + ("; resumes from its checkpoint" if resumes else "")
     if record["status"] in RETRIED:
-        return f"{record['status']} before"
+        return f"{record['status']} before" + ("; resumes from its checkpoint" if resumes else "")
     changed = solvers.changed_files(solvers.get(case.solver), record["code"], hashes)
     if changed:
         return f"code changed: {', '.join(changed[:3])}{', ...' if len(changed) > 3 else ''}"
@@ -130,6 +131,10 @@ def make_record(case: plan.Case, envelope: dict, run: dict) -> dict:
             "wall_time_s": envelope.get("wall_time_s"),
             "launch_wall_time_s": envelope.get("launch_wall_time_s"),
             "versions": envelope.get("versions"), "machine": envelope.get("machine"),
+            **({"resumed_from": (envelope.get("result") or {}).get("resumed_from")}
+               if (envelope.get("result") or {}).get("resumed_from") else {}),
+            **({"checkpoint_discarded": envelope["checkpoint_discarded"]}
+               if envelope.get("checkpoint_discarded") else {}),
         },
         "traceback": envelope.get("traceback"), "log_tail": envelope.get("log_tail", ""),
     }
@@ -175,14 +180,23 @@ def redirect_output(scene: dict, folder: Path) -> dict:
     return {**scene, "output": {**scene["output"], "directory": str(folder)}}
 
 
-def _execute(cases: list, options: Options, progress: Progress, scratch: Path | None = None):
+def _execute(cases: list, options: Options, progress: Progress, scratch: Path | None = None,
+             store: Store | None = None):
     """Yield ``(case, envelope)`` as cases finish, in whatever order they finish; with ``scratch``,
-    the files a case would write beside its result (VTK) go to ``scratch/<case id>`` instead."""
+    the files a case would write beside its result (VTK) go to ``scratch/<case id>`` instead;
+    with ``store``, a long case keeps its checkpoint in the store's folder for it, and resumes
+    from one left there by an interrupted or timed-out run (docs/studies.md "Long cases")."""
     pool = _executor(options.executor, options.jobs)
+    before = {}              # the code as it is now, hashed once per solver (the worker compares)
     with pool:
         futures = {}
         for case in cases:
             task = case.task()
+            if case.solver not in before:
+                before[case.solver] = solvers.fingerprint(solvers.all_sources(solvers.get(case.solver)))
+            task["code_before"] = before[case.solver]
+            if store is not None and task.get("long_runs"):
+                task["checkpoint_dir"] = str(store.checkpoint_folder(case.case_id))
             if scratch is not None:
                 task["scene"] = redirect_output(task["scene"], Path(scratch) / case.case_id)
             task["timeout_s"] = task.get("timeout_s") or options.timeout_s
@@ -231,7 +245,7 @@ def plan_run(study: Study, options: Options) -> tuple[Outcome, Store, dict, list
     hashes = {}
     for c in outcome.selected:
         if unique[c.case_id] is c:
-            why = why_run(c, records.get(c.case_id), options.force, hashes)
+            why = why_run(c, records.get(c.case_id), options.force, hashes, store)
             if why:
                 outcome.why[c.case_id] = why
     to_run = [c for c in outcome.selected if c.case_id in outcome.why and unique[c.case_id] is c]
@@ -332,12 +346,14 @@ def run_study(study: Study, options: Options, out=None) -> Outcome:
            "command": " ".join(getattr(sys, "orig_argv", sys.argv))}
     progress = Progress(study.name, len(to_run))
     try:
-        for case, envelope in _execute(to_run, options, progress):
+        for case, envelope in _execute(to_run, options, progress, store=store):
             record = make_record(case, envelope, run)
             try:
                 store.write(record)
             except OSError as err:
                 raise StudyError(f"cannot write {store.path(case.case_id)}: {err.strerror}") from None
+            if record["status"] not in RETRIED:      # finished: nothing is left to resume
+                store.drop_checkpoint(case.case_id)
             records[case.case_id] = record
             outcome.ran.append(record)
             progress.finished(case.name, record["status"], record["provenance"]["wall_time_s"] or 0.0)

@@ -55,17 +55,32 @@ def _signal_name(returncode: int) -> str:
         return f"killed by signal {-returncode}"
 
 
-def _kill(process: subprocess.Popen) -> None:
+# How long a case stopped by SIGTERM (at its timeout, or the sweep's Ctrl-C) may take to finish
+# its step and write its checkpoint before it is killed: a step of the largest solid mesh of the
+# studies takes seconds (docs/studies.md "Long cases").
+TERMINATE_GRACE_S = 60.0
+
+
+def _kill(process: subprocess.Popen, how=signal.SIGKILL) -> None:
     try:
-        os.killpg(process.pid, signal.SIGKILL)
+        os.killpg(process.pid, how)
     except (ProcessLookupError, PermissionError):
         pass
 
 
-def kill_running() -> None:
-    """Kill every case this process launched (on Ctrl-C)."""
+def kill_running(grace_s: float = TERMINATE_GRACE_S) -> None:
+    """Stop every case this process launched (on Ctrl-C): SIGTERM, so that a long case stops
+    after its step and keeps its checkpoint, then SIGKILL what is still running after
+    ``grace_s`` seconds."""
     with _lock:
-        for process in list(_running):
+        running = list(_running)
+    for process in running:
+        _kill(process, signal.SIGTERM)
+    deadline = time.monotonic() + grace_s
+    for process in running:
+        try:
+            process.wait(timeout=max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
             _kill(process)
 
 
@@ -90,15 +105,21 @@ def run_case(task: dict) -> dict:
     try:
         out, log = process.communicate(json.dumps(task), timeout=task.get("timeout_s"))
     except subprocess.TimeoutExpired:
-        _kill(process)
-        out, log = process.communicate()
-        return envelope("timeout", f"no result within {task['timeout_s']:g} s; killed", log)
+        out, log = _terminate(process)
+        stopped = _parsed(out)
+        if isinstance(stopped, dict) and stopped.get("status") == "converged":   # it finished meanwhile
+            stopped["launch_wall_time_s"] = time.perf_counter() - clock
+            return stopped
+        if not isinstance(stopped, dict):
+            return envelope("timeout", f"no result within {task['timeout_s']:g} s; killed", log)
+        stopped.update(status="timeout", log_tail=log[-2000:], launch_wall_time_s=time.perf_counter() - clock,
+                       reason=f"no result within {task['timeout_s']:g} s; {stopped['reason']}")
+        return stopped
     finally:
         with _lock:
             _running.discard(process)
-    try:
-        result = json.loads(out)
-    except json.JSONDecodeError:
+    result = _parsed(out)
+    if result is None:
         how = (_signal_name(process.returncode) if process.returncode < 0
                else f"exited with status {process.returncode}")
         last = log.strip().splitlines()[-1:] or ["no output"]
@@ -106,3 +127,21 @@ def run_case(task: dict) -> dict:
     result["log_tail"] = log[-2000:] if result.get("status") != "converged" else ""
     result["launch_wall_time_s"] = time.perf_counter() - clock
     return result
+
+
+def _terminate(process: subprocess.Popen, grace_s: float = TERMINATE_GRACE_S) -> tuple[str, str]:
+    """SIGTERM the case's process group (a long case stops after its step, writes its
+    checkpoint and its envelope), SIGKILL after ``grace_s``; what it printed."""
+    _kill(process, signal.SIGTERM)
+    try:
+        return process.communicate(timeout=grace_s)
+    except subprocess.TimeoutExpired:
+        _kill(process)
+        return process.communicate()
+
+
+def _parsed(out: str) -> dict | None:
+    try:
+        return json.loads(out)
+    except json.JSONDecodeError:
+        return None

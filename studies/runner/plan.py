@@ -58,7 +58,7 @@ class Case:
         solver = solvers.get(self.solver)
         return {"case_id": self.case_id, "name": self.name, "solver": solver.name,
                 "run": solver.run, "cli": solver.cli, "code": list(solver.code), "scene": self.scene,
-                **self.launch}
+                "long_runs": solver.long_runs, **self.launch}
 
 
 def matches(matcher: dict, labels: dict) -> bool:

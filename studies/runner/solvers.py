@@ -11,8 +11,12 @@ bad input before anything runs.
 
 *The code a result depends on* is the set of the solver's source files that
 its process actually imported for that case, recorded by the worker with a
-hash of each file (:func:`loaded_sources`, :func:`fingerprint`).  A stored
-result stays valid while those files are unchanged (:func:`changed_files`):
+hash of each file's code (:func:`loaded_sources`, :func:`fingerprint`): its
+syntax tree without docstrings and comments (:func:`scene.code.source_hash`),
+so a docstring or a comment reruns nothing, while a changed constant,
+default or statement reruns what loaded it.  Records written before that
+rule hold byte hashes (no ``scheme`` in their fingerprint) and are judged by
+them.  A stored result stays valid while those files are unchanged (:func:`changed_files`):
 editing a module the case never loaded (the other integrator, the VTK
 writer of a run without VTK, the command line's printing, a benchmark, the
 other solver) reruns nothing, editing one it loaded reruns it.  A case run
@@ -30,6 +34,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from scene.code import HASH_SCHEME, byte_hash, source_hash
 from studies.runner.definition import StudyError
 
 
@@ -40,26 +45,27 @@ class Solver:
     code: tuple[str, ...]   # packages or modules whose *.py sources can decide its results
     cli: str | None = None  # `python -m CLI run SCENE --json` prints one JSON object
     check: str | None = None  # "module:function"; function(scene) raises SceneError if the solver refuses it
+    long_runs: bool = False   # run(scene, checkpoint_dir=DIR, resume=bool), and its CLI's --checkpoints/--resume
 
 
 SOLVERS: dict[str, Solver] = {}
 
 
 def register(name: str, run: str, code: tuple[str, ...] | str, cli: str | None = None,
-             check: str | None = None) -> Solver:
+             check: str | None = None, long_runs: bool = False) -> Solver:
     """Add (or replace) a solver; ``code`` names the packages whose sources identify its results."""
     for spec in filter(None, (run, check)):
         module, sep, function = spec.partition(":")
         if not (module and sep and function):
             raise ValueError(f"solver {name!r}: {spec!r} must look like 'module:function'")
-    solver = Solver(name, run, (code,) if isinstance(code, str) else tuple(code), cli, check)
+    solver = Solver(name, run, (code,) if isinstance(code, str) else tuple(code), cli, check, long_runs)
     SOLVERS[name] = solver
     return solver
 
 
-register("ancf", "ancf.run:run_scene", "ancf", cli="ancf", check="ancf.run:check_scene")
+register("ancf", "ancf.run:run_scene", "ancf", cli="ancf", check="ancf.run:check_scene", long_runs=True)
 register("reference_fem", "reference_fem.run:run_scene", "reference_fem", cli="reference_fem",
-         check="reference_fem.scene_checks:check_scene")
+         check="reference_fem.scene_checks:check_scene", long_runs=True)
 # Exercises the machinery (the tests); see studies/runner/fake_solver.py.
 register("fake", "studies.runner.fake_solver:run_scene", "studies.runner.fake_solver",
          cli="studies.runner.fake_solver")
@@ -110,18 +116,16 @@ def loaded_sources(solver: Solver) -> dict[str, Path]:
     return dict(sorted(loaded.items()))
 
 
-def file_hash(path: Path) -> str | None:
-    try:
-        return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
-    except OSError:
-        return None
+def file_hash(path: Path, scheme: str | None = HASH_SCHEME) -> str | None:
+    """The hash of a source file under ``scheme`` (:data:`scene.code.HASH_SCHEME`; None: its bytes)."""
+    return source_hash(path) if scheme == HASH_SCHEME else byte_hash(path)
 
 
 def fingerprint(files: dict[str, Path]) -> dict:
-    """``{"files": {name: sha256[:16]}, "hash": ...}``: what a record stores of the code it ran."""
+    """``{"files": {name: hash}, "hash": ..., "scheme": ...}``: what a record stores of the code it ran."""
     hashes = {name: file_hash(path) for name, path in sorted(files.items())}
     digest = hashlib.sha256("".join(f"{n}\0{h}\n" for n, h in hashes.items()).encode()).hexdigest()[:16]
-    return {"files": hashes, "hash": digest}
+    return {"files": hashes, "hash": digest, "scheme": HASH_SCHEME}
 
 
 def changed_files(solver: Solver, code: dict, cache: dict | None = None) -> list[str]:
@@ -132,10 +136,11 @@ def changed_files(solver: Solver, code: dict, cache: dict | None = None) -> list
     if solver.name not in cache:
         cache[solver.name] = {"paths": all_sources(solver), "hashes": {}}
     paths, hashes = cache[solver.name]["paths"], cache[solver.name]["hashes"]
+    scheme = code.get("scheme")
     changed = []
     for name, stored in (code.get("files") or {}).items():
-        if name not in hashes:
-            hashes[name] = file_hash(paths[name]) if name in paths else None
-        if hashes[name] is None or hashes[name] != stored:
+        if (name, scheme) not in hashes:
+            hashes[name, scheme] = file_hash(paths[name], scheme) if name in paths else None
+        if hashes[name, scheme] is None or hashes[name, scheme] != stored:
             changed.append(name)
     return changed

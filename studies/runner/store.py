@@ -97,6 +97,8 @@ class Store:
     def __init__(self, root: Path, study: str):
         self.study_dir = Path(root) / study
         self.cases_dir = self.study_dir / "cases"
+        # an unfinished long case's checkpoint (not committed: .gitignore), until it finishes
+        self.checkpoints_dir = self.study_dir / "checkpoints"
         self.invalid: list[str] = []     # case ids of the files the last records() refused
 
     def path(self, case_id: str) -> Path:
@@ -140,3 +142,20 @@ class Store:
 
     def remove(self, case_id: str) -> None:
         self.path(case_id).unlink(missing_ok=True)
+        self.drop_checkpoint(case_id)
+
+    def checkpoint_folder(self, case_id: str) -> Path:
+        """Where the case's solver keeps its checkpoint while it is unfinished."""
+        return self.checkpoints_dir / case_id
+
+    def checkpoint(self, case_id: str) -> Path | None:
+        """The case's checkpoint file, if an interrupted or timed-out run left one."""
+        return next(iter(sorted(self.checkpoint_folder(case_id).glob("*.checkpoint.npz"))), None)
+
+    def drop_checkpoint(self, case_id: str) -> None:
+        """Remove the case's checkpoint folder (the case finished, or left the study)."""
+        folder = self.checkpoint_folder(case_id)
+        if folder.is_dir():
+            for path in folder.iterdir():
+                path.unlink(missing_ok=True)
+            folder.rmdir()

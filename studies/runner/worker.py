@@ -25,7 +25,8 @@ import time
 import traceback
 from pathlib import Path
 
-from scene import provenance
+from scene import interruption, provenance
+from scene.checkpoint import CheckpointError
 from scene.files import finite
 from studies.runner import solvers
 
@@ -54,7 +55,9 @@ def die_with_parent() -> None:
 # Judging what a solver returned.
 
 def classify(result) -> tuple[str, str, dict | None]:
-    """``(status, reason, JSON-ready result)`` of what a solver returned."""
+    """``(status, reason, JSON-ready result)`` of what a solver returned; a run a signal
+    stopped (the launcher's at the case's timeout, docs/studies.md "Long cases") is a
+    ``timeout``, which the next run of the study retries, from its checkpoint if it left one."""
     if not isinstance(result, dict):
         return "failed", f"the solver returned a {type(result).__name__}, not a dict", None
     nonfinite = []
@@ -65,6 +68,9 @@ def classify(result) -> tuple[str, str, dict | None]:
     converged = clean.get("converged")
     if not isinstance(converged, bool):
         return "failed", "the result has no 'converged': true/false", clean
+    if clean.get("status") == "interrupted":
+        kept = "its checkpoint is kept" if (clean.get("checkpoints") or {}).get("file") else "no checkpoint"
+        return "timeout", one_line(f"{result.get('message') or 'interrupted'} ({kept})"), clean
     message = str(result.get("message") or "").strip()
     if not converged:
         return "not-converged", one_line(message or "the solver did not converge"), clean
@@ -81,10 +87,25 @@ def one_line(text: str, limit: int = 300) -> str:
 # --------------------------------------------------------------------------
 # Running the solver.
 
+def resumes(task: dict) -> bool:
+    """Whether the case continues from a checkpoint an earlier run left in its folder."""
+    folder = task.get("checkpoint_dir")
+    return bool(folder) and any(Path(folder).glob("*.checkpoint.npz"))
+
+
+def discard_checkpoint(task: dict) -> None:
+    for path in Path(task["checkpoint_dir"]).glob("*.checkpoint.npz"):
+        path.unlink(missing_ok=True)
+
+
 def run_in_process(task: dict):
     module, _, function = task["run"].partition(":")
     solve = getattr(importlib.import_module(module), function)
-    return solve(copy.deepcopy(task["scene"]))
+    if not (task.get("long_runs") and task.get("checkpoint_dir")):
+        return solve(copy.deepcopy(task["scene"]))
+    for path in Path(task["checkpoint_dir"]).glob(".*.tmp"):     # a write killed half-way
+        path.unlink(missing_ok=True)
+    return solve(copy.deepcopy(task["scene"]), checkpoint_dir=task["checkpoint_dir"], resume=resumes(task))
 
 
 _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
@@ -145,11 +166,18 @@ def run_command(task: dict):
         scene.write_text(scene_toml(task["scene"]))
         launcher = [part.replace("{n}", str(task["mpi_processes"])) for part in task["mpirun"]]
         command = launcher + [sys.executable, "-m", task["cli"], "run", str(scene), "--json"]
+        if task.get("long_runs") and task.get("checkpoint_dir"):
+            command += ["--resume" if resumes(task) else "--checkpoints", task["checkpoint_dir"]]
         try:
             done = subprocess.run(command, capture_output=True, text=True, preexec_fn=_pdeathsig)
         except OSError as err:
             raise CaseFailed(f"cannot start {launcher[0]}: {err.strerror}") from None
     sys.stderr.write(done.stderr)   # the solver's log becomes the case's log
+    if done.returncode in (130, 143) and done.stdout.strip():        # stopped by a signal: its partial result
+        return _last_json_object(done.stdout)
+    last = (done.stderr.strip().splitlines() or [""])[-1]
+    if done.returncode == 2 and ": --resume: " in last:               # a checkpoint it cannot continue
+        raise CheckpointError(last.split(": --resume: ", 1)[1])
     if done.returncode != 0:
         last = done.stderr.strip().splitlines()[-1:] or [""]
         raise CaseFailed(f"'{' '.join(launcher)} python -m {task['cli']} run' exited with status "
@@ -182,9 +210,15 @@ def run_task(task: dict) -> dict:
     """Run a task here and now; the envelope always comes back, whatever the solver does."""
     started, clock, trace = provenance.now(), time.perf_counter(), None
     solver = _solver(task)
-    before = solvers.fingerprint(solvers.all_sources(solver))
+    before = task.get("code_before") or solvers.fingerprint(solvers.all_sources(solver))
+    discarded = ""
     try:
-        raw = run_command(task) if task.get("mpi_processes") else run_in_process(task)
+        try:
+            raw = run_command(task) if task.get("mpi_processes") else run_in_process(task)
+        except CheckpointError as err:        # of older code or another scene: start afresh
+            discarded = str(err)
+            discard_checkpoint(task)
+            raw = run_command(task) if task.get("mpi_processes") else run_in_process(task)
         status, reason, result = classify(raw)
     except CaseFailed as err:
         status, reason, result = "failed", str(err), None
@@ -196,6 +230,7 @@ def run_task(task: dict) -> dict:
     if changed:                  # retried on the next run, like a crash: not about the inputs
         status, reason, result = "crashed", changed, None
     return {"status": status, "reason": reason, "result": result, "traceback": trace, "code": code,
+            **({"checkpoint_discarded": discarded} if discarded else {}),
             "started": started, "finished": provenance.now(),
             "wall_time_s": time.perf_counter() - clock,
             "versions": provenance.library_versions(), "machine": provenance.machine()}
@@ -207,7 +242,8 @@ def main() -> None:
     sys.stdout.flush()
     envelope_out = os.fdopen(os.dup(1), "w")
     os.dup2(2, 1)   # from here on, print() goes to the log
-    envelope = run_task(task)
+    with interruption.catching("case"):   # the launcher's SIGTERM at the timeout: stop after a step
+        envelope = run_task(task)
     envelope_out.write(json.dumps(envelope, allow_nan=False))
     envelope_out.flush()
 
