@@ -55,7 +55,8 @@ def output_directory(scene) -> Path | None:
 
 
 def _summary(result) -> str:
-    lines = [f"{result['scene']}: {result['analysis']}, {result['treatment']}, "
+    element = result["resolved_scene"]["beam"]["element"]
+    lines = [f"{result['scene']}: {result['analysis']}, {element} element, {result['treatment']}, "
              f"{result['layers']} layer(s) x {result['elements']} elements, {result['dofs']} free coordinates"]
     if result["analysis"] == "modal":            # small vibrations: frequencies, no Newton (SPEC 9)
         lines += [f"mode {n + 1}: {m['frequency_hz']:.6g} Hz, {m['class']}" for n, m in enumerate(result["modes"])]

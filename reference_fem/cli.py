@@ -7,7 +7,7 @@
 ``--set`` values are TOML literals (``reference.divisions=[20,2,2]``); a bare
 word is a string.  Bad input (an unknown key, a wrong value, a missing or
 malformed file, a mesh that does not fit in memory) prints one line
-``reference-fem: key: message`` on stderr and exits with status 2 before
+``reference-fem: error: key: message`` on stderr (the style of ``ancf``) and exits with status 2 before
 anything is computed or written.  A run whose solve does not converge exits
 with status 1 (its result says why).  A progress bar goes to stderr unless
 ``--json`` is given without ``--progress``.  Under ``mpirun -n N`` only rank
@@ -92,7 +92,7 @@ def main(argv=None) -> int:
         try:
             _parser().parse_args(argv)
         except UsageError as err:
-            print(f"reference-fem: {err}", file=sys.stderr)
+            print(f"reference-fem: error: {err}", file=sys.stderr)
             return 2
         print(describe_keys("reference_fem"))
         return 0
@@ -135,7 +135,7 @@ def main(argv=None) -> int:
             ok = all(level["converged"] for level in table["levels"])
     except (SceneError, UsageError) as err:
         if comm.rank == 0:
-            print(f"reference-fem: {err}", file=sys.stderr)
+            print(f"reference-fem: error: {err}", file=sys.stderr)
         return 2
     if comm.rank == 0:
         print(text)

@@ -33,7 +33,7 @@ from pathlib import Path
 from mpi4py import MPI
 
 from scene import SceneError, interruption
-from scene.checkpoint import Checkpoints, LongRun, checkpoint_path, read, scene_hash
+from scene.checkpoint import long_run
 from scene.interruption import signal_name
 from scene.progress import bar
 
@@ -79,31 +79,11 @@ def _prepare_output(scene):
     return str(out_dir) if out_dir else None
 
 
-def long_run(scene: dict, comm, checkpoint_dir=None, resume: bool = False) -> LongRun:
-    """The run's :class:`scene.checkpoint.LongRun`: its ranks agree on stopping and writing;
-    a dynamic run with a checkpoint folder (``checkpoint_dir``, else ``output.directory``)
-    checkpoints there, one file gathered on rank 0 for all ranks (``ranks`` in its identity:
-    it resumes on as many), and with ``resume`` continues from it."""
+def agreeing(comm):
+    """``agree(flags)``: each flag as its maximum over the ranks (they stop and write together)."""
     def agree(flags):
         return tuple(comm.allreduce(int(flag), op=MPI.MAX) for flag in flags)
-    folder = checkpoint_dir if checkpoint_dir is not None else scene["output"]["directory"]
-    if scene["analysis"]["type"] != "dynamic" or not folder:
-        if resume:
-            raise SceneError("--resume", "only a dynamic run with a checkpoint folder can resume")
-        return LongRun(agree=agree)
-    import reference_fem
-    from scene.code import tree_hash
-    identity = {"solver": "reference_fem", "scene": scene_hash(scene),
-                "code": tree_hash(Path(reference_fem.__file__).parent), "ranks": comm.size}
-    path = checkpoint_path(folder, scene, "reference")
-    state = header = None
-    if resume:
-        state, header = read(path, identity)
-    checkpoints = Checkpoints(path, scene["analysis"]["checkpoint_every"], identity,
-                              elapsed_before_s=header["wall_time_s"] if header else 0.0)
-    resumed_from = None if header is None else {"file": str(path), "time": header["time"],
-                                                "written": header["written"], "wall_time_s": header["wall_time_s"]}
-    return LongRun(checkpoints, state, resumed_from, agree)
+    return agree
 
 
 def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False, checkpoint_dir=None,
@@ -115,7 +95,10 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False, check
     on_rank0(comm, check_scene, scene)
     ref, analysis = scene["reference"], scene["analysis"]
     out_dir = on_rank0(comm, _prepare_output, scene)
-    control = long_run(scene, comm, checkpoint_dir, resume)     # every rank reads the same file
+    import reference_fem
+    # every rank reads the same checkpoint; rank 0 writes it, gathered (DynamicSolver.solve)
+    control = long_run(scene, "reference", Path(reference_fem.__file__).parent, checkpoint_dir, resume,
+                       ranks=comm.size, agree=agreeing(comm))
     name = scene["scene"]["name"]
     modal = analysis["type"] == "modal"     # reads no effect, probe, line or VTK switch (SPEC 9)
     if not modal:

@@ -53,8 +53,9 @@ def check_sections(scene: dict) -> None:
 def check_scene(scene: dict) -> None:
     """SceneError (exit 2) for a scene the solid cannot run; see the module docstring."""
     if scene["analysis"]["type"] != "modal" and scene["loads"]:   # modal: no load is read
-        raise SceneError("loads", "point forces are not supported by the solid reference "
-                                  "(a point force on a 3D continuum is singular); use gravity")
+        raise SceneError("loads", "point forces are not supported by the solid reference (a point force on "
+                                  "a 3D continuum is singular); an end force is end_load.force (a uniform "
+                                  "traction over the X = L face, which ANCF reads alike), a weight gravity")
     if scene["analysis"]["type"] == "dynamic":
         check_probe_names(scene["probes"])
     if scene["analysis"]["type"] != "modal":

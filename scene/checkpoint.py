@@ -146,7 +146,8 @@ class Checkpoints:
 
     ``every_s`` seconds of wall time between writes (0: only when interrupted);
     ``identity`` goes into every header; ``elapsed_before_s`` is the wall time of the
-    runs this one resumes.  ``writes``, ``write_s`` and ``bytes`` say what it cost."""
+    runs this one resumes.  ``writes``, ``write_s`` (the wall time of gathering the state,
+    encoding and writing it, summed) and ``bytes`` (of the last) say what it cost."""
 
     def __init__(self, path, every_s: float, identity: dict, elapsed_before_s: float = 0.0):
         self.path, self.every_s, self.identity = Path(path), float(every_s), dict(identity)
@@ -167,7 +168,6 @@ class Checkpoints:
         write_bytes_atomic(self.path, data)
         self.last = time.monotonic()
         self.writes += 1
-        self.write_s += self.last - clock
         self.bytes = len(data)
         return self.path
 
@@ -201,9 +201,11 @@ class LongRun:
         due = self.checkpoints is not None and self.checkpoints.due()
         signum, due = self.agree((signum, due))
         if self.checkpoints is not None and (signum or due):
+            clock = time.monotonic()
             built = state()
             if built is not None:
                 self.checkpoints.write(built, t)
+                self.checkpoints.write_s += self.checkpoints.last - clock     # the state's gathering too
         if signum:
             self.stopped_by = int(signum)
         return bool(signum)
@@ -227,3 +229,33 @@ class LongRun:
         if self.resumed_from is not None:
             out["resumed_from"] = self.resumed_from
         return out
+
+
+def long_run(scene: dict, solver: str, package, checkpoint_dir=None, resume: bool = False,
+             ranks: int | None = None, agree=None) -> LongRun:
+    """A run's :class:`LongRun`: where its checkpoint goes and, with ``resume``, the state it
+    continues from (CheckpointError unless the checkpoint is of this scene and code).
+
+    Only a dynamic run checkpoints, into ``checkpoint_dir`` or else ``output.directory``
+    (none without either); ``solver`` names the file (``ancf``, ``reference``) and the
+    identity, with ``package`` the folder whose code it hashes and ``ranks`` the number of
+    MPI processes (the solid's state is per rank)."""
+    folder = checkpoint_dir if checkpoint_dir is not None else scene["output"]["directory"]
+    if scene["analysis"]["type"] != "dynamic" or not folder:
+        if resume:
+            raise SceneError("--resume", "only a dynamic run with a checkpoint folder can resume")
+        return LongRun(agree=agree)
+    from scene.code import tree_hash                  # noqa: PLC0415
+    identity = {"solver": solver, "scene": scene_hash(scene), "code": tree_hash(package)}
+    if ranks is not None:
+        identity["ranks"] = ranks
+    path = checkpoint_path(folder, scene, solver)
+    state = header = None
+    if resume:
+        state, header = read(path, identity)
+    checkpoints = Checkpoints(path, scene["analysis"]["checkpoint_every"], identity,
+                              elapsed_before_s=header["wall_time_s"] if header else 0.0)
+    resumed_from = None if header is None else {key: header[key] for key in ("time", "written", "wall_time_s")}
+    if resumed_from is not None:
+        resumed_from["file"] = str(path)
+    return LongRun(checkpoints, state, resumed_from, agree)

@@ -34,6 +34,7 @@ ROWS = [
      "locking.treatment: saint-venant-kirchhoff has no volumetric penalty"),
     (CANTILEVER, ["quadrature.axial=2", "locking.treatment=fbar-cubic"],
      "quadrature.axial: fbar-cubic needs at least 4 axial points"),
+    (CANTILEVER, ["supports.clamp=false"], "supports.clamp: a free body has no static equilibrium"),
     (PENDULUM, ["probes.0.at=[2.0, 0, 0]"], "probes.0.at: point (2.0, 0.0, 0.0) is outside the beam"),
     (PENDULUM, ["probes.1.at=['L/2', 'h', 0]"], "probes.1.at: point (0.5, 0.02, 0.0) is outside the beam"),
     (PENDULUM, ["probes.0.at=['L*', 0, 0]"], "probes.0.at: cannot read 'L*'"),

@@ -47,6 +47,8 @@ def test_human_summary_and_python_m_are_the_same_command():
     done = ancf("run", str(SCENES / "cantilever.toml"), "--set", "beam.elements=2")
     assert done.returncode == 0
     assert "tip displacement of (L, 0, 0): dx = " in done.stdout
+    # the summary names what ran: a one-layer 42-coordinate and a two-layer 24-coordinate beam differ
+    assert ": static, linear-section element, " in done.stdout.splitlines()[0]
     console = subprocess.run([str(Path(sys.executable).parent / "ancf"), "keys"], capture_output=True, text=True)
     assert console.returncode == 0 and "locking.treatment" in console.stdout.split()
 

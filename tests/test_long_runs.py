@@ -296,3 +296,99 @@ def test_a_record_goes_stale_by_code_not_by_docstrings(tmp_path, monkeypatch):
     assert solvers.changed_files(solver, old) == []
     (package / "core.py").write_text(MODULE.replace("LIMIT = 3", "LIMIT = 5") + "# a comment\n")
     assert solvers.changed_files(solver, old) == ["demo_solver/core.py"]
+
+
+# -- the study runner -----------------------------------------------------------
+
+LONG_STUDY = """
+description = "a long ANCF case that hits its timeout"
+scene = "pendulum.toml"
+solver = "ancf"
+outputs = ["tip_displacement.0"]
+
+[set]
+"beam.elements" = 8
+"analysis.integrator" = "generalized-alpha"
+"analysis.adaptive" = false
+"analysis.time_step" = 5e-5
+"analysis.end_time" = 0.6
+"analysis.checkpoint_every" = 0.2
+
+[[sweep]]
+name = "s"
+timeout_s = {timeout}
+[sweep.axes]
+model = [{{ label = "fbar-constant", "locking.treatment" = "fbar-constant" }}]
+"""
+
+
+def test_the_runner_resumes_a_case_that_hit_its_timeout_from_its_checkpoint(tmp_path):
+    from studies.runner.definition import load_study
+    from studies.runner.execution import Options, run_study
+    import io
+    defs, results = tmp_path / "defs", tmp_path / "results"
+    defs.mkdir()
+    (defs / "long.toml").write_text(LONG_STUDY.format(timeout=6))
+    run_study(load_study("long", defs), Options(results=results, jobs=1, allow_dirty=True), out=io.StringIO())
+    (record,) = [json.loads(p.read_text()) for p in (results / "long/cases").glob("*.json")]
+    assert record["status"] == "timeout", record["reason"]
+    assert "interrupted by SIGTERM" in record["reason"] and "its checkpoint is kept" in record["reason"]
+    (kept,) = (results / "long/checkpoints").glob("*/*.checkpoint.npz")
+    _, header = checkpoint.decode(kept.read_bytes())
+
+    (defs / "long.toml").write_text(LONG_STUDY.format(timeout=600))   # launching, not the case's identity
+    out = io.StringIO()
+    run_study(load_study("long", defs), Options(results=results, jobs=1, allow_dirty=True, dry_run=True), out=out)
+    assert "resumes from its checkpoint" in out.getvalue()
+    run_study(load_study("long", defs), Options(results=results, jobs=1, allow_dirty=True), out=io.StringIO())
+    (record,) = [json.loads(p.read_text()) for p in (results / "long/cases").glob("*.json")]
+    assert record["status"] == "converged"
+    assert record["provenance"]["resumed_from"]["time"] == header["time"]
+    assert not (results / "long/checkpoints").exists() or not any((results / "long/checkpoints").iterdir())
+
+    sets = ["beam.elements=8", "analysis.integrator=generalized-alpha", "analysis.adaptive=false",
+            "analysis.time_step=5e-5", "analysis.end_time=0.6", "locking.treatment=fbar-constant"]
+    from studies.runner.launch import clean_environment      # one BLAS thread, as the cases have
+    whole = subprocess.run([sys.executable, "-m", "ancf", "run", PENDULUM, "--json", *(f"--set={s}" for s in sets)],
+                           capture_output=True, text=True, env=clean_environment(ENV), check=True)
+    assert json.loads(whole.stdout)["time_series"] == record["result"]["time_series"]
+
+
+def _copy_of_the_repository(folder: Path, study: str) -> Path:
+    """The tracked code, scenes and definitions, and one study's records, in ``folder``."""
+    files = subprocess.run(["git", "ls-files", "ancf", "scene", "studies", "pyproject.toml"], cwd=REPO,
+                           capture_output=True, text=True, check=True).stdout.split()
+    files += [str(p.relative_to(REPO)) for p in (REPO / "results" / study / "cases").glob("*.json")]
+    for name in files:
+        target = folder / name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_bytes((REPO / name).read_bytes())
+    return folder
+
+
+def test_a_docstring_edit_reruns_no_case_and_a_changed_literal_reruns_them_all(tmp_path):
+    """The stored cantilever records against a copy of the code in which a module that
+    every ANCF case loads is edited: its docstring, then a literal."""
+    copy = _copy_of_the_repository(tmp_path / "repo", "cantilever")
+    module = copy / "ancf" / "run" / "report.py"
+    text = module.read_text()
+
+    def dry_run_lines() -> list[str]:
+        env = {**ENV, "PYTHONPATH": str(copy)}
+        done = subprocess.run([sys.executable, "-m", "studies", "cantilever", "--dry-run", "--results",
+                               str(copy / "results")], cwd=copy, capture_output=True, text=True, env=env)
+        assert done.returncode == 0, done.stderr[-500:]
+        return done.stdout.splitlines()
+
+    def dry_run() -> str:
+        return dry_run_lines()[0]
+
+    assert " 0 to run" in dry_run()
+    module.write_text(text.replace('"""The header, wall time, provenance and resolved scene around ``result``',
+                                   '"""The header, the wall time, the provenance and the resolved scene around ``result``'))
+    assert " 0 to run" in dry_run()
+    module.write_text(text.replace("not finite, reported as null", "not finite, reported as None"))
+    lines = dry_run_lines()
+    rerun = [line for line in lines[1:] if line.split()[0] == "run"]
+    assert rerun and all("code changed: ancf/run/report.py" in line for line in rerun)
+    assert len(rerun) == sum(1 for line in lines[1:] if "reference" not in line.split()[2]), lines[:3]

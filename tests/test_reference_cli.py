@@ -31,7 +31,7 @@ def test_bad_input_gives_one_line_and_status_2(argv, expected, capsys, tmp_path)
     captured = capsys.readouterr()
     assert status == 2
     lines = captured.err.strip().splitlines()
-    assert len(lines) == 1 and expected in lines[0] and lines[0].startswith("reference-fem: ")
+    assert len(lines) == 1 and expected in lines[0] and lines[0].startswith("reference-fem: error: ")
     assert "Traceback" not in captured.err and captured.out == ""
     assert not out_dir.exists()
 
@@ -47,7 +47,8 @@ def test_malformed_toml(tmp_path, capsys):
 @pytest.mark.solid
 @needs_dolfinx
 @pytest.mark.parametrize("extra,overrides,expected", [
-    ("[[loads]]\nat = [1.0, 0.0, 0.0]\nforce = [0.0, -1.0, 0.0]\n", [], "loads: point forces are not supported"),
+    ("[[loads]]\nat = [1.0, 0.0, 0.0]\nforce = [0.0, -1.0, 0.0]\n", [], "loads: point forces are not supported by the solid reference (a point force on a 3D "
+     "continuum is singular); an end force is end_load.force"),
     ("", ["supports.clamp=false"], "supports.clamp: the solid needs a clamp or a joint"),
 ])
 def test_scene_the_solid_cannot_run(extra, overrides, expected, capsys, tmp_path):
@@ -133,7 +134,7 @@ def test_a_mesh_that_cannot_fit_is_refused_before_meshing(capsys, tmp_path):
     elapsed = time.perf_counter() - start
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2 and len(err) == 1
-    assert err[0].startswith("reference-fem: reference.divisions: ") and "GiB" in err[0]
+    assert err[0].startswith("reference-fem: error: reference.divisions: ") and "GiB" in err[0]
     assert elapsed < 1.0 and not out_dir.exists()
 
 

@@ -60,7 +60,8 @@ def test_inverting_the_material_is_refused():
 
 
 @pytest.mark.slow
-def test_a_coarse_rubber_beam_runs_through_the_whip_when_its_unresolved_vibrations_are_damped():
+def test_a_coarse_rubber_beam_runs_through_the_whip_when_its_unresolved_vibrations_are_damped(tmp_path,
+                                                                                              monkeypatch):
     """The rubber cantilever on [30,2,2] at 1 ms (about 2 min): at the scenes' rho_inf = 0.9
     it stops near 0.89 s, where an unresolved vibration has grown until no step is admissible
     (docs/reference_fem.md, "Dissipation and the runs that stop"); at 0.5 it runs through the
@@ -68,9 +69,9 @@ def test_a_coarse_rubber_beam_runs_through_the_whip_when_its_unresolved_vibratio
     corner quadrature point, largest nodal acceleration 490 m/s^2)."""
     from scene import load_scene
     from reference_fem.run import run_scene
-    result = run_scene(load_scene(os.path.join(SCENES, "rubber_cantilever.toml"),
-                                  ["reference.divisions=[30,2,2]", "reference.time_step=1e-3",
-                                   "reference.rho_inf=0.5"]))
+    scene = load_scene(os.path.join(SCENES, "rubber_cantilever.toml"),
+                       ["reference.divisions=[30,2,2]", "reference.time_step=1e-3", "reference.rho_inf=0.5"])
+    result = run_scene(scene)
     stats = result["statistics"]
     assert result["converged"], result["message"]
     assert stats["end_time_reached"] == pytest.approx(1.0)
@@ -78,3 +79,26 @@ def test_a_coarse_rubber_beam_runs_through_the_whip_when_its_unresolved_vibratio
     assert min(result["time_series"]["min_J"]) > 0.2
     tip = np.array(result["time_series"]["tip_displacement"])
     assert np.all(np.isfinite(tip)) and np.abs(tip[:, 2]).max() < 1e-9     # and it stays in its plane
+
+    # Interrupted in the whip (at 0.86 s, where the [30,2,2] run at rho_inf 0.9 fails) and
+    # resumed from its checkpoint, the run ends where the uninterrupted one ends (docs/ancf.md
+    # "Long runs"; a signal is simulated by the request a signal handler makes).
+    from scene import checkpoint, interruption
+    after_step = checkpoint.LongRun.after_step
+
+    def in_the_whip(self, t, state):
+        if t >= 0.86:
+            interruption.request()
+        return after_step(self, t, state)
+    monkeypatch.setattr(checkpoint.LongRun, "after_step", in_the_whip)
+    try:
+        stopped = run_scene(scene, checkpoint_dir=str(tmp_path))
+    finally:
+        interruption.reset()
+    monkeypatch.setattr(checkpoint.LongRun, "after_step", after_step)
+    assert stopped["status"] == "interrupted" and stopped["interrupted_at"] == pytest.approx(0.86)
+    resumed = run_scene(scene, checkpoint_dir=str(tmp_path), resume=True)
+    assert resumed["converged"] and resumed["resumed_from"]["time"] == pytest.approx(0.86)
+    again = np.array(resumed["time_series"]["tip_displacement"])
+    assert resumed["statistics"]["steps"] == stats["steps"]
+    assert np.max(np.abs(again - tip)) <= 1e-9 * np.max(np.abs(tip))

@@ -249,7 +249,7 @@ def test_the_command_line_summary_and_a_request_that_cannot_be_met():
     assert "lowest 2 natural frequencies: 0.18" in done.stdout and "Hz in-plane bending" in done.stdout
     done = _cli([], "reference.divisions=[1,1,1]", "reference.element=q1", "analysis.modes=13")
     assert done.returncode == 2 and done.stdout == ""
-    assert done.stderr.strip().splitlines() == ["reference-fem: analysis.modes: 13 modes asked, but the "
+    assert done.stderr.strip().splitlines() == ["reference-fem: error: analysis.modes: 13 modes asked, but the "
                                                 "supported mesh has only 12 free displacement unknowns; "
                                                 "ask fewer or refine"]
 

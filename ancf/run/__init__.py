@@ -21,7 +21,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from scene import SceneError
-from scene.checkpoint import Checkpoints, LongRun, checkpoint_path, read, scene_hash
+from scene.checkpoint import long_run
 from scene.progress import bar
 from scene.resources import check_memory
 
@@ -36,6 +36,9 @@ def check_scene(scene: dict) -> None:
     check_treatment(scene["locking"]["treatment"], beam["element"], scene["quadrature"]["axial"], beam["elements"])
     check_rule(scene["quadrature"]["axial"], scene["quadrature"]["cross"])
     if scene["analysis"]["type"] == "static":
+        if not scene["supports"]["clamp"] and not scene["joints"]:
+            raise SceneError("supports.clamp", "a free body has no static equilibrium: set supports.clamp = "
+                                               "true or add a [[joints]] entry (dynamics and modal runs may be free)")
         for n, joint in enumerate(scene["joints"]):
             if joint["base_motion"] is not None:
                 raise SceneError(f"joints.{n}.base_motion", "base motion needs analysis.type = dynamic")
@@ -51,33 +54,11 @@ def check_samples_memory(scene: dict) -> None:
                  f"{samples:.4g} output states (analysis.end_time / analysis.output_step)")
 
 
-def long_run(scene: dict, checkpoint_dir=None, resume: bool = False) -> LongRun:
-    """The run's :class:`scene.checkpoint.LongRun`: where its checkpoint goes (dynamics only)
-    and, with ``resume``, the checkpoint it continues from (CheckpointError if there is none
-    of this scene and code)."""
-    folder = checkpoint_dir if checkpoint_dir is not None else scene["output"]["directory"]
-    if scene["analysis"]["type"] != "dynamic" or not folder:
-        if resume:
-            raise SceneError("--resume", "only a dynamic run with a checkpoint folder can resume")
-        return LongRun()
-    import ancf                                     # noqa: PLC0415
-    from scene.code import tree_hash                # noqa: PLC0415
-    identity = {"solver": "ancf", "scene": scene_hash(scene), "code": tree_hash(Path(ancf.__file__).parent)}
-    path = checkpoint_path(folder, scene, "ancf")
-    state = header = None
-    if resume:
-        state, header = read(path, identity)
-    checkpoints = Checkpoints(path, scene["analysis"]["checkpoint_every"], identity,
-                              elapsed_before_s=header["wall_time_s"] if header else 0.0)
-    resumed_from = None if header is None else {"file": str(path), "time": header["time"],
-                                                "written": header["written"], "wall_time_s": header["wall_time_s"]}
-    return LongRun(checkpoints, state, resumed_from)
-
-
 def run_scene(scene: dict, progress: bool = False, checkpoint_dir=None, resume: bool = False) -> dict:
     """Run a resolved scene (:func:`scene.load_scene`); see the module docstring for the dict."""
     check_scene(scene)
-    control = long_run(scene, checkpoint_dir, resume)
+    import ancf                                      # noqa: PLC0415 (its folder names the code)
+    control = long_run(scene, "ancf", Path(ancf.__file__).parent, checkpoint_dir, resume)
     check_samples_memory(scene)
     check_memory(memory_estimate(scene), "beam.elements",
                  f"{scene['beam']['elements']} elements x {scene['beam']['layers'] * scene['beam']['layers_z']} "
