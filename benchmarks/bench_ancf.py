@@ -1,4 +1,4 @@
-"""Benchmarks of the ANCF solver (issues 2 and 4), recorded in results/ancf/.
+"""Benchmarks of the ANCF solver, recorded in results/ancf/.
 
     python -m benchmarks.bench_ancf statics      # assembly, static solves, the 30 cantilever cases
     python -m benchmarks.bench_ancf penalty      # Newton iterations against k: mixed and penalty iteration

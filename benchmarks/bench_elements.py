@@ -1,4 +1,4 @@
-"""The cost of the two elements (issue 20 item 7), recorded in results/ancf/benchmark_elements.{md,json}.
+"""The cost of the two elements, recorded in results/ancf/benchmark_elements.{md,json}.
 
     nice -n 5 python -m benchmarks.bench_elements [--repeat 7]
 

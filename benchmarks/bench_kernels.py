@@ -1,9 +1,9 @@
-"""Kernel speed of the ANCF solver (issue 11 item 2), recorded in results/ancf/benchmark_kernels.*
+"""Kernel speed of the ANCF solver, recorded in results/ancf/benchmark_kernels.*
 
     nice -n 5 python -m benchmarks.bench_kernels            # this tree against the baseline commit
     python -m benchmarks.bench_kernels --measure            # one side only, JSON on stdout
 
-The goals are those of the issue (NH, medians): one force + tangent of 3 layers
+The goals (:data:`GOALS`; NH, medians): one force + tangent of 3 layers
 x 48 elements < 5 ms, the 3-layer static cantilever (Table 1) < 0.5 s, all 30
 Table-1 cases < 8 s.  The machine is shared and noisy, so "now" is measured
 in the same session: the code of the baseline commit (``git archive``, read

@@ -1,4 +1,4 @@
-"""Which CPU numba compiles the element kernels for: the host's, or a portable one (issue 19 item 2).
+"""Which CPU numba compiles the element kernels for: the host's, or a portable one.
 
 numba compiles for the machine it runs on (its default: every instruction set
 the CPU has, AVX-512 and FMA here).  ``NUMBA_CPU_NAME=generic`` compiles for a

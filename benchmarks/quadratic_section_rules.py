@@ -1,4 +1,4 @@
-"""Which volumetric rules work on the quadratic section (issue 20 item 3), recorded in
+"""Which volumetric rules work on the quadratic section, recorded in
 results/ancf/quadratic_section_rules.{md,json}.
 
     python -m benchmarks.quadratic_section_rules

@@ -1,4 +1,4 @@
-"""What holds Radau IIA's step, and what its large steps do out of the plane (issue 21 items 1, 4).
+"""What holds Radau IIA's step, and what its large steps do out of the plane.
 
 Four measurements, written to results/ancf/radau_plane.{json,md} with provenance:
 

@@ -1,4 +1,4 @@
-"""The solver goals of issue 21 item 4, measured: each goal's figure, and where the time goes.
+"""The solver goals (:data:`GOALS`), measured: each goal's figure, and where the time goes.
 
 Written to results/ancf/solver_goals.{json,md} with provenance (commit, machine, load
 average at the start of each section).  Three sections, each replacing its stored one:
@@ -22,15 +22,16 @@ average at the start of each section).  Three sections, each replacing its store
     generalized-alpha tolerances, fixed steps, Radau IIA).  One run each (the scene
     defaults, which the goals judge: the median wall time of three): read the
     ratios.  From it, per scene, the cheapest setting that keeps every model that stays
-    in its plane within 1 mm (issue 21 item 2).
+    in its plane within 1 mm (docs/ancf.md "The scenes' defaults").
 
 A wall-time goal is judged against its bound divided by a machine factor measured in
-the same run: the issue's own code (:mod:`benchmarks.issue_baseline`) runs just before
-the run's first section and just after its last, and the median of the ten ratios of
-the issue's figures to those re-measurements is the factor of every section of the run
-(stored with it, beside the two factors it pools, whose difference shows how far the
-machine drifted meanwhile).  A section measured without it (``--no-baseline``) leaves
-its goals unscaled, and the report says so.
+the same run: the code the "before" figures were measured on (commit
+:data:`benchmarks.baseline_commit.ISSUE_COMMIT`, run by :mod:`benchmarks.baseline_commit`)
+runs just before the run's first section and just after its last, and the median of the
+ten ratios of the "before" figures to those re-measurements is the factor of every
+section of the run (stored with it, beside the two factors it pools, whose difference
+shows how far the machine drifted meanwhile).  A section measured without it
+(``--no-baseline``) leaves its goals unscaled, and the report says so.
 
 Where a goal is not met, the profile says where the time of a Newton iteration goes: the
 element sums (``ElasticEnergy.element_terms``), the factorization and solves of the
@@ -63,7 +64,7 @@ with refusals():               # ANCF_KERNELS=bogus: one line and exit status 2
     from ancf.model import elastic
     from ancf.run import run_scene
     from ancf.solvers import linear
-from benchmarks import issue_baseline
+from benchmarks import baseline_commit
 from benchmarks.bench_ancf import provenance, provenance_line, static_solves
 from benchmarks.step_control import CASES, Case, distances
 from scene import load_scene
@@ -73,8 +74,8 @@ SCENES = ROOT / "studies" / "scenes"
 OUT = ROOT / "results" / "ancf"
 ACCURACY_MM = 1.0          # the goals' "within 1 mm over the second"
 DEFAULT_REPEATS = 3        # the scene defaults' wall time, which the goals judge, is a median of 3 runs
-# issue 21's table: what it measured before ("now") and the goal
-# key: (what, the issue's "before", the goal as it reads, its wall-time bound or None, the section measuring it)
+# the goals' table: what was measured before ("now") and the goal
+# key: (what, the "before" figure, the goal as it reads, its wall-time bound or None, the section measuring it)
 GOALS = {
     "table1_3layer": ("3-layer static Table-1 cantilever", "1.0-1.4 s", "< 0.3 s", 0.3, "statics"),
     "table1_all": ("all 30 Table-1 cases", "29 s", "< 6 s", 6.0, "statics"),
@@ -132,13 +133,13 @@ def per_iteration(spent: dict, total_s: float, iterations: int) -> dict:
 
 
 def statics(repeat: int) -> dict:
-    scene = load_scene(SCENES / "cantilever.toml", issue_baseline.TABLE1_3LAYER)
+    scene = load_scene(SCENES / "cantilever.toml", baseline_commit.TABLE1_3LAYER)
     run_scene(scene)                                       # compile and load once
     runs = [run_scene(scene) for _ in range(repeat)]
     with profiled() as spent:
         profile_run = run_scene(scene)
     solve = profile_run["timings"]["solve_s"]
-    all_cases = static_solves(issue_baseline.TABLE1, repeat=3)
+    all_cases = static_solves(baseline_commit.TABLE1, repeat=3)
     return {"table1_3layer": {"wall_time_s": statistics.median(r["wall_time_s"] for r in runs),
                               "setup_s": statistics.median(r["timings"]["setup_s"] for r in runs),
                               "newton_iterations": runs[0]["newton_iterations"], "load_steps": runs[0]["load_steps"],
@@ -150,7 +151,7 @@ def statics(repeat: int) -> dict:
 
 
 def dynamics(repeat: int) -> dict:
-    scene = load_scene(SCENES / "rubber_cantilever.toml", issue_baseline.GA_ITERATION)
+    scene = load_scene(SCENES / "rubber_cantilever.toml", baseline_commit.GA_ITERATION)
     run_scene(scene)
     runs = [run_scene(scene) for _ in range(repeat)]
     with profiled() as spent:
@@ -332,11 +333,11 @@ def ladders(data: dict) -> list[dict]:
 
 
 def markdown(data: dict) -> str:
-    lines = ["# Solver goals (issue 21 item 4)\n",
+    lines = ["# Solver goals\n",
              "Written by `python -m benchmarks.solver_goals` (its docstring says what is measured). "
              "\"Before\" is the figure issue 21 measured, on its machine. The issue's own code (commit "
-             f"{issue_baseline.ISSUE_COMMIT}) ran on this machine just before and just after each run of these "
-             "sections (`benchmarks.issue_baseline`); the median ratio of the issue's figures to those is the "
+             f"{baseline_commit.ISSUE_COMMIT}) ran on this machine just before and just after each run of these "
+             "sections (`benchmarks.baseline_commit`); the median ratio of the issue's figures to those is the "
              "run's machine factor, and a wall-time goal is met here below its bound divided by the factor of "
              "the section that measures it (\"goal here\").\n",
              "| what | before | measured | goal | goal here | met |", "|---|---|---|---|---|---|"]
@@ -433,7 +434,7 @@ def main(argv=None):
     measure_baseline = args.sections and not args.no_baseline
     if measure_baseline:
         print("== the issue's code, before", flush=True)
-        before = issue_baseline.measure(args.repeat, command)
+        before = baseline_commit.measure(args.repeat, command)
     measured = {}
     for name in args.sections:
         print(f"== {name}", flush=True)
@@ -444,8 +445,8 @@ def main(argv=None):
         store.write_text(json.dumps(data, indent=1))          # each section kept as soon as it is measured
     if measure_baseline:
         print("== the issue's code, after", flush=True)
-        after = issue_baseline.measure(args.repeat, command)
-        machine = {"factor": issue_baseline.pooled_factor([before, after]), "start": before["machine_factor"],
+        after = baseline_commit.measure(args.repeat, command)
+        machine = {"factor": baseline_commit.pooled_factor([before, after]), "start": before["machine_factor"],
                    "end": after["machine_factor"], "figures": [before["figures"], after["figures"]]}
         for section in measured.values():
             section["machine"] = machine

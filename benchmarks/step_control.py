@@ -1,4 +1,4 @@
-"""Where the time steps go, and what the error control buys (issue 11 item 1).
+"""Where the time steps go, and what the error control buys (docs/ancf.md "Step control").
 
 Two measurements, written to results/ancf/step_control.{json,md} with provenance:
 
@@ -64,7 +64,7 @@ CASES = {
 }
 FIXED = (2e-3, 1e-3, 5e-4)
 TOLERANCES = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7)
-GOALS = {"rubber-ss": 20.0, "rubber": 20.0, "rubber-fbar": 20.0, "pendulum": 5.0}   # s (issue 11 item 2)
+GOALS = {"rubber-ss": 20.0, "rubber": 20.0, "rubber-fbar": 20.0, "pendulum": 5.0}   # s (docs/ancf.md "Step control")
 ACCURACY = 1.0   # mm over 0-1 s: the goals' "tip within 1 mm of a converged-step run"
 RADAU = (1e-3, 1e-4, 1e-5)
 

@@ -1,4 +1,4 @@
-"""What of a stored result is reproducible on another CPU: ``--verify`` under several CPU kinds (issue 19).
+"""What of a stored result is reproducible on another CPU: ``--verify`` under several CPU kinds.
 
     python -m benchmarks.verify_cross_cpu measure default
     NUMBA_CPU_NAME=generic python -m benchmarks.verify_cross_cpu measure numba-generic

@@ -1,4 +1,4 @@
-"""A linearized stability look along the ANCF rubber whip (issue 12 item 4).
+"""A linearized stability look along the ANCF rubber whip.
 
     python -m benchmarks.whip_stability [--layers 1 3] [--treatment sri] [--until 0.45]
 

@@ -19,6 +19,15 @@ cache folder.  Two things matter for a verification tool:
   ``flock`` (the kernel drops it when its holder dies), and whoever holds the
   lock knows that an orphan ``.c`` is stale and removes it before compiling.
 
+* A compile does not depend on the process that runs it.  FFCx writes the
+  basis functions, tabulated by basix at the quadrature points, into the C
+  code as constants, and basix's tabulation goes through LAPACK: with two
+  OpenBLAS threads the constants differ from one thread's in the 16th digit,
+  and a cache filled by such a process (pytest imports numpy before
+  ``reference_fem`` can pin one thread) gave the cached solid modal records'
+  nearly degenerate bending pair 1e-10 apart from their stored values.  So
+  :func:`compile_lock`, which every compile of a run happens under, limits
+  BLAS to one thread (threadpoolctl), as the study's case processes run.
 * A compile is silent.  FFCx calls ``logging.basicConfig()`` on import and
   CFFI raises the threshold of distutils' log to INFO while it builds; that
   log *is* the root logger (setuptools >= 60), so every first compile printed
@@ -36,6 +45,7 @@ import time
 from pathlib import Path
 
 import dolfinx.jit
+from threadpoolctl import threadpool_limits
 
 CACHE_DIR = Path(os.environ.get("REFERENCE_FEM_CACHE",
                                 Path(__file__).resolve().parents[1] / ".cache" / "fenics"))
@@ -103,7 +113,8 @@ def compile_lock(comm, cache_dir: Path = CACHE_DIR):
         waited = time.perf_counter() - start
         remove_orphans(cache_dir)
     try:
-        yield waited
+        with threadpool_limits(limits=1, user_api="blas"):   # the tabulated tables: see the module docstring
+            yield waited
     finally:
         if handle is not None:
             fcntl.flock(handle, fcntl.LOCK_UN)

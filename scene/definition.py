@@ -349,7 +349,7 @@ def output_samples(scene: dict) -> float:
 _SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]{0,127}")
 
 # What either solver puts at the top level of its result or of its time series:
-# a probe named so would shadow it (issue 14 item 1).
+# a probe named so would shadow it (a probe named "tip" once replaced the tip's displacement).
 RESERVED_NAMES = frozenset({
     "t", "tip_displacement", "energy", "J_min", "J_max", "min_J", "min_J_at", "J",
     "solver", "version", "scene", "analysis", "dofs", "coordinates", "effects", "treatment", "layers",

@@ -1,5 +1,5 @@
 """Generalized-alpha accepts no state with J <= 0: not at the end of a step, not at an output
-time inside one (issue 11 item 6).
+time inside one.
 
 Its Newton iteration evaluates the force at the balance point (1 - af) q1 + af q0 only, so
 before the check a step could end beyond the admissible region while its balance point

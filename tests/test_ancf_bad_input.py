@@ -1,4 +1,4 @@
-"""Bad input to ``ancf run`` (issue 6): one line naming the key, exit status 2, nothing written."""
+"""Bad input to ``ancf run``: one line naming the key, exit status 2, nothing written."""
 import subprocess
 import sys
 

@@ -1,4 +1,4 @@
-"""Small-deflection cantilever under a tip force against Euler-Bernoulli theory (issue 2).
+"""Small-deflection cantilever under a tip force against Euler-Bernoulli theory.
 
 Expected ratio delta / delta_EB, derived in docs/ancf.md ("What one layer can
 represent"): each layer of this element keeps its transverse strains constant

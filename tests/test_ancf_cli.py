@@ -1,4 +1,4 @@
-"""``ancf run``: the command line, its result files and their provenance (issues 2, 6, 14)."""
+"""``ancf run``: the command line, its result files and their provenance."""
 import json
 import os
 import stat
@@ -65,7 +65,7 @@ def _strict(text):
     ["analysis.type=dynamic", "analysis.end_time=0.01", 'loads.0.at=["L", 0, 0]', "loads.0.force=[0, -1e160, 0]"],
 ])
 def test_overflow_is_not_success(overrides, tmp_path):
-    """Issue 14 item 3: an infinite tolerance * |load| once read as "converged" after 0 iterations."""
+    """Fixed in commit ea0f221: an infinite tolerance * |load| once read as "converged" after 0 iterations."""
     args = ["run", str(SCENES / "cantilever.toml"), "--json", "--set", "beam.elements=4",
             "--set", f"output.directory='{tmp_path}'"]
     for item in overrides:

@@ -1,4 +1,4 @@
-"""Layer ties over the whole interface: ``surface`` and ``surface-shear`` (issue 12 item 5).
+"""Layer ties over the whole interface: ``surface`` and ``surface-shear``.
 
 What each rule ties, and why, is in :func:`ancf.model.constraints._tangent_ties` and
 docs/ancf.md "Ties across the width".  The kinematic tests evaluate each

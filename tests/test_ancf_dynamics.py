@@ -1,4 +1,4 @@
-"""ANCF dynamics with generalized-alpha (issue 4); Radau IIA has its own tests."""
+"""ANCF dynamics with generalized-alpha; Radau IIA has its own tests."""
 import numpy as np
 from scipy.integrate import solve_ivp
 

@@ -1,4 +1,4 @@
-"""Hard cases stay numerically stable (issue 6, marker ``hard``): each test asserts the outcome."""
+"""Hard cases stay numerically stable (marker ``hard``): each test asserts the outcome."""
 import numpy as np
 import pytest
 

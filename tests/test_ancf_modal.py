@@ -1,4 +1,4 @@
-"""Small vibrations of the ANCF beam (SPEC section 9, issue 12 item 3): :mod:`ancf.solvers.modal`.
+"""Small vibrations of the ANCF beam (SPEC section 9): :mod:`ancf.solvers.modal`.
 
 Analytic values are SPEC 9's for a clamped-free beam, with E = 3G,
 G = 2 (mu10 + mu01).  The tolerances are built from what was measured
@@ -125,7 +125,7 @@ def test_one_layer_torsion_is_saint_venant_without_warping():
 
 @pytest.mark.parametrize("scene, measured", [("cantilever", 0.797), ("rubber_cantilever", 0.946)])
 def test_three_layers_are_soft_out_of_the_plane(scene, measured):
-    """FINDING (issue 12): three layers tied by ``position`` ties are soft out of the plane.
+    """FINDING: three layers tied by ``position`` ties are soft out of the plane.
 
     * Torsion drops below Saint-Venant: f / f_SV = 0.797 (scene 2, 40 x 40 mm) and 0.946
       (scene 3), where one layer gives 1.089 and 1.150 and a consistent refinement of the

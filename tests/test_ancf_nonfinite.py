@@ -1,4 +1,4 @@
-"""Non-finite loads, tolerances and states are inadmissible (issue 14 item 3).
+"""Non-finite loads, tolerances and states are inadmissible.
 
 Statics never reports "converged" for a load whose norm overflows (the force
 tolerance tol |T^T Q_e| would be infinite, and 0 iterations would pass it);

@@ -1,4 +1,4 @@
-"""The 42-coordinate element with a quadratic section (SPEC section 11, issue 20).
+"""The 42-coordinate element with a quadratic section (SPEC section 11).
 
 What the element represents exactly (patch tests), what its treatments penalize (the
 zero-energy modes the 24-coordinate rules would leave), and how one layer of it bends

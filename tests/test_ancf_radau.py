@@ -307,6 +307,6 @@ def test_a_looser_tolerance_costs_no_more(whip):
         # iterations at 1e-3 and 1e-5 where the compiled ones took 226 and 257; the steps at
         # 1e-3 against 1e-7 were 106 and 91 (compiled) and 118 and 93 (NumPy kernels on
         # another machine, 1.27 times).  The defect this guards against cost 2.2 times the
-        # steps at the looser tolerance (issue 21: 2027 against 920), which 1.5 still catches.
+        # steps at the looser tolerance (2027 against 920 at commit 2da63d6), which 1.5 still catches.
         assert loose.newton_iterations <= 1.1 * tight.newton_iterations, rtol
         assert loose.steps <= 1.5 * tight.steps, rtol

@@ -77,7 +77,7 @@ def test_with_the_full_iteration_a_looser_tolerance_takes_fewer_steps(rubber):
     assert rubber[1e-3].steps < 0.9 * rubber[1e-5].steps       # measured 115 against 146
     assert rubber[1e-5].step_limits["error"] > 0.5 * rubber[1e-5].steps     # 88 of 146
     for trajectory in rubber.values():
-        # at most 9.6 % measured; the simplified iteration rejected 27 % when issue 21 was filed
+        # at most 9.6 % measured; the simplified iteration rejected 27 % at commit 2da63d6
         assert trajectory.rejected_steps < 0.15 * (trajectory.steps + trajectory.rejected_steps)
 
 

@@ -53,7 +53,7 @@ def test_a_scene_computes_only_the_effects_it_calls_for():
 
 
 def test_load_levels_start_from_the_last_state_and_grow_when_newton_is_easy():
-    """The 3-layer Table-1 cantilever (issue 21 item 3): 53 Newton iterations with the
+    """The 3-layer Table-1 cantilever: 53 Newton iterations with the
     secant predictor and doubling only after <= 4 iterations, 35 from the last converged
     state with doubling after <= 6 (docs/ancf.md "Statics"); the bound leaves room for
     another CPU's round-off to take another path through a step or two."""

@@ -1,5 +1,5 @@
 """The error norm of both integrators measures the positions of material points
-(ancf/solvers/error_norm.py, docs/ancf.md "Step control", issue 11 item 1).
+(ancf/solvers/error_norm.py, docs/ancf.md "Step control").
 
 The norm against exact values (a rigid translation, a uniform stretch of the
 section), and the step control against a fine fixed-step run on a short interval

@@ -1,4 +1,4 @@
-"""Stresses and section resultants of the ANCF solver (SPEC section 10, issue 13).
+"""Stresses and section resultants of the ANCF solver (SPEC section 10).
 
 The material law is checked against finite differences of an energy density
 written out here from SPEC 2 (not the package's), the uniaxial pull against

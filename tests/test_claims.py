@@ -1,4 +1,4 @@
-"""Every number the README and docs quote comes from a committed result (issue 14 item 12).
+"""Every number the README and docs quote comes from a committed result.
 
 ``docs/claims.toml`` lists each quoted number: the document, the text around
 it (as it reads there, line breaks aside), the number as quoted, and where it

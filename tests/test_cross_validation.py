@@ -1,4 +1,4 @@
-"""Cross-validation: the ANCF beam and the 3D solid on the same scene (issue 5).
+"""Cross-validation: the ANCF beam and the 3D solid on the same scene.
 
 Each test runs both models on one scene of SPEC section 6 and asserts that
 they agree within a stated tolerance, or -- for the locking model -- that they
@@ -131,7 +131,7 @@ def test_rubber_cantilever_first_fall_agrees_with_the_solid():
     assert abs(tip_body[-1, 1]) > 100 * TOL_RUBBER.max()        # it has really fallen by then (0.23 m)
 
 
-# Stresses through the height (issue 13): ANCF sri NoL 3 against the solid CI
+# Stresses through the height: ANCF sri NoL 3 against the solid CI
 # mesh at x = 0.5 L (a node of the 48-element beam: its minus side) and
 # x = 0.1 L, with the lines of the `stresses` study (one declaration).
 # Tolerance on the profile error e_f (max over the line of |f - f_solid| /

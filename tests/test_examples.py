@@ -1,4 +1,4 @@
-"""The literate examples of docs/examples/ run as scripts and say what they claim (issue 10 item 6)."""
+"""The literate examples of docs/examples/ run as scripts and say what they claim."""
 import os
 import re
 import runpy

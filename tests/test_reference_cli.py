@@ -111,7 +111,7 @@ def test_run_command_json(capsys):
 
 
 def test_help_explains_set_with_an_example(capsys):
-    """Issue 14 item 13: ``run --help`` listed ``--set KEY=VALUE`` without a word on it."""
+    """Fixed in commit 28a11d6: ``run --help`` listed ``--set KEY=VALUE`` without a word on it."""
     from reference_fem.cli import main
     for command in ("run", "converge"):
         with pytest.raises(SystemExit) as done:
@@ -124,7 +124,7 @@ def test_help_explains_set_with_an_example(capsys):
 
 
 def test_a_mesh_that_cannot_fit_is_refused_before_meshing(capsys, tmp_path):
-    """Issue 14 item 5: [100000, 1000, 1000] was meshed for 28 s and aborted in C++ (exit 134)."""
+    """Fixed in commit 28a11d6: [100000, 1000, 1000] was meshed for 28 s and aborted in C++ (exit 134)."""
     import time
     from reference_fem.cli import main
     out_dir = tmp_path / "out"
@@ -152,7 +152,7 @@ def test_the_memory_estimate_counts_the_unknowns_exactly():
 @needs_dolfinx
 @pytest.mark.parametrize("flags,drawn", [([], True), (["--json"], False), (["--json", "--progress"], True)])
 def test_progress_goes_to_stderr_only_when_wanted(flags, drawn, capsys, monkeypatch):
-    """Issue 14 item 7: a bar on stderr (here without the bar's usual delay), never in the JSON stream."""
+    """Fixed in commit 28a11d6: a bar on stderr (here without the bar's usual delay), never in the JSON stream."""
     import json
     from scene import progress
     from reference_fem import run

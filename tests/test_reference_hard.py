@@ -1,4 +1,4 @@
-"""Hard cases of the solid reference (issue 6): whole load in one step, refused states."""
+"""Hard cases of the solid reference: whole load in one step, refused states, a run through the whip."""
 import os
 
 import numpy as np

@@ -106,3 +106,35 @@ def test_the_compile_filter_keeps_warnings_and_other_info():
     assert not quiet.filter(record(logging.INFO, "/x/setuptools/_distutils/cmd.py"))
     assert quiet.filter(record(logging.WARNING, "/x/setuptools/_distutils/cmd.py"))
     assert quiet.filter(record(logging.INFO, "/x/studies/runner/worker.py"))
+
+
+@pytest.mark.parametrize("threads", ["2"])
+def test_a_compile_does_not_depend_on_the_blas_threads_of_its_process(tmp_path, threads):
+    """The tabulated basis values FFCx writes into a form's C code go through LAPACK; a process
+    with a multithreaded BLAS (numpy imported first, as under pytest) once wrote other digits
+    into the shared cache than a study case's single-threaded one (reference_fem/jit.py)."""
+    sources = []
+    for n, blas in enumerate(("1", threads)):
+        cache = tmp_path / f"cache{n}"
+        env = {**os.environ, "REFERENCE_FEM_CACHE": str(cache), "OPENBLAS_NUM_THREADS": blas,
+               "OMP_NUM_THREADS": blas}
+        done = subprocess.run([sys.executable, "-c", "import numpy\n" + MIXED_CHILD], env=env, cwd=ROOT,
+                              capture_output=True, text=True, timeout=600)
+        assert done.returncode == 0 and "compiled" in done.stdout, done.stderr[-800:]
+        sources.append({p.name: p.read_bytes() for p in cache.glob("libffcx_forms_*.c")})
+    assert sources[0] and sources[0] == sources[1]
+
+
+MIXED_CHILD = """
+import ufl
+from mpi4py import MPI
+from reference_fem.formulation import Discretization, compile_form
+from reference_fem.jit import compile_lock
+from reference_fem.materials import Material
+from reference_fem.mesh import box_mesh
+with compile_lock(MPI.COMM_WORLD):
+    disc = Discretization(box_mesh(1.0, 0.1, 0.1, (4, 1, 1)), "q2-q1", Material("neo-hookean", 1e9, 1000.0, {(1, 0): 1e6}), 4)
+    energy = disc.energy_density(disc.w) * disc.dx
+    compile_form(ufl.derivative(ufl.derivative(energy, disc.w), disc.w))
+print("compiled")
+"""

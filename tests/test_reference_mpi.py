@@ -67,7 +67,7 @@ def test_dynamics_and_the_smallest_det_f_agree_on_two_ranks():
 
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun is not installed")
 def test_vtk_on_two_ranks_is_the_serial_file(tmp_path):
-    """Issue 14 item 2: under mpirun the ranks' pieces shared one name and half the mesh was lost.
+    """Fixed in commit 28a11d6: under mpirun the ranks' pieces shared one name and half the mesh was lost.
     Every time's file of the parallel run holds the serial run's cells, points and fields."""
     pyvista = pytest.importorskip("pyvista")
     overrides = ["reference.divisions=[4,2,2]", "analysis.end_time=0.004", "analysis.output_step=0.002",

@@ -1,4 +1,4 @@
-"""The solid out of the X-Y plane: torsion and lateral bending under an end load (issue 12 item 2).
+"""The solid out of the X-Y plane: torsion and lateral bending under an end load.
 
 Scene 2's beam (1 m x 40 x 40 mm, NH), gravity off, a small end load from
 studies/definitions/out_of_plane.toml on a coarse graded mesh.  The study's

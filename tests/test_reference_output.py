@@ -66,7 +66,7 @@ def _run(scene_file, *overrides):
 
 
 def test_tip_displacement_is_a_displacement_whatever_the_probes_are():
-    """Issue 14 item 1: a probe named ``tip`` that asks for the position overwrote the
+    """Fixed in commit 28a11d6: a probe named ``tip`` that asks for the position overwrote the
     result's tip field (dx = 0.99997 m for the pendulum); statics and dynamics alike."""
     static = _run("cantilever.toml", "reference.divisions=[4,1,1]", *TIP_PROBE)
     assert static["converged"]
@@ -97,7 +97,7 @@ def _strict_json(path):
 
 
 def test_result_files_are_strict_json_with_the_users_permissions(tmp_path):
-    """Issue 14 item 6: JSON and CSV were written with mode 0600."""
+    """Fixed in commit 28a11d6: JSON and CSV were written with mode 0600."""
     old = os.umask(0o022)
     try:
         result = _run("pendulum.toml", *PENDULUM_SHORT, f'output.directory="{tmp_path}"')
@@ -125,7 +125,7 @@ def _collection(pvd):
 
 
 def test_static_vtk_is_one_mesh(tmp_path):
-    """Issue 14 item 2: the .pvtu listed its one piece twice (pyvista read 8 cells for 4)."""
+    """Fixed in commit 28a11d6: the .pvtu listed its one piece twice (pyvista read 8 cells for 4)."""
     pyvista = pytest.importorskip("pyvista")
     result = _run("cantilever.toml", "reference.divisions=[4,1,1]", f'output.directory="{tmp_path}"',
                   "output.vtk=true")
@@ -146,7 +146,7 @@ def test_static_vtk_is_one_mesh(tmp_path):
 
 
 def test_dynamic_vtk_has_one_file_per_time(tmp_path):
-    """Issue 14 item 2: every time of the .pvd pointed to one file (the final state)."""
+    """Fixed in commit 28a11d6: every time of the .pvd pointed to one file (the final state)."""
     pyvista = pytest.importorskip("pyvista")
     result = _run("pendulum.toml", *PENDULUM_SHORT, f'output.directory="{tmp_path}"', "output.vtk=true")
     assert result["converged"]

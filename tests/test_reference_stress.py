@@ -1,4 +1,4 @@
-"""Stresses and section resultants of the solid reference (SPEC section 10, issue 13).
+"""Stresses and section resultants of the solid reference (SPEC section 10).
 
 (a) Patch test: the state is *set* (no solve) to a deformation that is
     homogeneous on each side of a face X = x_b of the mesh, F = F_a below and

@@ -1,4 +1,4 @@
-"""Per-solver case identity (issue 10 item 2): every scene key a solver reads is in its identity view.
+"""Per-solver case identity: every scene key a solver reads is in its identity view.
 
 Each solver runs in process on a scene that records every key read through
 ``scene[...]`` or ``.get``; a key read but left out of
@@ -168,8 +168,8 @@ def test_the_solid_reads_only_keys_in_its_view(scene, overrides):
 @pytest.mark.solid
 @needs_dolfinx
 def test_the_solid_reads_only_keys_in_its_view_in_a_modal_run():
-    pytest.importorskip("reference_fem.modal", reason="the solid's modal analysis (reference_fem.modal, "
-                                                      "issue 12 item 3) is not written yet")
+    pytest.importorskip("reference_fem.modal", reason="the solid's modal analysis (reference_fem.modal) "
+                                                      "is not installed")
     scene = load_scene(SCENES / "cantilever.toml", ["analysis.type=modal", "analysis.modes=2",
                                                     "reference.divisions=[4,1,1]"])
     result, _ = assert_reads_are_in_view(scene, "reference_fem", _solid)

@@ -1,4 +1,4 @@
-"""``ancf keys``: every key with its type, default, unit and meaning, generated from the schema (issue 14 item 13)."""
+"""``ancf keys``: every key with its type, default, unit and meaning, generated from the schema."""
 import subprocess
 import sys
 

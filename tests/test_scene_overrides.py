@@ -1,4 +1,4 @@
-"""``--set`` on arrays of tables (issue 10 item 7) and the checks of names and times (issue 14 items 8, 9)."""
+"""``--set`` on arrays of tables and the checks of names and times."""
 import pytest
 
 from ancf_helpers import SCENES

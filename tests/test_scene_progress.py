@@ -1,4 +1,4 @@
-"""The progress bar of long runs (issue 14 item 7): on stderr, silent when off and for short runs."""
+"""The progress bar of long runs: on stderr, silent when off and for short runs."""
 import time
 
 import pytest

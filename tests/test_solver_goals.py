@@ -61,7 +61,7 @@ def machine(factor):
 def test_a_wall_time_goal_is_scaled_by_how_much_faster_this_machine_runs_the_issues_code():
     data = {"accuracy": {"pendulum-3": case("pendulum-3", [row("scene defaults", 2.0, 0.8)])}}
     met = {key: met for key, _, met in goals.goal_rows(data)}
-    assert met["pendulum"] is True                             # 2.0 s < 3 s on the issue's machine
+    assert met["pendulum"] is True                             # 2.0 s < 3 s on the goals' machine
     data["accuracy"]["machine"] = machine(3.0)
     met = {key: met for key, _, met in goals.goal_rows(data)}
     assert met["pendulum"] is False                            # here 3x as fast: the bound is 1 s
@@ -89,9 +89,9 @@ def test_each_goal_is_scaled_by_the_factor_measured_with_its_own_section():
 
 
 def test_the_machine_factor_is_the_median_ratio_of_the_issues_figures_to_their_remeasurement():
-    from benchmarks import issue_baseline
+    from benchmarks import baseline_commit
     figures = {"table1_3layer": 0.4, "table1_all": 29.0 / 2.5, "ga_iteration": 3.0}   # ratios 3, 2.5, 3
-    assert abs(issue_baseline.machine_factor({"figures": figures}) - 3.0) < 1e-12
+    assert abs(baseline_commit.machine_factor({"figures": figures}) - 3.0) < 1e-12
 
 
 def test_a_planar_model_that_leaves_its_plane_by_more_than_the_accuracy_does_not_qualify():
@@ -104,10 +104,10 @@ def test_a_planar_model_that_leaves_its_plane_by_more_than_the_accuracy_does_not
 
 
 def test_the_factor_of_a_run_pools_the_ratios_measured_before_and_after_it():
-    from benchmarks import issue_baseline
+    from benchmarks import baseline_commit
     before = {"figures": {"table1_3layer": 0.4, "table1_all": 14.5, "ga_iteration": 3.0}}   # ratios 3, 2, 3
     after = {"figures": {"table1_3layer": 0.6, "table1_all": 29.0, "ga_iteration": 4.5}}    # ratios 2, 1, 2
-    assert abs(issue_baseline.pooled_factor([before, after]) - 2.0) < 1e-12     # median of 3, 3, 2, 2, 2, 1
+    assert abs(baseline_commit.pooled_factor([before, after]) - 2.0) < 1e-12     # median of 3, 3, 2, 2, 2, 1
 
 
 def test_the_radau_goal_is_judged_for_each_stage_iteration():

@@ -1,4 +1,4 @@
-"""The error budget of the dynamic references (studies/reports/budget.py, issue 21 item 5),
+"""The error budget of the dynamic references (studies/reports/budget.py),
 on synthetic solid runs whose tip histories differ by known amounts."""
 from types import SimpleNamespace
 

@@ -1,6 +1,6 @@
-"""The recommendation table (studies/reports/recommendations.py, quantities.py; issue 22):
+"""The recommendation table (studies/reports/recommendations.py, quantities.py):
 the pick rule and the gap text on synthetic points, the measures on synthetic runs, the
-report-only study's declaration, and every quantity of the issue read from the committed records."""
+report-only study's declaration, and every quantity of the table read from the committed records."""
 from __future__ import annotations
 
 import math

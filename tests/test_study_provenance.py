@@ -1,4 +1,4 @@
-"""Results come from committed code, and a run with nothing to do changes nothing (issue 19 items 4, 5).
+"""Results come from committed code, and a run with nothing to do changes nothing.
 
 The footers and figures say where their cases were solved, from the records
 alone: never the clock, never HEAD.  A dirty tree is refused when it would

@@ -1,6 +1,6 @@
 """What a scene costs before it is built: the memory its model and solver need.
 
-The memory estimate (issue 14 item 5) is a lower bound measured on this code for
+The memory estimate is a lower bound measured on this code for
 the 24-coordinate element: about 1.5 kB per volume integration point (kinematics
 and the invariants' derivatives of one evaluation) and 40 kB per element (element
 tangents, the assembled and reduced matrices, the mass matrix), plus the banded

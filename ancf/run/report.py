@@ -74,7 +74,7 @@ def complete(result: dict, model, scene: dict, start: float) -> dict:
 
     A NaN or an infinity anywhere becomes null and is named in ``nonfinite``;
     a run whose result holds one is not reported as converged (an overflow is
-    never a success, issue 14 item 3).
+    never a success: tests/test_ancf_nonfinite.py).
     """
     out = {"solver": "ancf", "version": __version__, "scene": scene["scene"]["name"],
            "analysis": scene["analysis"]["type"], "dofs": model.null_space.n_free,

@@ -1,4 +1,4 @@
-"""The deformed beam as VTK files: one hexahedron per element and layer (issue 14 item 6).
+"""The deformed beam as VTK files: one hexahedron per element and layer.
 
 At a node the position across the section is the node's section field
 (SPEC sections 1 and 11): r + y r_y + z r_z for the linear section, plus

@@ -18,7 +18,8 @@ files as they are now, under the new scheme:
 
 A record that REV's files do not match (stale already, or of other code) is
 left as it is.  Each re-stamped record says so under
-``provenance.code_restamped`` (from which commit, when, by this script).
+``provenance.code_restamped`` (from which commit, when, by this script; a list
+once a record has been re-stamped twice).
 
 Run: ``python -m studies.migrations.code_fingerprints --from REV [--results DIR] [--dry-run]``.
 """
@@ -69,9 +70,11 @@ def restamped(record: dict, rev: str, commit: str, cache: dict) -> dict | None:
     if fingerprint["files"] == files and scheme == HASH_SCHEME:
         return None                                  # already today's
     out = dict(record, code=fingerprint)
-    out["provenance"] = {**record["provenance"], "code_restamped": {
-        "from": commit, "scheme_before": scheme or "bytes", "date": provenance.now(),
-        "by": "studies/migrations/code_fingerprints.py"}}
+    note = {"from": commit, "scheme_before": scheme or "bytes", "date": provenance.now(),
+            "by": "studies/migrations/code_fingerprints.py"}
+    earlier = record["provenance"].get("code_restamped")        # a record re-stamped before keeps that note
+    notes = ([] if earlier is None else earlier if isinstance(earlier, list) else [earlier]) + [note]
+    out["provenance"] = {**record["provenance"], "code_restamped": notes[0] if len(notes) == 1 else notes}
     return out
 
 

@@ -16,7 +16,7 @@ writes the record the runner would have written, without recomputing:
   imports *now* (the migration asserts that they compute what the stored
   code computed; ``python -m studies reference --verify N`` checks it);
 * the one repair: the pendulum's stored ``tip_displacement`` (final value and
-  time series) was the position of the probe named ``tip`` (issue 14, item 1),
+  time series) was the position of the probe named ``tip`` (fixed in commit 28a11d6),
   so it is replaced by that position minus (L, 0, 0), the displacement of the
   material point (L, 0, 0); the record says so under ``provenance.repaired``.
 

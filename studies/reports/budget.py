@@ -1,4 +1,4 @@
-"""The error budget of the solid's dynamic references (issue 21 item 5): ``budget.md``.
+"""The error budget of the solid's dynamic references: ``budget.md``.
 
 A dynamic reference (the first of :func:`studies.reports.series.stored_solid_runs`
 for its scene and material: of the runs that reached the end, the one with

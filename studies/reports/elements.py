@@ -1,4 +1,4 @@
-"""Report of the ``elements`` study: the source paper's claim, tested (issue 20 item 6).
+"""Report of the ``elements`` study: the source paper's claim, tested.
 
 The paper compares its three-layer beam with its authors' higher-order element of
 42 nodal parameters and says the layers "ensure the quality" of that element at a

@@ -1,4 +1,4 @@
-"""Report of the ``modal`` study: natural frequencies of the clamped beam against beam theory (issue 12).
+"""Report of the ``modal`` study: natural frequencies of the clamped beam against beam theory.
 
 For each geometry (scene 2, 1 m x 40 x 40 mm; scene 3, 0.35 m x 5 x 7 mm)
 and each model -- ANCF with layers across the height, a layer grid, slope

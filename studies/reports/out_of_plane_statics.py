@@ -1,4 +1,4 @@
-"""Report of the ``out_of_plane`` study: torsion and lateral bending of the clamped beam (issue 12 item 2).
+"""Report of the ``out_of_plane`` study: torsion and lateral bending of the clamped beam.
 
 Both solvers load the end face X = L with the same dead traction
 (``end_load``): a couple M_x or a lateral force F_z.  The tip twist is the

@@ -10,7 +10,7 @@ count its line style, so a reader learns the legend once::
     figure_legend(fig, axes)
     save(fig, results.output_dir / "tip_y.png")
 
-**Legends never cover data** (issue 14 item 11): a legend is drawn outside
+**Legends never cover data**: a legend is drawn outside
 the axes, either to the right of its panel (:func:`decorate`,
 :func:`legend_beside`) or once below all panels when the panels draw the
 same curves (:func:`figure_legend`).  The figures use matplotlib's

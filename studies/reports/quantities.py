@@ -1,4 +1,4 @@
-"""What each quantity of the recommendation table is, and every stored run's error in it (issue 22).
+"""What each quantity of the recommendation table is, and every stored run's error in it.
 
 A :class:`Quantity` is one thing a user of a soft-beam simulation asks for --
 the static tip, a stress, a frequency, the tip over a whip -- with the study

@@ -1,4 +1,4 @@
-"""Report of the ``recommendations`` study: which model, for which quantity, at what cost (issue 22).
+"""Report of the ``recommendations`` study: which model, for which quantity, at what cost.
 
 The study's answer in one table.  For every quantity of
 :mod:`studies.reports.quantities` (its owner's error measure, divided by its

@@ -98,7 +98,7 @@ def from_file(model: str, path: Path = CONVERGED) -> Reference | None:
         raise StudyError(f"{relative(path)}: materials.{model} has no numeric dx/dy value and "
                          f"uncertainty ({err.__class__.__name__}: {err})") from None
     stamp = data.get("provenance") or {}
-    date = stamp.get("solved_until") or stamp.get("date", "?")     # "date": the file's format before issue 19
+    date = stamp.get("solved_until") or stamp.get("date", "?")     # "date": the file's format before commit dafa72c
     return Reference(value, uncertainty, f"`{relative(path)}` ({date}): {data.get('method', '')}")
 
 

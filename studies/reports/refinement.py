@@ -1,4 +1,4 @@
-"""Convergence of dynamic runs under refinement (issue 11 item 3), for any dynamic study.
+"""Convergence of dynamic runs under refinement, for any dynamic study.
 
 A *model* is a set of runs that differ only in how finely they are resolved
 (elements, tolerance); its finest run is the last of them.  Each run is

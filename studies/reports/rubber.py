@@ -24,7 +24,7 @@ that of the small solid mesh the test runs (the ``short_solid`` sweep, q2-q1
 [15, 1, 1] with 2 ms steps) from the same stored solid, i.e. the CI mesh's
 own error: the numbers behind the test's tolerance.
 
-The convergence sweeps (issue 11 item 3: NoL 1, 3, 5 x sri, fbar-constant,
+The convergence sweeps (NoL 1, 3, 5 x sri, fbar-constant,
 fbar-linear x 30 / 60 / 120 elements per layer at rtol 1e-5, ``convergence``;
 30 and 120 elements again at rtol 1e-6, ``convergence_time``; with position
 ties; ``convergence_ties`` sri and fbar-constant with surface-shear ties, NoL

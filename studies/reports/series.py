@@ -78,7 +78,7 @@ PLANAR_LIMIT = 1e-3   # m: a run whose tip leaves the plane Z = 0 by more is fla
 
 def out_of_plane(run: Run) -> tuple[float, float]:
     """``(max |Z| of the tip over the run (m), the time of it)``: every scene of the study is
-    symmetric about Z = 0, so any Z is the motion breaking that symmetry (issue 12)."""
+    symmetric about Z = 0, so any Z is the motion breaking that symmetry."""
     z = np.abs(run.values("tip_displacement", 2))
     worst = int(np.argmax(z))
     return float(z[worst]), float(run.times()[worst])

@@ -1,4 +1,4 @@
-"""Report of the ``stresses`` study: what the treatments and the layers do to the stresses (issue 13).
+"""Report of the ``stresses`` study: what the treatments and the layers do to the stresses.
 
 The static cantilever (SPEC 6 scene 2).  Along the height (z = 0) at the
 stations of the study both solvers report the Cauchy stress sigma (global
@@ -184,7 +184,7 @@ def rubber_series(case, probe):
     At the free top or bottom surface the stress on the surface vanishes, so in
     the X-Y plane only the stress along the surface fibre is left and the
     in-plane trace is that fibre stress, whatever the beam's rotation (it is
-    sigma_xx while the beam is straight, as the issue names it)."""
+    sigma_xx while the beam is straight)."""
     series = case.result["time_series"]
     stress = np.asarray(series[probe], float)
     return np.asarray(series["t"], float), stress[:, 0, 0] + stress[:, 1, 1]

@@ -1,4 +1,4 @@
-"""Report of the ``whip`` study: the rubber cantilever's whip out of its plane (issue 12, item 4).
+"""Report of the ``whip`` study: the rubber cantilever's whip out of its plane.
 
 Every run of the rubber cantilever (SPEC 6 scene 3) is symmetric about the
 plane Z = 0, so the tip's Z is the motion that breaks the symmetry.  A run

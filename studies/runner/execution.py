@@ -341,6 +341,10 @@ def run_study(study: Study, options: Options, out=None) -> Outcome:
         for case_id in outcome.stale:
             store.remove(case_id)
             records.pop(case_id, None)
+        planned = {c.case_id for c in outcome.cases}
+        for folder in sorted(store.checkpoints_dir.glob("*")):   # of cases that left the study unfinished
+            if folder.name not in planned:
+                store.drop_checkpoint(folder.name)
         outcome.pruned = True
     run = {"git": git, "executor": options.executor,
            "command": " ".join(getattr(sys, "orig_argv", sys.argv))}

@@ -1,10 +1,12 @@
-"""Issue 21's "before" figures re-measured on this machine, from the commit the issue measured.
+"""The solver goals' "before" figures, re-measured on this machine from the commit they come from.
 
-The issue set its goals as wall times on the machine it was measured on; the machines
-that run this repository differ by factors of two to four on the same code.  So the goals
-are judged on this machine after scaling them by the ratio of the two machines, measured
-here: the code of commit :data:`ISSUE_COMMIT` (main when issue 21 was filed) runs in a
-temporary git worktree, in a subprocess with this interpreter, the issue's own cases:
+The solver goals (:data:`benchmarks.solver_goals.GOALS`, docs/ancf.md "Performance") are
+wall times on the machine their "before" figures were measured on; the machines that run
+this repository differ by factors of two to four on the same code.  So the goals are
+judged on this machine after scaling them by the ratio of the two machines, measured
+here: the code of commit :data:`ISSUE_COMMIT` (the commit those figures were measured
+on) runs in a temporary git worktree, in a subprocess with this interpreter, on the
+cases of those figures:
 
 * the 3-layer Table-1 cantilever (the cantilever scene with ``beam.layers=3``),
   ``run_scene`` set-up included, median of ``--repeat`` runs after one warm-up;
@@ -16,17 +18,17 @@ temporary git worktree, in a subprocess with this interpreter, the issue's own c
   over the second, and the 3-layer fbar-constant rubber with surface-shear ties
   integrated by Radau IIA to 0.5 s, one run each.
 
-Each figure's ratio to the issue's (:data:`ISSUE_FIGURES`; a range by its middle) is
-that figure's machine ratio; their median is :func:`machine_factor`.  Written to
-results/ancf/issue_baseline.{json,md} with provenance.  ``benchmarks.solver_goals``
+Each figure's ratio to the "before" figure (:data:`ISSUE_FIGURES`; a range by its middle)
+is that figure's machine ratio; their median is :func:`machine_factor`.  Written to
+results/ancf/baseline_commit.{json,md} with provenance.  ``benchmarks.solver_goals``
 calls :func:`measure` itself, just before and just after its sections, and divides
-the issue's wall-time goals by the factor of both (:func:`pooled_factor`): the
+the goals' wall-time bounds by the factor of both (:func:`pooled_factor`): the
 machine's speed drifts by tens of per cent within an hour, so a factor measured in
 another run does not judge a section.
 
 Usage::
 
-    .venv/bin/python -m benchmarks.issue_baseline [--repeat 5]
+    .venv/bin/python -m benchmarks.baseline_commit [--repeat 5]
 """
 from __future__ import annotations
 
@@ -44,8 +46,8 @@ from benchmarks.step_control import CASES
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "results" / "ancf"
-ISSUE_COMMIT = "2da63d6"       # main when issue 21 was filed (2026-12-21)
-# figure: (what, the issue's figure as it reads, its value in the measured unit)
+ISSUE_COMMIT = "2da63d6"       # main when the solver goals were set (2026-12-21)
+# figure: (what, the "before" figure as it reads, its value in the measured unit)
 ISSUE_FIGURES = {
     "table1_3layer": ("3-layer static Table-1 cantilever (s)", "1.0-1.4 s", 1.2),
     "table1_all": ("all 30 Table-1 cases (s)", "29 s", 29.0),
@@ -54,7 +56,7 @@ ISSUE_FIGURES = {
     "rubber_radau": ("3-layer fbar-constant rubber, surface-shear, Radau IIA, 0.5 s (s)", "30.6 s", 30.6),
 }
 
-# the issue's cases, the one definition solver_goals measures too: the 30 Table-1 cases
+# the cases of those figures, the one definition solver_goals measures too: the 30 Table-1 cases
 # (material, treatment, layers), and the overrides of the cantilever and rubber scenes
 TREATMENTS = ("sri", "fbar-constant", "fbar-linear", "fbar-quadratic", "fbar-cubic")
 TABLE1 = [(m, t, n) for m in ("NH", "MR") for t in TREATMENTS for n in (1, 2, 3)]
@@ -99,12 +101,12 @@ CASE_SPECS = {"table1_3layer": TABLE1_3LAYER, "table1": TABLE1, "ga_iteration": 
 
 def measure_at(commit: str, repeat: int) -> dict:
     """The figures of ``_MEASURE`` run at ``commit`` (a temporary worktree, removed after)."""
-    with tempfile.TemporaryDirectory(prefix="issue-baseline-") as parent:
+    with tempfile.TemporaryDirectory(prefix="baseline-commit-") as parent:
         tree = Path(parent) / "tree"
         added = subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), commit],
                                capture_output=True, text=True)
         if added.returncode:          # a shallow clone or an archive: say so in one line
-            raise SystemExit(f"issue_baseline: cannot check out commit {commit} "
+            raise SystemExit(f"baseline_commit: cannot check out commit {commit} "
                              f"({(added.stderr.strip().splitlines() or ['no git'])[-1]})")
         try:
             env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
@@ -112,7 +114,7 @@ def measure_at(commit: str, repeat: int) -> dict:
                                   cwd=tree, env=env,
                                   capture_output=True, text=True)
             if done.returncode:
-                raise SystemExit(f"issue_baseline: the measurement at {commit} failed: "
+                raise SystemExit(f"baseline_commit: the measurement at {commit} failed: "
                                  f"{(done.stderr.strip().splitlines() or ['?'])[-1]}")
         finally:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)],
@@ -121,7 +123,7 @@ def measure_at(commit: str, repeat: int) -> dict:
 
 
 def machine_factor(data: dict) -> float:
-    """How much faster the issue's machine ran its own code than this one (< 1: this one is faster)."""
+    """How much faster the goals' machine ran the code of ISSUE_COMMIT than this one (< 1: this one is faster)."""
     return statistics.median(ISSUE_FIGURES[k][2] / v for k, v in data["figures"].items())
 
 
@@ -132,7 +134,7 @@ def pooled_factor(measurements: list[dict]) -> float:
 
 
 def measure(repeat: int, command: str) -> dict:
-    """One re-measurement of the issue's figures here, with its provenance and factor."""
+    """One re-measurement of the "before" figures here, with its provenance and factor."""
     data = {"commit": ISSUE_COMMIT, "provenance": provenance(command),
             "figures": measure_at(ISSUE_COMMIT, repeat)}
     data["machine_factor"] = machine_factor(data)
@@ -141,7 +143,7 @@ def measure(repeat: int, command: str) -> dict:
 
 def markdown(data: dict) -> str:
     lines = ["# Issue 21's figures on this machine\n",
-             f"Written by `python -m benchmarks.issue_baseline` (its docstring says what is measured): the code "
+             f"Written by `python -m benchmarks.baseline_commit` (its docstring says what is measured): the code "
              f"of commit {data['commit']}, which issue 21 measured, run on this machine.\n",
              "| figure | issue 21 | commit " + data["commit"] + " here | issue / here |", "|---|---|---|---|"]
     for key, value in data["figures"].items():
@@ -158,11 +160,11 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5, help="runs per median (default 5)")
     args = parser.parse_args(argv)
-    command = "python -m benchmarks.issue_baseline " + " ".join(sys.argv[1:] if argv is None else argv)
+    command = "python -m benchmarks.baseline_commit " + " ".join(sys.argv[1:] if argv is None else argv)
     data = measure(args.repeat, command)
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "issue_baseline.json").write_text(json.dumps(data, indent=1))
-    (OUT / "issue_baseline.md").write_text(markdown(data))
+    (OUT / "baseline_commit.json").write_text(json.dumps(data, indent=1))
+    (OUT / "baseline_commit.md").write_text(markdown(data))
     print(markdown(data))
 
 
