@@ -8,6 +8,9 @@ a report function that exists.
 from __future__ import annotations
 
 import json
+import math
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +24,8 @@ from studies.reports.reference import Reference
 from studies.reports.reporting import Table, percent
 from studies.runner.execution import report_function
 from studies.reports.series import Run, difference
+
+ROOT = Path(__file__).resolve().parent.parent
 
 SCENES = Path(__file__).resolve().parents[1] / "studies" / "scenes"
 
@@ -240,3 +245,42 @@ def test_the_claims_models_are_found_by_what_they_are():
     assert [m.name for m in MODELS if m.matches(layered)] == ["sri NoL 3"]
     assert [m.name for m in MODELS if m.matches(tied)] == ["sri NoL 3, surface-shear ties"]
     assert not cases["sri NoL 3"].matches(_Case("beam.layers=3", "locking.treatment=fbar-constant"))
+
+
+def _perturbed_copy(folder: Path, seed: int = 1) -> Path:
+    """results/ without figures and VTK, every float of every stored result moved by 1-4 ulps."""
+    import random
+    import shutil
+    rng = random.Random(seed)
+
+    def perturb(v):
+        if isinstance(v, float) and v != 0.0 and math.isfinite(v):
+            return v * (1.0 + rng.choice((-1, 1)) * rng.randint(1, 4) * 2.0 ** -52)
+        if isinstance(v, list):
+            return [perturb(x) for x in v]
+        if isinstance(v, dict):
+            return {k: perturb(x) for k, x in v.items()}
+        return v
+    copy = folder / "results"
+    shutil.copytree(ROOT / "results", copy, ignore=shutil.ignore_patterns("*.png", "vtk", "step_logs"))
+    for path in copy.glob("*/cases/*.json"):
+        record = json.loads(path.read_text())
+        if record.get("result") is not None:
+            record["result"] = perturb(record["result"])
+        path.write_text(json.dumps(record))
+    return copy
+
+
+@pytest.mark.parametrize("study", ["whip", "cost"])
+def test_a_regeneration_from_records_moved_by_round_off_writes_the_same_bytes(tmp_path, study):
+    """What another CPU does to the numbers a report derives (reductions, LAPACK, libm: the
+    whip's fitted growth rates once differed in their 15th digit) must not reach its files:
+    fits are rounded to what they mean and CSV numbers to CSV_DIGITS (studies/reports/reporting.py)."""
+    copy = _perturbed_copy(tmp_path)
+    done = subprocess.run([sys.executable, "-m", "studies", study, "--results", str(copy)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-500:]
+    written = sorted(p.name for p in (copy / study).iterdir() if p.is_file())
+    assert written
+    for name in written:
+        assert (copy / study / name).read_bytes() == (ROOT / "results" / study / name).read_bytes(), name

@@ -45,6 +45,21 @@ def number(value, digits: int = 5) -> str:
     return " ".join(str(value).replace("|", "\\|").split())   # one Markdown cell: no '|', no newline
 
 
+# A CSV number carries 9 significant digits: more than any quantity of these studies means (the
+# solid references are uncertain from 1e-5 relative up), fewer than the round-off by which another
+# CPU's reductions, LAPACK or libm move a number derived from the records (1e-15 relative: a fitted
+# growth rate of the whip differed in its 15th digit), so that a regeneration on any CPU writes the
+# same bytes (tests/test_studies_reports.py perturbs every stored number by a few ulps).
+CSV_DIGITS = 9
+
+
+def csv_number(value):
+    """``value`` rounded to :data:`CSV_DIGITS` significant digits if it is a float, else as it is."""
+    if isinstance(value, float) and math.isfinite(value):
+        return float(f"{value:.{CSV_DIGITS}g}")
+    return value
+
+
 def percent(value, reference) -> float | None:
     """``100 (value - reference) / |reference|``, None when either is missing."""
     if value is None or reference is None or reference == 0.0:
@@ -66,10 +81,11 @@ class Table:
         return lines + ["| " + " | ".join(number(c) for c in row) + " |" for row in self.rows]
 
     def csv(self) -> str:
+        """The rows as CSV, each number to :data:`CSV_DIGITS` significant digits."""
         text = io.StringIO()
         writer = csv.writer(text, lineterminator="\n")
         writer.writerow(self.header)
-        writer.writerows([["" if c is None else c for c in row] for row in self.rows])
+        writer.writerows([["" if c is None else csv_number(c) for c in row] for row in self.rows])
         return text.getvalue()
 
     def write(self, stem: Path, notes=(), footer=()) -> list[Path]:

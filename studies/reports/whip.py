@@ -30,13 +30,15 @@ WINDOW = (1e-10, 1e-3)                    # m: the range of |Z| the growth rate 
 
 
 def growth_rate(run: Run) -> tuple[float | None, int]:
-    """``(s, points)`` of the fit ln |Z| = a + s t over the times where |Z| is inside WINDOW."""
+    """``(s, points)`` of the fit ln |Z| = a + s t over the times where |Z| is inside WINDOW; s to
+    4 significant digits (the least-squares fit goes through LAPACK, whose round-off differs
+    from CPU to CPU in the 15th digit)."""
     t, z = run.times(), np.abs(run.values("tip_displacement", 2))
     inside = (z > WINDOW[0]) & (z < WINDOW[1])
     if inside.sum() < 3:
         return None, int(inside.sum())
     slope = np.polyfit(t[inside], np.log(z[inside]), 1)[0]
-    return float(slope), int(inside.sum())
+    return float(f"{slope:.4g}"), int(inside.sum())     # a fit means a few digits: 4 (CSV_DIGITS' note)
 
 
 def _z_at(run: Run, time: float) -> float | None:
