@@ -159,8 +159,10 @@ SCHEMA = Table({
                            "penalty: k g at every iterate, with an energy line search"),
         # dynamics
         "end_time": _f(1.0, above=0.0, unit="s", doc="simulated time", analyses=_DYNAMIC),
-        "integrator": Leaf("str", "generalized-alpha", choices=INTEGRATORS, readers=_ANCF,
-                           analyses=_DYNAMIC, doc="ANCF time integrator"),
+        "integrator": Leaf("str", "radau", choices=INTEGRATORS, readers=_ANCF, analyses=_DYNAMIC,
+                           doc="ANCF time integrator: radau (Radau IIA, error-controlled at analysis.rtol: "
+                               "the studies' cheapest within 1 mm on both dynamic scenes, docs/ancf.md "
+                               "\"The scenes' defaults\") or generalized-alpha"),
         "time_step": _f(1e-3, above=0.0, unit="s", doc="ANCF initial (or fixed) time step",
                         readers=_ANCF, analyses=_DYNAMIC),
         "adaptive": Leaf("bool", True, doc="ANCF error-controlled time steps", readers=_ANCF,
