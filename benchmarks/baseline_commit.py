@@ -142,14 +142,14 @@ def measure(repeat: int, command: str) -> dict:
 
 
 def markdown(data: dict) -> str:
-    lines = ["# Issue 21's figures on this machine\n",
+    lines = ["# The solver goals' \"before\" figures on this machine\n",
              f"Written by `python -m benchmarks.baseline_commit` (its docstring says what is measured): the code "
-             f"of commit {data['commit']}, which issue 21 measured, run on this machine.\n",
-             "| figure | issue 21 | commit " + data["commit"] + " here | issue / here |", "|---|---|---|---|"]
+             f"of commit {data['commit']}, on which the \"before\" figures were measured, run on this machine.\n",
+             "| figure | before | commit " + data["commit"] + " here | before / here |", "|---|---|---|---|"]
     for key, value in data["figures"].items():
         what, quoted, number = ISSUE_FIGURES[key]
         lines.append(f"| {what} | {quoted} | {value:.3g} | {number / value:.2f} |")
-    lines += ["", f"Machine factor (the median ratio): {machine_factor(data):.2f}. The issue's wall-time goals, "
+    lines += ["", f"Machine factor (the median ratio): {machine_factor(data):.2f}. The goals' wall-time bounds, "
               "divided by it, are the goals on this machine (`results/ancf/solver_goals.md`).\n",
               "## Provenance\n",
               f"* {provenance_line(data['provenance'])}"]

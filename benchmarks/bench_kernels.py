@@ -264,7 +264,7 @@ def markdown(data) -> str:
            "now_ms": ".1f", "now_reduced_ms": ".1f", "wall_time_s": ".3f", "now_s": ".2f", "s": ".3f",
            "ms_per_call": ".2f", "ms": ".2f", "before_s": ".3f", "tip_dy_change": ".1e", "tip_dy": ".6f"}
     return "\n".join([
-        "# ANCF kernel benchmark (issue 11 item 2)\n",
+        "# ANCF kernel benchmark\n",
         f"`{prov['command']}`, {prov['date']}, {prov['machine']['cpu']} ({prov['machine']['cores']} cores, "
         f"shared), load average at start {prov['load_average_at_start'][0]:.1f}, commit "
         f"{prov['git']['commit']} (dirty: {prov['git']['dirty']}), kernels `{new['backend']}` "

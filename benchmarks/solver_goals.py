@@ -335,9 +335,9 @@ def ladders(data: dict) -> list[dict]:
 def markdown(data: dict) -> str:
     lines = ["# Solver goals\n",
              "Written by `python -m benchmarks.solver_goals` (its docstring says what is measured). "
-             "\"Before\" is the figure issue 21 measured, on its machine. The issue's own code (commit "
+             "\"Before\" is the figure measured when the goals were set, on that machine. That code (commit "
              f"{baseline_commit.ISSUE_COMMIT}) ran on this machine just before and just after each run of these "
-             "sections (`benchmarks.baseline_commit`); the median ratio of the issue's figures to those is the "
+             "sections (`benchmarks.baseline_commit`); the median ratio of the \"before\" figures to those is the "
              "run's machine factor, and a wall-time goal is met here below its bound divided by the factor of "
              "the section that measures it (\"goal here\").\n",
              "| what | before | measured | goal | goal here | met |", "|---|---|---|---|---|---|"]
@@ -379,7 +379,7 @@ def markdown(data: dict) -> str:
                 lines.append(f"| {case['case']} | {r['run']}{status} | {r['steps']} | {r['rejected']} | "
                              f"{r['newton']} | {r['wall_s']:.1f} | {r['xy_mm_1s']:.2f} | {r['z_mm']:.2f} |")
     if "accuracy" in data:
-        lines += ["", "## Which settings meet 1 mm over the second (issue 21 item 2)\n",
+        lines += ["", "## Which settings meet 1 mm over the second\n",
                   "Per scene, the cheapest setting of the ladder (wall time summed over the scene's models) "
                   "that keeps every model that stays in its plane (the reference's |Z| below 1 mm) within "
                   f"{ACCURACY_MM:g} mm of the reference over the whole second, in the plane (XY) and out of it "
@@ -399,7 +399,7 @@ def markdown(data: dict) -> str:
         lines += [f"| {c['material']} | {c['treatment']} | {c['layers']} | {c['newton_iterations']} | "
                   f"{c['wall_time_s']:.2f} |" for c in data["statics"]["table1_all"]["cases"]]
     lines += ["", "## The machine factor of each section\n",
-              "How many times as fast as the issue's machine this one ran the issue's code, just before and "
+              "How many times as fast as the goals' machine this one ran their code, just before and "
               "just after the run that measured the section, and the factor of both (the median of their "
               "figures' ratios).\n",
               "| section | before the run | after the run | factor |", "|---|---|---|---|"]
@@ -425,7 +425,7 @@ def main(argv=None):
                         help="the sections to measure (none: rewrite the Markdown from the stored JSON)")
     parser.add_argument("--repeat", type=int, default=5, help="runs per median (default 5)")
     parser.add_argument("--no-baseline", action="store_true",
-                        help="do not run the issue's code before and after the sections (their goals are then "
+                        help="do not run the goals' code before and after the sections (their goals are then "
                              "not scaled)")
     args = parser.parse_args(argv)
     store = OUT / "solver_goals.json"
@@ -433,7 +433,7 @@ def main(argv=None):
     command = "python -m benchmarks.solver_goals " + " ".join(sys.argv[1:] if argv is None else argv)
     measure_baseline = args.sections and not args.no_baseline
     if measure_baseline:
-        print("== the issue's code, before", flush=True)
+        print("== the goals' code, before", flush=True)
         before = baseline_commit.measure(args.repeat, command)
     measured = {}
     for name in args.sections:
@@ -444,7 +444,7 @@ def main(argv=None):
         OUT.mkdir(parents=True, exist_ok=True)
         store.write_text(json.dumps(data, indent=1))          # each section kept as soon as it is measured
     if measure_baseline:
-        print("== the issue's code, after", flush=True)
+        print("== the goals' code, after", flush=True)
         after = baseline_commit.measure(args.repeat, command)
         machine = {"factor": baseline_commit.pooled_factor([before, after]), "start": before["machine_factor"],
                    "end": after["machine_factor"], "figures": [before["figures"], after["figures"]]}

@@ -193,7 +193,7 @@ def write(results):
         for norm, share in c["median_share"].items():
             lines.append(f"| {r['case']} | 0-{c['end_time_s']:g} | {c['steps']} | {norm} | "
                          + " | ".join(f"{share[k]:.3f}" for k in KINDS) + " |")
-    lines += ["", "## The goals of issue 11 item 2\n",
+    lines += ["", "## The step-control goals\n",
               f"The cheapest run of each case's ladder whose tip stays within {ACCURACY:g} mm of the reference over "
               "the whole second (X-Y; wall time of that one run, see the load average below each case).\n",
               "| case | goal (s) | cheapest run within 1 mm | steps | Newton | wall (s) | met |", "|---|---|---|---|---|---|---|"]
