@@ -1,5 +1,8 @@
 """Command line: ``ancf run SCENE.toml [--set KEY=VALUE ...] [--json] [--progress]
-[--checkpoints DIR] [--resume DIR]`` and ``ancf keys``.
+[--checkpoints DIR] [--resume DIR] [--recommended KEY[@5]]`` and ``ancf keys``.
+
+``--recommended KEY`` applies a pick of results/recommendations.md (its settings,
+studies/reports/settings.py) before the ``--set`` items and says which on stderr.
 
 Exit status (:data:`scene.cli.EXIT_STATUS`): 0 converged, 1 ran but did not
 converge or was inadmissible (the result says why), 2 bad input (one line on
@@ -12,6 +15,7 @@ the scene file's name) and, with ``output.vtk``, the deformed beam to
 """
 from __future__ import annotations
 
+import csv
 import sys
 import tempfile
 from pathlib import Path
@@ -21,6 +25,7 @@ from scene import interruption
 from scene.cli import (EXIT_STATUS, ArgumentParser, UsageError, add_scene_arguments, checkpoint_folder, stopped_line,
                        wants_progress)
 from scene.files import json_text, write_json_atomic
+from scene.provenance import REPOSITORY
 
 
 def _parser():
@@ -30,6 +35,9 @@ def _parser():
                          description="Solve a scene; print a summary (or --json), and with output.directory "
                                      "write NAME.json there (and NAME.pvd + NAME_NNNN.vtu with output.vtk).")
     add_scene_arguments(run)
+    run.add_argument("--recommended", metavar="KEY[@5]",
+                     help="apply the settings of the study's cheapest ANCF configuration within 1 %% (@5: 5 %%) "
+                          "for quantity KEY of results/recommendations.md before the --set items, and print them")
     sub.add_parser("keys", help="list every key an ANCF scene may set: type, default, unit, meaning")
     return parser
 
@@ -52,6 +60,32 @@ def output_directory(scene) -> Path | None:
     except OSError:
         raise SceneError("output.directory", f"{folder} is not writable") from None
     return path
+
+
+RECOMMENDATIONS = REPOSITORY / "results" / "recommendations.csv"
+
+
+def recommended(choice: str, table: Path = RECOMMENDATIONS) -> tuple[list[str], str]:
+    """(the ``KEY=VALUE`` items, what they are) of ``--recommended KEY[@5]``: the settings of the
+    cheapest ANCF configuration within 1 % (5 %) of the quantity KEY, as the recommendations
+    report wrote them (studies/reports/settings.py); SceneError on ``--recommended`` otherwise."""
+    name, _, tolerance = choice.partition("@")
+    tolerance = tolerance or "1"
+    if tolerance not in ("1", "5"):
+        raise SceneError("--recommended", f"{choice!r}: the tolerance after @ is 1 or 5 (per cent)")
+    try:
+        rows = list(csv.DictReader(table.open(newline="")))
+    except OSError:
+        raise SceneError("--recommended", f"{table} is missing: run `python -m studies recommendations`") from None
+    row = next((r for r in rows if r.get("key") == name), None)
+    if row is None:
+        raise SceneError("--recommended", f"no quantity {name!r}; the keys are in {table.name} (e.g. "
+                                          f"{rows[0]['key'] if rows else 'static-tip-table-1-cantilever-nh'})")
+    items = (row.get(f"ANCF within {tolerance} %: settings") or "").split()
+    if not items:
+        hint = "; try @5" if tolerance == "1" else ""
+        raise SceneError("--recommended", f"no stored ANCF configuration is within {tolerance} % for {name}{hint}")
+    return items, f"{row[f'ANCF within {tolerance} %']}, within {tolerance} % of {row['quantity']} on its study's scene"
 
 
 def _summary(result) -> str:
@@ -96,7 +130,13 @@ def main(argv=None) -> int:
     from .run import check_scene, run_scene          # noqa: PLC0415
     with interruption.catching("ancf"):
         try:
-            scene = load_scene(args.scene, args.overrides)
+            overrides = list(args.overrides)
+            if args.recommended:
+                items, what = recommended(args.recommended)
+                print(f"ancf: --recommended {args.recommended} ({what}) applies: "
+                      + " ".join(f"--set {item}" for item in items), file=sys.stderr)
+                overrides = items + overrides                # the user's own --set items win
+            scene = load_scene(args.scene, overrides)
             check_scene(scene)
             folder = output_directory(scene)
             result = run_scene(scene, progress=wants_progress(args), checkpoint_dir=checkpoint_folder(args),

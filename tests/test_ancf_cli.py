@@ -172,3 +172,46 @@ def test_an_unknown_kernel_backend_is_one_line_and_exit_2():
                           capture_output=True, text=True, env=env)
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == ["ancf: error: ANCF_KERNELS='bogus': allowed compiled, numpy"]
+
+
+MY_BEAM = """[scene]
+name = "my_beam"
+[beam]
+length = 0.8
+height = 0.04
+width = 0.03
+elements = 10
+[material]
+model = "mooney-rivlin"
+mu10 = 0.8e6
+mu01 = 0.2e6
+k = 1.0e9
+density = 1100.0
+[supports]
+clamp = true
+[end_load]
+force = [0.0, -2.0, 0.0]
+"""
+
+
+def test_a_recommended_pick_runs_on_a_scene_of_no_study_and_says_what_it_applied(tmp_path):
+    """``--recommended KEY`` reads the pick's settings from results/recommendations.csv, applies
+    them before the user's own --set items (which win) and prints them on stderr."""
+    import csv
+    scene = tmp_path / "my.toml"
+    scene.write_text(MY_BEAM)
+    rows = {r["key"]: r for r in csv.DictReader((ROOT / "results" / "recommendations.csv").open())}
+    pick = rows["static-tip-table-1-cantilever-nh"]["ANCF within 1 %: settings"].split()
+    done = ancf("run", str(scene), "--recommended", "static-tip-table-1-cantilever-nh", "--set", "beam.elements=6",
+                "--json")
+    assert done.returncode == 0, done.stderr
+    said = done.stderr.strip().splitlines()[0]
+    assert said.startswith("ancf: --recommended static-tip-table-1-cantilever-nh (") and "applies:" in said
+    assert all(f"--set {item}" in said for item in pick)
+    result = json.loads(done.stdout)
+    treatment = next(item.split("=")[1] for item in pick if item.startswith("locking.treatment="))
+    layers = int(next(item.split("=")[1] for item in pick if item.startswith("beam.layers=")))
+    assert result["treatment"] == treatment and result["layers"] == layers
+    assert result["elements"] == 6                          # the user's own --set wins
+    unknown = ancf("run", str(scene), "--recommended", "no-such-quantity")
+    assert unknown.returncode == 2 and unknown.stderr.count("\n") == 1 and "no quantity" in unknown.stderr

@@ -153,3 +153,28 @@ def test_a_cost_is_the_wall_time_without_the_solids_form_compilation():
     assert len(runs) == len(charged) > 10
     for run in runs:
         assert charged[run["case_id"]] == pytest.approx(run["wall_time_s"] - run["timings"]["jit_s"])
+
+
+def test_every_pick_carries_settings_that_run_its_model_on_another_scene():
+    """Each ANCF pick's settings (studies/reports/settings.py) are --set items a scene accepts,
+    and they set the model the pick names: element, treatment, layers and elements."""
+    import csv
+    from pathlib import Path
+    from scene import load_scene
+    from studies.reports.settings import key
+    root = Path(__file__).resolve().parent.parent
+    rows = list(csv.DictReader((root / "results" / "recommendations.csv").open()))
+    assert len({r["key"] for r in rows}) == len(rows) and all(r["key"] == key(r["quantity"]) for r in rows)
+    picked = 0
+    for row in rows:
+        for tolerance in ("1", "5"):
+            items = (row[f"ANCF within {tolerance} %: settings"] or "").split()
+            if not items:
+                assert row[f"ANCF within {tolerance} %"] == "none"
+                continue
+            picked += 1
+            s = load_scene(root / "studies" / "scenes" / "cantilever.toml", items)
+            label = row[f"ANCF within {tolerance} %"]
+            assert s["locking"]["treatment"] in label and f"{s['beam']['elements']} el." in label
+            assert (s["beam"]["element"] == "quadratic-section") == label.startswith("42:")
+    assert picked >= 10

@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 
 from studies.reports import models, plots
+from studies.reports.settings import command_line, key, settings
 from studies.reports.quantities import Point, Quantity, every_quantity
 from scene.files import write_text_atomic
 from studies.reports.reporting import Table, number, provenance, stamp
@@ -99,7 +100,8 @@ def values_table(found: list[Quantity]) -> Table:
                    f"ANCF within {t}: DOFs", f"solid within {t}", f"solid within {t}: error (%)",
                    f"solid within {t}: wall (s)"]
     header += ["closest ANCF run", "closest ANCF run: error (%)", "ANCF runs", "solid runs", "reference",
-               "reference's own uncertainty (%)", "caveat"]
+               "reference's own uncertainty (%)", "caveat", "key"]
+    header += [f"{who} within {100 * tolerance:g} %: settings" for tolerance in TOLERANCES for who in ("ANCF", "solid")]
     t = Table(header)
     for q in found:
         row, alone = [q.name, q.owner, q.measure, q.scale], not any(p.solid for p in q.points)
@@ -109,9 +111,37 @@ def values_table(found: list[Quantity]) -> Table:
         best = closest(q.points)
         row += [best.label if best else "none", 100.0 * best.error if best else None,
                 sum(not p.solid for p in q.points), sum(p.solid for p in q.points), q.reference,
-                None if q.uncertainty is None else 100.0 * q.uncertainty, q.caveat]
+                None if q.uncertainty is None else 100.0 * q.uncertainty, q.caveat, key(q.name)]
+        row += [_settings(cheapest(q.points, tolerance, solid=solid)) for tolerance in TOLERANCES
+                for solid in (False, True)]
         t.add(row)
     return t
+
+
+def _settings(point: Point | None) -> str | None:
+    """A pick's settings as the ``--set`` items of its case's scene, space-separated (None: no pick)."""
+    if point is None or point.case is None:
+        return None
+    return " ".join(settings(point.case.scene, point.solid))
+
+
+def how_to_run(found: list[Quantity]) -> list[str]:
+    """The Markdown section that turns each ANCF pick into a command (studies/reports/settings.py)."""
+    lines = ["How to run a pick on a scene of your own: `python -m ancf run MY.toml --recommended KEY` applies "
+             "the settings of the cheapest ANCF configuration within 1 % (`KEY@5`: within 5 %) before your own "
+             "`--set` items and prints them; they are the configuration's keys of its case record "
+             "(element, elements, layers, ties, treatment, quadrature; for dynamics the integrator and its "
+             "steps), not the study's beam, material or load. A pick is the cheapest on its own scene: "
+             "whether it holds on yours is not measured here.", ""]
+    for q in found:
+        picks = [(tolerance, cheapest(q.points, tolerance, solid=False)) for tolerance in TOLERANCES]
+        picks = [(t, p) for t, p in picks if p is not None and p.case is not None]
+        if not picks:
+            continue
+        lines.append(f"- `{key(q.name)}` ({q.name}):")
+        lines += [f"  - within {100 * t:g} %, {p.label}: `{command_line(settings(p.case.scene, False))}`"
+                  for t, p in picks]
+    return lines + [""]
 
 
 TITLE = ("Which model reaches which accuracy for which quantity, at what cost: the cheapest stored "
@@ -197,7 +227,8 @@ def report(results):
                 *(f"- {q.name}: {q.measure}, against {q.reference}" + (f". {q.caveat}." if q.caveat else ".")
                   for q in found), ""]
     answer = answer_table(found)
-    md = [f"# {answer.title}", "", *answer.markdown(), "", *notes, "", *measures, *provenance(results, cases)]
+    md = [f"# {answer.title}", "", *answer.markdown(), "", *notes, "", *how_to_run(found), *measures,
+          *provenance(results, cases)]
     write_text_atomic(stem.with_suffix(".md"), "\n".join(md) + "\n")
     write_text_atomic(stem.with_suffix(".csv"), values_table(found).csv())
     written = [stem.with_suffix(".md"), stem.with_suffix(".csv")]
