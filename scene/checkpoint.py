@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from scene import interruption
 from scene.definition import SceneError
 from scene.files import write_bytes_atomic
 
@@ -196,7 +197,6 @@ class LongRun:
     def after_step(self, t: float, state) -> bool:
         """True when the run must stop now (a signal, :mod:`scene.interruption`); the
         checkpoint is written first when one is due or the run stops."""
-        from scene import interruption                       # noqa: PLC0415 (no cycle at import)
         signum = interruption.requested() or 0
         due = self.checkpoints is not None and self.checkpoints.due()
         signum, due = self.agree((signum, due))
@@ -205,7 +205,10 @@ class LongRun:
             built = state()
             if built is not None:
                 self.checkpoints.write(built, t)
-                self.checkpoints.write_s += self.checkpoints.last - clock     # the state's gathering too
+            # every process counts the next interval from here, written or not (the ranks that only
+            # send their part would otherwise find a checkpoint due at every step)
+            self.checkpoints.last = time.monotonic()
+            self.checkpoints.write_s += self.checkpoints.last - clock        # the state's gathering too
         if signum:
             self.stopped_by = int(signum)
         return bool(signum)

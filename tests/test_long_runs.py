@@ -392,3 +392,14 @@ def test_a_docstring_edit_reruns_no_case_and_a_changed_literal_reruns_them_all(t
     rerun = [line for line in lines[1:] if line.split()[0] == "run"]
     assert rerun and all("code changed: ancf/run/report.py" in line for line in rerun)
     assert len(rerun) == sum(1 for line in lines[1:] if "reference" not in line.split()[2]), lines[:3]
+
+
+def test_a_process_that_only_sends_its_part_counts_the_interval_from_the_write(tmp_path):
+    """On the solid's MPI ranks other than 0 the state is None (rank 0 writes the gathered file);
+    they must not find a checkpoint due at every later step."""
+    calls = []
+    run = checkpoint.LongRun(checkpoint.Checkpoints(tmp_path / "x.npz", 0.05, {"solver": "x"}))
+    run.checkpoints.last -= 1.0                          # the first one is due
+    for t in range(5):
+        run.after_step(float(t), lambda: calls.append(1))
+    assert len(calls) == 1 and not (tmp_path / "x.npz").exists()
