@@ -129,8 +129,17 @@ def main(argv=None) -> int:
             if args.levels < 1 or args.ratio < 2:
                 raise SceneError("--levels" if args.levels < 1 else "--ratio",
                                  "must be >= 1" if args.levels < 1 else "must be >= 2")
-            table = converge(scene, levels=args.levels, ratio=args.ratio, refine=args.refine,
-                             comm=comm, output=args.output, progress=progress)
+            with interruption.catching("reference-fem"):    # a signal ends the level, and the sequence
+                table = converge(scene, levels=args.levels, ratio=args.ratio, refine=args.refine,
+                                 comm=comm, output=args.output, progress=progress)
+            if interruption.requested():
+                if comm.rank == 0:
+                    print(json_text(table, indent=None, sort_keys=False) if args.json else format_table(table))
+                    done = sum(row["converged"] for row in table["levels"])
+                    print(f"reference-fem: interrupted by {interruption.signal_name(interruption.requested())} "
+                          f"in level {len(table['levels']) - 1}; {done} level(s) finished"
+                          + (f", the table is in {args.output}" if args.output else ""), file=sys.stderr)
+                return interruption.exit_status(interruption.requested())
             text = json_text(table, indent=None, sort_keys=False) if args.json else format_table(table)
             ok = all(level["converged"] for level in table["levels"])
     except (SceneError, UsageError) as err:

@@ -403,3 +403,25 @@ def test_a_process_that_only_sends_its_part_counts_the_interval_from_the_write(t
     for t in range(5):
         run.after_step(float(t), lambda: calls.append(1))
     assert len(calls) == 1 and not (tmp_path / "x.npz").exists()
+
+
+def test_a_signal_ends_the_solids_convergence_sequence_after_its_step(monkeypatch, capsys, tmp_path):
+    """``reference-fem converge``: the level that is running stops after its load step, the
+    sequence stops there, the table of the levels so far is printed and written, exit 130."""
+    from reference_fem import cli
+    after_step, levels = checkpoint.LongRun.after_step, []
+
+    def second_level(self, t, state):
+        if levels and t < levels[-1]:            # the load factor starts again: the second level
+            interruption.request(signal.SIGINT)
+        levels.append(t)
+        return after_step(self, t, state)
+    monkeypatch.setattr(checkpoint.LongRun, "after_step", second_level)
+    table = tmp_path / "levels.json"
+    status = cli.main(["converge", str(REPO / "studies/scenes/cantilever.toml"), "--set", "reference.divisions=[2,1,1]",
+                       "--set", "reference.load_steps=4", "--levels", "3", "--refine", "x", "--output", str(table)])
+    interruption.reset()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 130 and err[-1].startswith("reference-fem: interrupted by SIGINT in level 1; 1 level(s) finished")
+    written = json.loads(table.read_text())["levels"]
+    assert [row["converged"] for row in written] == [True, False]
