@@ -22,7 +22,7 @@ from pathlib import Path
 
 from scene import SceneError, describe_keys, load_scene
 from scene import interruption
-from scene.cli import (EXIT_STATUS, ArgumentParser, UsageError, add_scene_arguments, checkpoint_folder, stopped_line,
+from scene.cli import (EXIT_STATUS, ArgumentParser, UsageError, add_scene_arguments, checkpoint_folder, stopped,
                        wants_progress)
 from scene.files import json_text, write_json_atomic
 from scene.provenance import REPOSITORY
@@ -152,11 +152,7 @@ def main(argv=None) -> int:
             folder.mkdir(parents=True, exist_ok=True)
             write_json_atomic(folder / f"{scene['scene']['name']}.json", result)
         if result.get("status") == "interrupted":
-            folder = checkpoint_folder(args) or scene["output"]["directory"]
-            print(stopped_line("ancf", result, f"the same command and --resume {folder}"), file=sys.stderr)
-            if args.json:
-                print(json_text(result, indent=None, sort_keys=False))
-            return interruption.exit_status(interruption.requested())
+            return stopped("ancf", result, args, scene)
     print(json_text(result, indent=None, sort_keys=False) if args.json else _summary(result))
     return 0 if result["converged"] else 1
 

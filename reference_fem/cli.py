@@ -19,7 +19,7 @@ import sys
 
 from scene import SceneError, describe_keys, load_scene, parse_override
 from scene import interruption
-from scene.cli import (EXIT_STATUS, ArgumentParser, UsageError, add_scene_arguments, checkpoint_folder, stopped_line,
+from scene.cli import (EXIT_STATUS, ArgumentParser, UsageError, add_scene_arguments, checkpoint_folder, stopped,
                        wants_progress)
 from scene.files import json_text
 
@@ -69,12 +69,6 @@ def _summary(result) -> str:
     return "\n".join(lines)
 
 
-def result_signal(result) -> int:
-    """The number of the signal a result names (a rank that was not signalled itself)."""
-    import signal
-    return int(signal.Signals[result["signal"]])
-
-
 def _abort_all_ranks_on_error(comm):
     """An unexpected error on one rank would leave the others waiting forever in a
     collective call: print it and abort the whole MPI job."""
@@ -115,13 +109,7 @@ def main(argv=None) -> int:
                 result = run_scene(scene, comm=comm, progress=progress, checkpoint_dir=checkpoint_folder(args),
                                    resume=bool(args.resume))
             if result.get("status") == "interrupted":
-                if comm.rank == 0:
-                    folder = checkpoint_folder(args) or scene["output"]["directory"]
-                    print(stopped_line("reference-fem", result, f"the same command and --resume {folder}"),
-                          file=sys.stderr)
-                    if args.json:
-                        print(json_text(result, indent=None, sort_keys=False))
-                return interruption.exit_status(interruption.requested() or result_signal(result))
+                return stopped("reference-fem", result, args, scene, speak=comm.rank == 0)
             text = json_text(result, indent=None, sort_keys=False) if args.json else _summary(result)
             ok = result["converged"]
         else:

@@ -55,6 +55,7 @@ from petsc4py import PETSc
 from .formulation import compile_form
 from .newton import Newton
 from scene.files import write_csv_atomic
+from scene.interruption import stopped_message
 
 from .probes import SmallestVolumeRatio
 from .scene_checks import RESERVED_SERIES, csv_columns
@@ -282,8 +283,7 @@ class DynamicSolver:
                 break
         converged = stop_index == len(stops)
         if stopped is not None:
-            from scene.interruption import signal_name
-            message = f"interrupted by {signal_name(stopped)} at t = {t:.6g} s"
+            message = stopped_message(stopped, t, dynamic=True)
         stats["min_step"] = stats["min_step"] if stats["steps"] else None
         stats["end_time_reached"] = t
         return DynamicResult(converged, "" if converged else message, {**series, **probe_series},

@@ -34,7 +34,6 @@ from mpi4py import MPI
 
 from scene import SceneError, interruption
 from scene.checkpoint import long_run
-from scene.interruption import signal_name
 from scene.progress import bar
 
 from . import jit
@@ -95,9 +94,8 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False, check
     on_rank0(comm, check_scene, scene)
     ref, analysis = scene["reference"], scene["analysis"]
     out_dir = on_rank0(comm, _prepare_output, scene)
-    import reference_fem
     # every rank reads the same checkpoint; rank 0 writes it, gathered (DynamicSolver.solve)
-    control = long_run(scene, "reference", Path(reference_fem.__file__).parent, checkpoint_dir, resume,
+    control = long_run(scene, "reference", Path(__file__).parent, checkpoint_dir, resume,
                        ranks=comm.size, agree=agreeing(comm))
     name = scene["scene"]["name"]
     modal = analysis["type"] == "modal"     # reads no effect, probe, line or VTK switch (SPEC 9)
@@ -150,8 +148,7 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False, check
             shown.close()
         t3 = time.perf_counter()
         if outcome.stopped_by is not None:
-            result.update(status="interrupted", interrupted_at=outcome.load_factor,
-                          signal=signal_name(outcome.stopped_by))
+            result.update(interruption.stopped_keys(outcome.stopped_by, outcome.load_factor))
         result.update(converged=outcome.converged, message=outcome.message,
                       newton_iterations=outcome.newton_iterations, load_steps=outcome.load_steps,
                       statistics={"load_steps": outcome.load_steps, "rejected_steps": outcome.rejected_steps,
@@ -178,8 +175,7 @@ def run_scene(scene: dict, *, comm=MPI.COMM_WORLD, progress: bool = False, check
             shown.close()
         t3 = time.perf_counter()
         if outcome.stopped_by is not None:
-            result.update(status="interrupted", interrupted_at=outcome.statistics["end_time_reached"],
-                          signal=signal_name(outcome.stopped_by))
+            result.update(interruption.stopped_keys(outcome.stopped_by, outcome.statistics["end_time_reached"]))
         control.finished()
         result.update(control.summary())
         result.update(converged=outcome.converged, message=outcome.message,

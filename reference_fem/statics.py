@@ -29,6 +29,8 @@ from dolfinx import fem
 from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
+from scene.interruption import stopped_message
+
 from .formulation import compile_form
 from .newton import Newton
 
@@ -71,7 +73,7 @@ class StaticSolver:
     def solve(self, progress=None, long_run=None) -> StaticResult:
         """Follow ``lam = 0 -> 1``; ``progress``: a :func:`scene.progress.bar` over the load factor;
         ``long_run`` (:class:`scene.checkpoint.LongRun`): a signal stops the ranks together after
-        the current increment (no checkpoint: the statics take seconds to a minute)."""
+        the current increment (no checkpoint: the longest study run takes about two minutes)."""
         a = self.analysis
         w = self.disc.w.vector
         result = StaticResult(False)
@@ -108,9 +110,8 @@ class StaticSolver:
                 else:
                     dlam = dlam_prev
                 if long_run is not None and lam < 1.0 and long_run.after_step(lam, lambda: None):
-                    from scene.interruption import signal_name
                     result.stopped_by = long_run.stopped_by
-                    result.message = f"interrupted by {signal_name(result.stopped_by)} at load factor {lam:.6g}"
+                    result.message = stopped_message(result.stopped_by, lam, dynamic=False)
                     break
                 continue
             # cut back: restore the last converged state and halve the increment

@@ -11,8 +11,12 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import signal
 import sys
 from pathlib import Path
+
+from scene.files import json_text
+from scene.interruption import exit_status, stopped_message
 
 SET_HELP = ("override a scene value by its dotted key; VALUE is a TOML literal, a bare word is a string; "
             "array items by index, and the index one past the end appends an entry "
@@ -60,14 +64,21 @@ def checkpoint_folder(args) -> str | None:
     return getattr(args, "resume", None) or getattr(args, "checkpoints", None)
 
 
-def stopped_line(prog: str, result: dict, resume_hint: str) -> str:
-    """The one line of a run a signal stopped: where, and how to go on."""
-    reached = result["interrupted_at"]
-    where = f"t = {reached:.6g} s" if result["analysis"] == "dynamic" else f"load factor {reached:.6g}"
-    checkpoint = (result.get("checkpoints") or {}).get("file")
-    then = (f"checkpoint {checkpoint}; continue with {resume_hint}" if checkpoint
-            else "no checkpoint (a dynamic run with output.directory or --checkpoints DIR keeps one)")
-    return f"{prog}: interrupted by {result['signal']} at {where}; {then}"
+def stopped(prog: str, result: dict, args, scene: dict, speak: bool = True) -> int:
+    """Say how a run a signal stopped ended: one line on stderr (where, its checkpoint, how to
+    go on) and, with ``--json``, the partial result on stdout (``speak``: this process prints;
+    under MPI rank 0).  Returns the exit status, 128 + the signal (the same on every rank)."""
+    signum = int(signal.Signals[result["signal"]])
+    if speak:
+        checkpoint = (result.get("checkpoints") or {}).get("file")
+        folder = checkpoint_folder(args) or scene["output"]["directory"]
+        then = (f"checkpoint {checkpoint}; continue with the same command and --resume {folder}" if checkpoint
+                else "no checkpoint (a dynamic run with output.directory or --checkpoints DIR keeps one)")
+        message = stopped_message(signum, result["interrupted_at"], result["analysis"] == "dynamic")
+        print(f"{prog}: {message}; {then}", file=sys.stderr)
+        if args.json:
+            print(json_text(result, indent=None, sort_keys=False))
+    return exit_status(signum)
 
 
 def wants_progress(args) -> bool:

@@ -84,3 +84,15 @@ def listen() -> None:
 def reset() -> None:
     """Forget a request (a test that interrupts one run and then starts another)."""
     _state["requested"] = None
+
+
+def stopped_message(signum: int, reached: float, dynamic: bool) -> str:
+    """The ``message`` of a run a signal stopped after the step that reached ``reached``
+    (a time in dynamics, a load factor in statics); both solvers' words."""
+    where = f"t = {reached:.6g} s" if dynamic else f"load factor {reached:.6g}"
+    return f"interrupted by {signal_name(signum)} at {where}"
+
+
+def stopped_keys(signum: int, reached: float) -> dict:
+    """The keys that mark a result a signal cut short (docs/ancf.md "Long runs")."""
+    return {"status": "interrupted", "interrupted_at": reached, "signal": signal_name(signum)}

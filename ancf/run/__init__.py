@@ -57,8 +57,7 @@ def check_samples_memory(scene: dict) -> None:
 def run_scene(scene: dict, progress: bool = False, checkpoint_dir=None, resume: bool = False) -> dict:
     """Run a resolved scene (:func:`scene.load_scene`); see the module docstring for the dict."""
     check_scene(scene)
-    import ancf                                      # noqa: PLC0415 (its folder names the code)
-    control = long_run(scene, "ancf", Path(ancf.__file__).parent, checkpoint_dir, resume)
+    control = long_run(scene, "ancf", Path(__file__).parents[1], checkpoint_dir, resume)   # ancf/: its code
     check_samples_memory(scene)
     check_memory(memory_estimate(scene), "beam.elements",
                  f"{scene['beam']['elements']} elements x {scene['beam']['layers'] * scene['beam']['layers_z']} "

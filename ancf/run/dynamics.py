@@ -12,8 +12,8 @@ from ancf.solvers import integrator
 from ancf.solvers.time_integration import DynamicOptions
 
 from .probes import State, line_points, probe
-from .report import (complete, interrupted_keys, jacobian_statistics, line_values, monitored, probe_value,
-                     section_values, write_vtk)
+from .report import (complete, jacobian_statistics, line_values, monitored, probe_value, section_values,
+                     write_vtk)
 
 
 def run_dynamic(scene: dict, bar, long_run=None) -> dict:
@@ -70,7 +70,7 @@ def run_dynamic(scene: dict, bar, long_run=None) -> dict:
         "timings": {"setup_s": setup, "solve_s": trajectory.wall_time_s},
     }
     if trajectory.stopped_by is not None:
-        result.update(interrupted_keys(trajectory.stopped_by, trajectory.final_time))
+        result.update(interruption.stopped_keys(trajectory.stopped_by, trajectory.final_time))
     if long_run is not None:
         long_run.finished()
         result.update(long_run.summary())

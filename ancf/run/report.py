@@ -99,13 +99,6 @@ def complete(result: dict, model, scene: dict, start: float) -> dict:
     return out
 
 
-def interrupted_keys(signum: int, reached: float) -> dict:
-    """The keys that mark a result a signal cut short (docs/ancf.md "Long runs"): where it
-    stopped (the time or the load factor reached) and by which signal."""
-    from scene.interruption import signal_name      # noqa: PLC0415
-    return {"status": "interrupted", "interrupted_at": reached, "signal": signal_name(signum)}
-
-
 def monitored(solve, bar):
     """``solve`` reporting each accepted step to ``bar`` through its ``monitor`` argument, if it has one."""
     if "monitor" not in inspect.signature(solve).parameters:

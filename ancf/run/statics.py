@@ -12,7 +12,7 @@ from scene import interruption
 from ancf.model import StaticProblem, build_model
 from ancf.solvers.statics import StaticOptions, solve_static
 
-from .report import complete, configuration, interrupted_keys, monitored, write_vtk
+from .report import complete, configuration, monitored, write_vtk
 
 
 def run_static(scene: dict, bar, long_run=None) -> dict:
@@ -36,7 +36,7 @@ def run_static(scene: dict, bar, long_run=None) -> dict:
         "residual_history": solution.history,
     }
     if solution.stopped_by is not None:
-        result.update(interrupted_keys(solution.stopped_by, solution.load_factor))
+        result.update(interruption.stopped_keys(solution.stopped_by, solution.load_factor))
     outputs = configuration(model, scene, solution.q)
     if not solution.converged:
         outputs = {key: None for key in outputs}

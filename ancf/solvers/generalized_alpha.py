@@ -16,11 +16,12 @@ import time
 import numpy as np
 
 from ancf.element.admissible import InadmissibleState
+from scene.interruption import stopped_message
 
 from .error_norm import ErrorNorm
 from .linear import SparseSolver
 from .time_integration import (DynamicOptions, StepFailed, Trajectory, _Recorder, admissibility, hermite,
-                               initial_acceleration, initial_state_problem, interrupted_message, output_grid,
+                               initial_acceleration, initial_state_problem, output_grid,
                                stopped_at_start)
 
 
@@ -110,7 +111,7 @@ def integrate_generalized_alpha(problem, q0, v0, options: DynamicOptions, monito
                 monitor(t, newton=stats["newton_iterations"])
             if long_run is not None and long_run.after_step(t, state):
                 stopped, converged = long_run.stopped_by, False
-                message = interrupted_message(stopped, t)
+                message = stopped_message(stopped, t, dynamic=True)
                 break
             continue
         stats["rejected_steps"] += 1

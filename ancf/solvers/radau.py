@@ -123,11 +123,12 @@ import time
 import numpy as np
 
 from ancf.element.admissible import InadmissibleState
+from scene.interruption import stopped_message
 
 from .radau_coupled import CoupledStages
 from .radau_stages import NewtonFailed, Stages
 from .radau_tableau import C, collocation_weights
-from .time_integration import (DynamicOptions, Trajectory, _Recorder, initial_state_problem, interrupted_message,
+from .time_integration import (DynamicOptions, Trajectory, _Recorder, initial_state_problem,
                                output_grid, stopped_at_start)
 
 THET = 0.001               # recompute the Jacobian when the Newton rate exceeded this
@@ -300,7 +301,7 @@ def integrate_radau(problem, q0, v0, options: DynamicOptions, velocity_scale: fl
                 h = h_new    # otherwise keep h, and with it the factorizations
             if long_run is not None and long_run.after_step(t, state):
                 stopped, converged = long_run.stopped_by, False
-                message = interrupted_message(stopped, t)
+                message = stopped_message(stopped, t, dynamic=True)
                 break
             continue
         # rejected: h/2 (or RADAU5's prediction) on failures; else by the error, by 10 on a first step

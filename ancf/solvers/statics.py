@@ -58,6 +58,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from ancf.element.admissible import InadmissibleState
+from scene.interruption import stopped_message
 
 from .linear import SparseSolver
 
@@ -153,8 +154,7 @@ def solve_static(problem, q0, options: StaticOptions, monitor=None, long_run=Non
             monitor(lam, newton=result.newton_iterations)
         if long_run is not None and lam < 1.0 and long_run.after_step(lam, lambda: None):
             result.stopped_by = long_run.stopped_by
-            from scene.interruption import signal_name       # noqa: PLC0415
-            result.message = f"interrupted by {signal_name(result.stopped_by)} at load factor {lam:.6g}"
+            result.message = stopped_message(result.stopped_by, lam, dynamic=False)
             break
     else:
         result.converged = True

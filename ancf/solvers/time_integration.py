@@ -88,12 +88,6 @@ class Trajectory:
     stopped_by: int | None = None    # the signal that interrupted the run (scene.interruption)
 
 
-def interrupted_message(signum: int, t: float) -> str:
-    """The message of a run a signal stopped after its step to t."""
-    from scene.interruption import signal_name      # noqa: PLC0415
-    return f"interrupted by {signal_name(signum)} at t = {t:.6g} s"
-
-
 class StepFailed(Exception):
     """A step that must be retried with a smaller step size."""
 
