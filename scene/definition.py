@@ -40,10 +40,10 @@ from scene.schema import (Leaf, SceneError, Table, TableList, apply_override as 
 from scene.schema import float_leaf as _f, int_leaf as _i
 
 TREATMENTS = ("full", "sri", "fbar-constant", "fbar-linear", "fbar-quadratic", "fbar-cubic")
-ELEMENTS = ("linear-section", "quadratic-section")
-# the default of quadrature.cross: the element's exact rule for the St. Venant-Kirchhoff density
-# (ancf.element.shape.Element.cross_points; tests/test_ancf_quadratic_section.py checks they agree)
-ELEMENT_CROSS_POINTS = {"linear-section": 3, "quadratic-section": 5}
+ELEMENTS = ("linear-section", "quadratic-section", "warping-section", "cubic-section")
+# the default of quadrature.cross (ancf.element.shape.Element.cross_points, which says why;
+# tests/test_ancf_sections.py checks they agree)
+ELEMENT_CROSS_POINTS = {"linear-section": 3, "quadratic-section": 5, "warping-section": 5, "cubic-section": 5}
 CONTINUITY = ("position", "slope", "slope-ends", "surface", "surface-shear")
 MATERIAL_MODELS = ("neo-hookean", "mooney-rivlin", "saint-venant-kirchhoff")
 INTEGRATORS = ("generalized-alpha", "radau")
@@ -78,8 +78,9 @@ SCHEMA = Table({
         "width": _f(above=0.0, unit="m", doc="w: the cross-section's width (Z)"),
         "elements": _i(low=1, doc="ANCF elements along the length in each layer", readers=_ANCF),
         "element": Leaf("str", "linear-section", choices=ELEMENTS, readers=_ANCF, omit_default=True,
-                        doc="ANCF element type: linear-section (24 coordinates, SPEC section 1) or "
-                            "quadratic-section (42 coordinates, SPEC section 11)"),
+                        doc="ANCF element type: linear-section (24 coordinates, SPEC section 1), "
+                            "quadratic-section (42, SPEC section 11), warping-section (54) or "
+                            "cubic-section (78, SPEC section 12)"),
         "layers": _i(1, low=1, doc="NoL: ANCF layers across the height (Y)", readers=_ANCF),
         "layers_z": _i(1, low=1, doc="ANCF layers across the width (Z): a layer grid", readers=_ANCF),
         "continuity": Leaf("str", "position", choices=CONTINUITY, readers=_ANCF,
@@ -101,9 +102,9 @@ SCHEMA = Table({
                      readers=_ANCF),
     "quadrature": Table({
         "axial": _i(5, low=1, high=12, doc="Gauss points along the element"),
-        "cross": _i(3, low=1, high=12, doc="Gauss points across height and across width (default: the "
-                                            "element's exact rule, 3 for linear-section, 5 for "
-                                            "quadratic-section)"),
+        "cross": _i(3, low=1, high=12, doc="Gauss points across height and across width (default: "
+                                            "3 for linear-section, 5 for the other sections; "
+                                            "docs/ancf.md \"The warping section\")"),
         "penalty": _i(0, low=0, high=12, doc="Gauss points of the sri / F-bar line integral; 0: exact "
                                              "(5, or 3 d + 1 for an F-bar basis of degree d)"),
     }, readers=_ANCF),

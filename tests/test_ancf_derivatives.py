@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from ancf.element.shape import QUADRATIC_SECTION
+from ancf.element.shape import CUBIC_SECTION, QUADRATIC_SECTION, WARPING_SECTION
 from ancf.model.beam import LayeredBeam
 
 from ancf_helpers import COMBINATIONS, elastic, random_rotation, rigid_displacement
@@ -21,6 +21,9 @@ BEAMS = {
     "2x2 grid": LayeredBeam(0.6, 0.04, 0.03, elements=1, layers_y=2, layers_z=2),
     "1 layer, quadratic section": LayeredBeam(0.6, 0.04, 0.03, elements=2, element=QUADRATIC_SECTION),
     "2 layers, quadratic section": LayeredBeam(0.6, 0.04, 0.03, elements=1, layers_y=2, element=QUADRATIC_SECTION),
+    "1 layer, warping section": LayeredBeam(0.6, 0.04, 0.03, elements=2, element=WARPING_SECTION),
+    "2 layers, warping section": LayeredBeam(0.6, 0.04, 0.03, elements=1, layers_y=2, element=WARPING_SECTION),
+    "1 layer, cubic section": LayeredBeam(0.6, 0.04, 0.03, elements=2, element=CUBIC_SECTION),
 }
 
 

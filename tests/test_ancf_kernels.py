@@ -18,7 +18,7 @@ import scipy.sparse as sp
 
 from ancf.element import kernels as kernels
 from ancf.model.assembly import Congruence
-from ancf.element.shape import QUADRATIC_SECTION
+from ancf.element.shape import CUBIC_SECTION, QUADRATIC_SECTION, WARPING_SECTION
 from ancf.model.beam import LayeredBeam
 from ancf.element.invariants import Kinematics
 from ancf.model import build_model
@@ -36,6 +36,8 @@ BEAMS = {
     "2x2 grid": LayeredBeam(0.6, 0.04, 0.03, elements=2, layers_y=2, layers_z=2),
     "quadratic section": LayeredBeam(0.6, 0.04, 0.03, elements=2, element=QUADRATIC_SECTION),
     "quadratic section, 2 layers": LayeredBeam(0.6, 0.04, 0.03, elements=2, layers_y=2, element=QUADRATIC_SECTION),
+    "warping section": LayeredBeam(0.6, 0.04, 0.03, elements=2, element=WARPING_SECTION),
+    "cubic section, 2 layers": LayeredBeam(0.6, 0.04, 0.03, elements=2, layers_y=2, element=CUBIC_SECTION),
 }
 CASES = [(m, t) for m in ("NH", "MR", "MR-general") for t in TREATMENTS] + [("SVK", "full")]
 
@@ -90,7 +92,8 @@ def test_energy_force_tangent_equal_the_numpy_path(monkeypatch, material, treatm
 @needs_numba
 @pytest.mark.parametrize("treatment", TREATMENTS)
 @pytest.mark.parametrize("material", ["NH", "MR"])
-@pytest.mark.parametrize("beam_name", ["3 layers", "quadratic section, 2 layers"])
+@pytest.mark.parametrize("beam_name", ["3 layers", "quadratic section, 2 layers", "warping section",
+                                       "cubic section, 2 layers"])
 def test_tangent_with_a_carried_pressure_equals_the_numpy_path(monkeypatch, material, treatment, beam_name):
     beam = BEAMS[beam_name]
     energy = elastic(beam, material, treatment, k=5e8)

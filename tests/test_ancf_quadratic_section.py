@@ -29,12 +29,7 @@ from ancf_helpers import elastic, homogeneous_displacement, scene as study_scene
 BEAM = LayeredBeam(0.5, 0.04, 0.03, elements=3, element=QUADRATIC_SECTION)
 
 
-def test_the_schema_and_the_elements_agree():
-    assert tuple(ELEMENTS) == scene.ELEMENTS
-    for name, element in ELEMENTS.items():
-        assert scene.ELEMENT_CROSS_POINTS[name] == element.cross_points
-        # the rule integrates the St. Venant-Kirchhoff density, of degree 4 d across, exactly
-        assert 2 * element.cross_points - 1 >= 4 * element.section_degree
+def test_the_quadratic_section_is_spec_section_11():
     assert (LINEAR_SECTION.coordinates, QUADRATIC_SECTION.coordinates) == (24, 42)
     assert QUADRATIC_SECTION.node_vectors == ("r", "r_x", "r_y", "r_z", "r_yy", "r_yz", "r_zz")
     cantilever = study_scene("cantilever", "beam.element=quadratic-section")

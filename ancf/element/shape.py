@@ -21,6 +21,14 @@ d^(a+b) r / dy^a dz^b at the node's section centre:
 * ``quadratic-section`` (SPEC 11, 42 coordinates): p = (y, z, y^2/2, y z, z^2/2),
   vectors r_y, r_z, r_yy, r_yz, r_zz: the complete quadratic, so the transverse
   strains vary linearly across the section (the Poisson effect of bending).
+* ``warping-section`` (SPEC 12, 54 coordinates): the quadratic section plus
+  y^3 z / 6 and y z^3 / 6 (vectors r_yyyz, r_yzzz), the lowest monomials odd in y and
+  in z besides y z: the Saint-Venant warping of a doubly symmetric section, which the
+  quadratic section cannot represent for a square (its twist is G I_p's).
+* ``cubic-section`` (SPEC 12, 78 coordinates): the complete cubic (r_yyy, r_yyz,
+  r_yzz, r_zzz for y^3/6, y^2 z/2, y z^2/2, z^3/6) and the two warping vectors: the
+  shear strain can then vary quadratically over the height, as a bent beam's shear
+  stress does.
 
 For the linear section these are exactly SPEC 1's s1 ... s8 (s3 = l (eta - xi eta)
 = (1 - xi) y, ...).  Each node carries [r, r_x, d_1, ..., d_m]: 2 + m *slots* of
@@ -50,10 +58,15 @@ class Element:
     """An element type: its section monomials and the quadrature its energy needs.
 
     ``section`` lists the section vectors as (name, a, b): the vector multiplying
-    y^a z^b / (a! b!).  ``cross_points`` is the Gauss rule per transverse direction
-    that integrates the St. Venant-Kirchhoff energy density exactly (degree 4 d in y
-    and z for a section of degree d: 3 points for the linear section, 5 for the
-    quadratic one; the schema's default of ``quadrature.cross``).
+    y^a z^b / (a! b!).  ``cross_points`` is the default Gauss rule per transverse
+    direction (the schema's default of ``quadrature.cross``).  For a section of degree
+    d in y and in z (:attr:`cross_degree`) F is of degree d there and the St.
+    Venant-Kirchhoff density of degree 4 d, which :attr:`exact_cross_points` = 2 d + 1
+    points integrate exactly: the default for the linear (3) and quadratic (5) sections.
+    The warping and cubic sections (d = 3) default to 5 rather than 7: exact to degree 9,
+    which includes the tangent at the reference (degree 2 d = 6, so the small-strain
+    stiffness and the free element's spectrum are exact), at half the points; what the
+    cheaper rule leaves out is measured in docs/ancf.md "The warping section".
     """
 
     name: str
@@ -77,12 +90,30 @@ class Element:
 
     @property
     def coordinates(self) -> int:
-        """Coordinates of one element (24 or 42)."""
+        """Coordinates of one element (24, 42, 54 or 78)."""
         return 3 * self.slots
 
     @property
+    def exact_cross_points(self) -> int:
+        """Gauss points per direction across that integrate the St. Venant-Kirchhoff
+        density (degree 4 d in y and in z) exactly: 2 d + 1."""
+        return 2 * self.cross_degree + 1
+
+    @property
     def section_degree(self) -> int:
+        """The total degree of the section field: 1, 2, 4 (y^3 z) and 4."""
         return max(a + b for _, a, b in self.section)
+
+    @property
+    def cross_degree(self) -> int:
+        """The degree of the section field in y alone and in z alone (1, 2, 3, 3): what a
+        tensor Gauss rule across the section sees."""
+        return max(self.degree_in(1), self.degree_in(2))
+
+    def degree_in(self, axis: int) -> int:
+        """The section field's degree in y (``axis`` 1) or in z (2): along an interface
+        across the height it is a polynomial of this degree in z."""
+        return max(a if axis == 1 else b for _, a, b in self.section)
 
     def slot_index(self, name: str) -> int:
         """The place of a node vector (``"r_y"``, ...) among the node's slots."""
@@ -172,7 +203,13 @@ LINEAR_SECTION = Element("linear-section", (("r_y", 1, 0), ("r_z", 0, 1)), cross
 QUADRATIC_SECTION = Element("quadratic-section", (("r_y", 1, 0), ("r_z", 0, 1), ("r_yy", 2, 0),
                                                    ("r_yz", 1, 1), ("r_zz", 0, 2)), cross_points=5)
 #: the element types by the names of ``beam.element`` (scene.ELEMENTS lists the same)
-ELEMENTS = {element.name: element for element in (LINEAR_SECTION, QUADRATIC_SECTION)}
+WARPING_SECTION = Element("warping-section", QUADRATIC_SECTION.section + (("r_yyyz", 3, 1), ("r_yzzz", 1, 3)),
+                          cross_points=5)
+CUBIC_SECTION = Element("cubic-section", QUADRATIC_SECTION.section + (("r_yyy", 3, 0), ("r_yyz", 2, 1),
+                                                                       ("r_yzz", 1, 2), ("r_zzz", 0, 3))
+                        + WARPING_SECTION.section[5:], cross_points=5)
+ELEMENTS = {element.name: element for element in (LINEAR_SECTION, QUADRATIC_SECTION, WARPING_SECTION,
+                                                   CUBIC_SECTION)}
 
 
 def deformation_gradient(E, G):

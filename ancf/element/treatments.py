@@ -60,10 +60,8 @@ from .volumetric import FullPenalty, NoPenalty, PenaltyRule, ProjectedPenalty, R
 FBAR_DEGREE = {"fbar-constant": 0, "fbar-linear": 1, "fbar-quadratic": 2, "fbar-cubic": 3}
 #: the treatments of SPEC 3 (``scene.TREATMENTS``, the schema's choices, lists the same)
 TREATMENTS = ("full", "sri") + tuple(FBAR_DEGREE)
-#: the penalty rule of sri on the quadratic section: axial points x points per direction across
-QUADRATIC_SRI_RULE = (1, 2)
-#: points per direction across the section of the F-bar penalty rule on the quadratic section
-QUADRATIC_FBAR_CROSS = 4
+#: axial points of the sri penalty rule on the sections richer than the linear one
+SRI_AXIAL_POINTS = 1
 
 
 def axial_basis(degree: int, xi, l):
@@ -81,31 +79,54 @@ def axial_basis(degree: int, xi, l):
     raise ValueError(f"no F-bar basis of degree {degree}")
 
 
+def dilatation_degree(element: Element) -> int:
+    """The degree across the section of the dilatations the section represents: one less
+    than its complete part (every y^a z^b up to that total degree is a section monomial):
+    0 for the linear section, 1 for the quadratic and warping ones, 2 for the cubic one
+    (module docstring)."""
+    degree = 0
+    while all(any(a == i and b == degree + 1 - i for _, a, b in element.section) for i in range(degree + 2)):
+        degree += 1
+    return degree - 1
+
+
+def cross_monomials(degree: int, height, width):
+    """(y / h)^a (z / w)^b for 1 <= a + b <= ``degree``, as a function of local points
+    (p, 3) -> (p, m): the variation across the section of an F-bar projection space."""
+    powers = [(a, total - a) for total in range(1, degree + 1) for a in range(total, -1, -1)]
+    return lambda points: np.stack([(points[:, 1] / height) ** a * (points[:, 2] / width) ** b
+                                    for a, b in powers], axis=-1)
+
+
 def projection_basis(element: Element, degree: int, l, height, width):
     """The F-bar projection space of ``element`` as a function of local points (p, 3) ->
-    (p, n_basis): S~(xi) on the linear section, S~(xi) + {y / h, z / w} on the quadratic one
-    (module docstring)."""
-    if element.section_degree == 1:
+    (p, n_basis): S~(xi) on the linear section, S~(xi) + {y / h, z / w} on the quadratic and
+    warping ones, S~(xi) + the monomials of degree 1 and 2 across on the cubic one (module
+    docstring)."""
+    across_degree = dilatation_degree(element)
+    if across_degree == 0:
         return lambda points: axial_basis(degree, points[:, 0] / l, l)
+    across = cross_monomials(across_degree, height, width)
 
     def basis(points):
-        across = np.stack([points[:, 1] / height, points[:, 2] / width], axis=-1)
-        return np.concatenate([axial_basis(degree, points[:, 0] / l, l), across], axis=-1)
+        return np.concatenate([axial_basis(degree, points[:, 0] / l, l), across(points)], axis=-1)
     return basis
 
 
 def penalty_rule(treatment: str, element: Element, l, height, width, line_points=0) -> PenaltyRule:
     """Where the penalty of sri or an F-bar treatment is evaluated (module docstring);
-    ``line_points`` (``quadrature.penalty``) replaces the default number of axial points."""
+    ``line_points`` (``quadrature.penalty``) replaces the default number of axial points.
+    Across the section: d + 1 Gauss points per direction for sri, which see the dilatations
+    of degree d = :func:`dilatation_degree` across, and 3 d + 1 for F-bar, exact for
+    (Jbar - 1)^2 when Jbar^(1/3) is of degree d there."""
     degree = FBAR_DEGREE.get(treatment)
-    if element.section_degree == 1:
+    across = dilatation_degree(element)
+    if across == 0:
         return PenaltyRule.centre_line(element, l, height * width,
                                        line_points or (5 if degree is None else 3 * degree + 1))
     if degree is None:
-        axial, cross = QUADRATIC_SRI_RULE
-        return PenaltyRule.section_gauss(element, l, height, width, line_points or axial, cross)
-    return PenaltyRule.section_gauss(element, l, height, width, line_points or 3 * degree + 1,
-                                     QUADRATIC_FBAR_CROSS)
+        return PenaltyRule.section_gauss(element, l, height, width, line_points or SRI_AXIAL_POINTS, across + 1)
+    return PenaltyRule.section_gauss(element, l, height, width, line_points or 3 * degree + 1, 3 * across + 1)
 
 
 def check_quadrature(treatment: str, axial: int) -> None:
@@ -122,7 +143,7 @@ def check_treatment(treatment: str, element: str, axial: int, elements: int) -> 
     elements per layer (module docstring).  Raises :class:`scene.SceneError`."""
     check_quadrature(treatment, axial)
     if ELEMENTS[element].section_degree > 1 and treatment in ("sri", "fbar-constant") and elements < 2:
-        raise SceneError("beam.elements", f"{treatment} on a quadratic section leaves a zero-energy mode (a "
+        raise SceneError("beam.elements", f"{treatment} on a {element} leaves a zero-energy mode (a "
                                           "dilatation varying along the element) in a single element: "
                                           "use at least 2 elements or fbar-linear")
 

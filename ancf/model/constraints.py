@@ -158,7 +158,7 @@ def layer_ties(constraints: Constraints, beam: LayeredBeam, continuity: str, lab
                 else:
                     tie(side(lo, j, x, off_lo, 0), side(up, j, x, off_up, 0))
             else:
-                for order in range(1, beam.element.section_degree + 1) if components else ():
+                for order in range(1, beam.element.degree_in(tangent) + 1) if components else ():
                     tie(side(lo, j, x, off_lo, tangent, order), side(up, j, x, off_up, tangent, order),
                         components)
 
@@ -187,7 +187,9 @@ def _tangent_ties(continuity: str, offset) -> tuple[int, tuple]:
 
     A quadratic section (SPEC 11) adds z^2/2 r_zz (and y z r_yz) along the interface:
     ``surface`` and ``surface-shear`` then tie the second derivative across it as
-    well, with the same components, so that they mean the same continuity.
+    well, with the same components, so that they mean the same continuity; the warping
+    and cubic sections (SPEC 12) the third too (y z^3 / 6 r_yzzz, z^3 / 6 r_zzz): every
+    derivative along the interface up to the field's degree in that direction.
 
     An interface across the width (z = +-w_l/2) is the same with y and z exchanged
     (r_y, its Y component free): right for layers across the width only.  In a

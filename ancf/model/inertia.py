@@ -3,9 +3,9 @@
 M = int_V rho S^T S dV and Q_g = int_V rho S^T g dV are constant.  Because
 S = [s_1 I, ..., s_n I], both are slot-level objects times the identity:
 M = m (x) I_3 with m_kl = int_V rho s_k s_l dV.  The shape functions are cubic in
-x and of the section's degree d in y and z (:mod:`ancf.element.shape`), so
+x and of the section's degree d in y and in z (:mod:`ancf.element.shape`), so
 4 x (d + 1) x (d + 1) Gauss points are exact for both (4 x 2 x 2 for the linear
-section, 4 x 3 x 3 for the quadratic one).
+section, 4 x 3 x 3 for the quadratic one, 4 x 4 x 4 for the warping and cubic ones).
 
 The end load (scene key ``end_load``) is a dead traction over the X = L face,
 the field both solvers integrate (docs/ancf.md, "End loads"): for a
@@ -15,8 +15,9 @@ resultant F and a couple M about the face's centre (L, 0, 0),
 
 A = h w, I_y = h w^3 / 12, I_z = w h^3 / 12, I_p = I_y + I_z; its resultant
 and moment about the centre are F and M exactly.  Q_t = int_A S(L, Y, Z)^T t dA:
-S is of degree d <= 2 in Y and Z on each layer and t linear, so 2 x 2 Gauss points
-per layer face are exact.
+S is of degree d in Y and in Z on each layer (1, 2 or 3) and t linear, so
+(d + 3) // 2 Gauss points per direction (2 x 2, or 3 x 3 for the warping and cubic
+sections) are exact.
 """
 from __future__ import annotations
 
@@ -33,7 +34,7 @@ AXIAL_MASS_POINTS = 4                  # s_k s_l is of degree 6 in x
 
 def _shape_values_on_box(beam: LayeredBeam):
     """The shape functions at the rule that integrates s_k s_l exactly (module docstring)."""
-    cross = beam.element.section_degree + 1
+    cross = beam.element.cross_degree + 1
     points, weights = box_rule(AXIAL_MASS_POINTS, cross, beam.element_length, beam.layer_height,
                                beam.layer_width)
     return beam.element.shape_values(points[:, 0], points[:, 1], points[:, 2], beam.element_length), weights
@@ -84,13 +85,14 @@ def end_traction(beam: LayeredBeam, force, moment) -> np.ndarray:
     """Q_t = int_{X = L} S^T t dA over the end face of every layer (a coordinate vector)."""
     traction = end_traction_field(beam.height, beam.width, force, moment)
     l, N = beam.element_length, beam.elements
-    y, wy = gauss_legendre(2, -beam.layer_height / 2, beam.layer_height / 2)
-    z, wz = gauss_legendre(2, -beam.layer_width / 2, beam.layer_width / 2)
+    points = (beam.element.cross_degree + 3) // 2                 # exact for S t, of degree d + 1
+    y, wy = gauss_legendre(points, -beam.layer_height / 2, beam.layer_height / 2)
+    z, wz = gauss_legendre(points, -beam.layer_width / 2, beam.layer_width / 2)
     y, z = (a.ravel() for a in np.meshgrid(y, z, indexing="ij"))
     w = np.outer(wy, wz).ravel()
-    s = beam.element.shape_values(np.full_like(y, l), y, z, l)                  # (4, slots)
+    s = beam.element.shape_values(np.full_like(y, l), y, z, l)                  # (points^2, slots)
     Q = np.zeros((beam.n_slots, 3))
     for b, (cy, cz) in enumerate(beam.centres):
-        t = traction(cy + y, cz + z)                                            # (4, 3)
+        t = traction(cy + y, cz + z)                                            # (points^2, 3)
         np.add.at(Q, beam.element_slots(b * N + N - 1), (s * w[:, None]).T @ t)
     return Q.ravel()

@@ -3,17 +3,21 @@
 Read from the case's resolved scene, never from its labels (a sweep may label
 its cases as it likes), so every report names and draws a configuration alike:
 ``42: sri NoL 1`` is one layer of the 42-coordinate element (SPEC 11) with sri,
+``54: ...`` and ``78: ...`` the warping and cubic sections (SPEC 12),
 ``fbar-constant NoL 3, surface-shear ties`` three layers of the 24-coordinate
 element tied across the width as well, ``sri grid 3x3`` a layer grid.
 """
 from __future__ import annotations
 
 #: beam.element -> how tables and legends name it (its coordinates per element)
-ELEMENT_LABELS = {"linear-section": "24", "quadratic-section": "42"}
+ELEMENT_LABELS = {"linear-section": "24", "quadratic-section": "42", "warping-section": "54",
+                  "cubic-section": "78"}
+#: the element labels of the sections richer than the linear one (SPEC 11 and 12)
+RICHER = ("42", "54", "78")
 
 
 def element(case) -> str:
-    """"24" or "42": the element type of an ANCF case."""
+    """"24", "42", "54" or "78": the element type of an ANCF case."""
     return ELEMENT_LABELS[case.scene["beam"].get("element", "linear-section")]
 
 
@@ -27,8 +31,10 @@ def layout(case) -> str:
 
 
 def describe(case) -> str:
-    """``[42: ]treatment NoL n[, ties]``: the configuration of an ANCF case."""
-    prefix = "42: " if element(case) == "42" else ""
+    """``[42: ]treatment NoL n[, ties]``: the configuration of an ANCF case (the prefix
+    names any element but the 24-coordinate one: ``54: `` the warping section, ``78: `` the
+    cubic one)."""
+    prefix = f"{element(case)}: " if element(case) != "24" else ""
     return f"{prefix}{case.scene['locking']['treatment']} {layout(case)}"
 
 

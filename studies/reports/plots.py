@@ -32,6 +32,8 @@ COLOURS = {"full": "tab:red", "sri": "tab:blue", "fbar-constant": "tab:green",
 DASHES = {1: ":", 2: "--", 3: "-", 4: "-.", 5: (0, (5, 1, 1, 1))}
 MARKERS = {1: "v", 2: "s", 3: "o", 4: "D", 5: "^"}
 QUADRATIC_DASH = (0, (8, 2, 2, 2))          # the 42-coordinate element, whatever its layers
+#: element label -> (line style, marker) of the richer sections, whatever their layers
+RICHER_LOOKS = {"42": (QUADRATIC_DASH, "*"), "54": ((0, (1, 1.5)), "D"), "78": ((0, (5, 2)), "p")}
 SOLID = {"color": "black", "linestyle": "-", "linewidth": 2.2, "alpha": 0.45}
 # The solid's other stored runs beside its reference: grey, told apart by their dashes.
 SOLID_OTHERS = ({"color": "gray", "linestyle": "--", "linewidth": 1.0},
@@ -56,13 +58,16 @@ def figure(rows: int = 1, cols: int = 1, width: float = 6.4, height: float = 4.2
 
 def style(treatment: str, layers: int | str | None = None, marker: bool = False, element: str = "24") -> dict:
     """Line keywords: colour by treatment, dashes (and markers) by layer count; the
-    42-coordinate element (``element`` "42", :mod:`studies.reports.models`) has a look of its
-    own at any layer count, a thick dash-dot line (and a star)."""
+    richer elements (``element`` "42", "54", "78", :mod:`studies.reports.models`) have a look of
+    their own at any layer count: a thick dash-dot line and a star for the 42-coordinate element,
+    a thick dotted line and a diamond for the warping section (54), a thick dashed line and a
+    pentagon for the cubic one (78)."""
     kw = {"color": COLOURS.get(treatment, "tab:gray")}
-    if element == "42":
-        kw.update(linestyle=QUADRATIC_DASH, linewidth=2.0)
+    if element in RICHER_LOOKS:
+        dash, star = RICHER_LOOKS[element]
+        kw.update(linestyle=dash, linewidth=2.0)
         if marker:
-            kw["marker"] = "*"
+            kw["marker"] = star
         return kw
     if layers is not None:
         kw["linestyle"] = DASHES.get(int(layers), "-")
