@@ -1,18 +1,22 @@
-"""The cost of the two elements, recorded in results/ancf/benchmark_elements.{md,json}.
+"""The cost of the four elements, recorded in results/ancf/benchmark_elements.{md,json}.
 
     nice -n 5 python -m benchmarks.bench_elements [--repeat 7]
 
 Measured, NH and MR, one BLAS thread (as the study runner runs every case):
 
 * one force + tangent of the Table-1 cantilever's beam (48 elements per layer):
-  the 42-coordinate element (one layer) against the 24-coordinate one (one and
-  three layers), per assembly and per element;
-* the whole static Table-1 solve of one layer of 42 against three layers of 24
-  (and one), with where its time goes: the element terms (every evaluation of the
-  energy's force and tangent), the factorizations of the reduced tangent, and the
-  rest (set-up, constraint elimination, Newton bookkeeping), and the sizes that
-  decide them: coordinates per station, free coordinates, the reduced tangent's
-  bandwidth.
+  one layer of the 42-, 54- and 78-coordinate elements (quadratic, warping and
+  cubic sections) against the 24-coordinate one (one and three layers), per
+  assembly and per element;
+* the whole static Table-1 solve of each, with where its time goes: the element
+  terms (every evaluation of the energy's force and tangent), the factorizations
+  of the reduced tangent, and the rest (set-up, constraint elimination, Newton
+  bookkeeping), per solve and per Newton iteration, and the sizes that decide
+  them: coordinates per station, free coordinates, the reduced tangent's
+  bandwidth; the warping section also with the exact section rule (7 x 7 points
+  across instead of the default 5 x 5, docs/ancf.md "The warping section");
+* each richer element's solve over the 42-coordinate element's with the same
+  treatment and material, measured in the same repetitions.
 
 The machine is shared and noisy: every time is the median of ``--repeat`` runs,
 the configurations measured in turn within each repetition (so a slow spell of the
@@ -40,6 +44,12 @@ from scene import load_scene                                          # noqa: E4
 CONFIGURATIONS = {
     "42: sri NoL 1": ["beam.element=quadratic-section", "locking.treatment=sri", "beam.layers=1"],
     "42: fbar-linear NoL 1": ["beam.element=quadratic-section", "locking.treatment=fbar-linear", "beam.layers=1"],
+    "54: sri NoL 1": ["beam.element=warping-section", "locking.treatment=sri", "beam.layers=1"],
+    "54: fbar-linear NoL 1": ["beam.element=warping-section", "locking.treatment=fbar-linear", "beam.layers=1"],
+    "54: sri NoL 1, 7 x 7 across": ["beam.element=warping-section", "locking.treatment=sri", "beam.layers=1",
+                                    "quadrature.cross=7"],
+    "78: sri NoL 1": ["beam.element=cubic-section", "locking.treatment=sri", "beam.layers=1"],
+    "78: fbar-linear NoL 1": ["beam.element=cubic-section", "locking.treatment=fbar-linear", "beam.layers=1"],
     "24: sri NoL 3": ["locking.treatment=sri", "beam.layers=3"],
     "24: fbar-constant NoL 3": ["locking.treatment=fbar-constant", "beam.layers=3"],
     "24: sri NoL 1": ["locking.treatment=sri", "beam.layers=1"],
@@ -115,7 +125,7 @@ def main(argv=None):
     prov = provenance(f"python -m benchmarks.bench_elements --repeat {args.repeat}")
     for name in CONFIGURATIONS:                      # compile and warm every path once
         static_solve(name, "NH")
-    assembly_rows, solve_rows = [], []
+    assembly_rows, solve_rows, ratio_rows = [], [], []
     for material in MATERIALS:
         times = {name: [] for name in CONFIGURATIONS}
         solves = {name: [] for name in CONFIGURATIONS}
@@ -138,16 +148,23 @@ def main(argv=None):
                                "factorizations": int(median["factorizations"]), "rest (s)": median["rest_s"],
                                "Newton it.": int(median["newton_iterations"]),
                                "per evaluation (ms)": 1e3 * median["element_terms_s"] / median["evaluations"],
-                               "per factorization (ms)": 1e3 * median["factorizations_s"] / median["factorizations"]})
+                               "per factorization (ms)": 1e3 * median["factorizations_s"] / median["factorizations"],
+                               "element terms per it. (ms)": 1e3 * median["element_terms_s"]
+                               / median["newton_iterations"],
+                               "factorizations per it. (ms)": 1e3 * median["factorizations_s"]
+                               / median["newton_iterations"]})
             print(solve_rows[-1], flush=True)
+        ratio_rows += against_quadratic(material, solves)
     assembly_columns = ["material", "model", "elements", "force + tangent (ms)", "per element (us)",
                         "coordinates per station", "free", "bandwidth"]
     solve_columns = ["material", "model", "solve (s)", "Newton it.", "element terms (s)", "evaluations",
                      "per evaluation (ms)", "factorizations (s)", "factorizations", "per factorization (ms)",
-                     "rest (s)"]
-    fmt = {c: ".3g" for c in assembly_columns + solve_columns if c not in ("material", "model")}
+                     "rest (s)", "element terms per it. (ms)", "factorizations per it. (ms)"]
+    ratio_columns = ["material", "model", "against", "solve / the 42's (median)", "range over repetitions"]
+    fmt = {c: ".3g" for c in assembly_columns + solve_columns + ratio_columns
+           if c not in ("material", "model", "against", "range over repetitions")}
     md = "\n".join([
-        "# The two elements: force + tangent and the static Table-1 solve", "",
+        "# The four elements: force + tangent and the static Table-1 solve", "",
         "The Table-1 cantilever (scene 2, 48 elements per layer). Medians of "
         f"{args.repeat} runs, the configurations in turn within each repetition; one BLAS thread.", "",
         "## One force + tangent of the whole beam", "", markdown_table(assembly_rows, assembly_columns, fmt), "",
@@ -155,12 +172,31 @@ def main(argv=None):
         "Element terms: every evaluation of the energy's force and tangent (Newton iterations, rejected "
         "increments, admissibility cuts); factorizations: the reduced tangent's (banded Cholesky or LU); "
         "rest: set-up, the constraint elimination, the reduction T^T K T and the Newton bookkeeping.", "",
-        markdown_table(solve_rows, solve_columns, fmt), "", "---", "",
+        markdown_table(solve_rows, solve_columns, fmt), "",
+        "## Each richer element against the 42-coordinate one", "",
+        "The ratio of each repetition's two solves (same treatment and material, measured back to "
+        "back), its median and range.", "", markdown_table(ratio_rows, ratio_columns, fmt), "", "---", "",
         f"Written by `{prov['command']}` at commit {(prov['git']['commit'] or '?')[:12]}"
         f"{' (with uncommitted changes)' if prov['git']['dirty'] else ''}, {prov['date']}, on "
         f"{prov['machine']['cpu']} ({prov['machine']['cores']} cores, load average "
         f"{prov['load_average_at_start'][0]:.1f} at the start: the machine is shared).", ""])
-    write("benchmark_elements", {"provenance": prov, "assembly": assembly_rows, "solves": solve_rows}, md)
+    write("benchmark_elements", {"provenance": prov, "assembly": assembly_rows, "solves": solve_rows,
+                                 "against_quadratic": ratio_rows}, md)
+
+
+def against_quadratic(material, solves) -> list:
+    """Rows of each richer configuration's solve time over the 42-coordinate element's with the
+    same treatment, per repetition (the two measured in the same repetition), median and range."""
+    rows = []
+    for name, runs in solves.items():
+        element, _, rest = name.partition(": ")
+        base = f"42: {rest.split(',')[0]}"
+        if element in ("54", "78") and base in solves:
+            ratios = sorted(a["total_s"] / b["total_s"] for a, b in zip(runs, solves[base]))
+            rows.append({"material": material, "model": name, "against": base,
+                         "solve / the 42's (median)": statistics.median(ratios),
+                         "range over repetitions": f"{ratios[0]:.3g}-{ratios[-1]:.3g}"})
+    return rows
 
 
 if __name__ == "__main__":

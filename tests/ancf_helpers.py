@@ -88,3 +88,36 @@ def scene(name: str, *overrides, loads=None):
     raw = read_toml(SCENES / f"{name}.toml")
     raw["loads"] = loads
     return resolve_scene(raw, overrides, name=name)
+
+
+def free_spectrum(element: str, treatment: str, elements: int, count: int = 9) -> np.ndarray:
+    """The lowest eigenvalues of the unloaded free beam's pencil (K0, M) of the cantilever
+    scene's beam, relative to the highest (a volumetric mode): rigid and spurious modes are
+    round-off (< 1e-16 measured), the first flexible mode of the 1 m beam 3e-9 or more."""
+    import scipy.linalg as la                              # noqa: PLC0415
+    from ancf.model import build_model                     # noqa: PLC0415
+    s = scene("cantilever", f"beam.element={element}", f"locking.treatment={treatment}",
+              f"beam.elements={elements}", "supports.clamp=false", "analysis.type=modal")
+    model = build_model(s, dynamic=True)
+    _, _, K = model.elastic.evaluate(np.zeros(model.beam.n_coordinates))
+    values = la.eigh(K.toarray(), model.mass.toarray(), eigvals_only=True)
+    return values[:count] / values[-1]
+
+
+def torsion_constant(a: float, b: float) -> float:
+    """Saint-Venant's torsion constant J_t of an a x b rectangle, a >= b (SPEC 9)."""
+    from math import pi, tanh                              # noqa: PLC0415
+    return a * b**3 / 3 * (1 - 192 / pi**5 * b / a * sum(tanh(n * pi * a / (2 * b)) / n**5 for n in range(1, 99, 2)))
+
+
+def small_load(element: str, treatment: str, load, L=1.0, h=0.04, w=0.04, elements=48) -> dict:
+    """The cantilever scene's beam (L x h x w, gravity off) of ``element`` under the end load
+    overrides ``load``, with probes zp, zm at (L, 0, +-w/2) for the twist: the result."""
+    from ancf.run import run_scene                         # noqa: PLC0415
+    s = scene("cantilever", f"beam.element={element}", f"locking.treatment={treatment}",
+              f"beam.elements={elements}", f"beam.length={L}", f"beam.height={h}", f"beam.width={w}",
+              "gravity.enabled=false", *load, "probes.0.name=zp", 'probes.0.at=["L", 0, "w/2"]',
+              "probes.1.name=zm", 'probes.1.at=["L", 0, "-w/2"]')
+    result = run_scene(s)
+    assert result["converged"], result["message"]
+    return result

@@ -5,11 +5,8 @@ zero-energy modes the 24-coordinate rules would leave), and how one layer of it 
 and twists at small loads against beam theory and Saint-Venant, with the bounds
 measured on this code (docs/ancf.md "The quadratic section").
 """
-from math import pi, tanh
-
 import numpy as np
 import pytest
-import scipy.linalg as la
 
 import scene
 from ancf.element.invariants import Kinematics, PointSet
@@ -18,13 +15,13 @@ from ancf.element.quadrature import box_rule
 from ancf.element.shape import ELEMENTS, LINEAR_SECTION, QUADRATIC_SECTION
 from ancf.element.treatments import PenaltyRule, axial_basis
 from ancf.element.volumetric import ProjectedPenalty, ReducedPenalty
-from ancf.model import build_model
 from ancf.model.beam import LayeredBeam
 from ancf.model.inertia import mass_matrix
 from ancf.model.points import deformation_gradient_at, position
 from ancf.run import run_scene
 
-from ancf_helpers import elastic, homogeneous_displacement, scene as study_scene
+from ancf_helpers import (elastic, free_spectrum, homogeneous_displacement, scene as study_scene, small_load,
+                          torsion_constant)
 
 BEAM = LayeredBeam(0.5, 0.04, 0.03, elements=3, element=QUADRATIC_SECTION)
 
@@ -131,29 +128,17 @@ def test_spec_3_as_written_leaves_the_dilatation_mode_without_energy(rule):
     assert abs(energy.energy(dilatation_mode(BEAM, 1e-5))) < 1e-6 * mode_penalty(1e-5)
 
 
-def free_spectrum(treatment, elements, count=9):
-    """The lowest eigenvalues of the unloaded free beam's pencil (K0, M), relative to the
-    highest (a volumetric mode): rigid and spurious modes are round-off (< 1e-16 measured),
-    the first flexible mode of the 1 m beam about 5e-9."""
-    s = study_scene("cantilever", "beam.element=quadratic-section", f"locking.treatment={treatment}",
-                    f"beam.elements={elements}", "supports.clamp=false", "analysis.type=modal")
-    model = build_model(s, dynamic=True)
-    _, _, K = model.elastic.evaluate(np.zeros(model.beam.n_coordinates))
-    values = la.eigh(K.toarray(), model.mass.toarray(), eigvals_only=True)
-    return values[:count] / values[-1]
-
-
 @pytest.mark.parametrize("treatment", scene.TREATMENTS)
 def test_a_free_beam_of_two_elements_has_six_rigid_modes_and_no_other_zero_energy_mode(treatment):
-    values = free_spectrum(treatment, 2)
+    values = free_spectrum("quadratic-section", treatment, 2)
     assert np.all(np.abs(values[:6]) < 1e-13) and values[6] > 1e-10, values
 
 
 @pytest.mark.parametrize("treatment", ["sri", "fbar-constant"])
 def test_one_element_keeps_the_axial_dilatation_mode_and_is_refused(treatment):
-    values = free_spectrum(treatment, 1)
+    values = free_spectrum("quadratic-section", treatment, 1)
     assert np.all(np.abs(values[:7]) < 1e-13) and values[7] > 1e-10, values
-    assert free_spectrum("fbar-linear", 1)[6] > 1e-10
+    assert free_spectrum("quadratic-section", "fbar-linear", 1)[6] > 1e-10
     with pytest.raises(scene.SceneError, match="beam.elements: .* single element"):
         run_scene(study_scene("cantilever", "beam.element=quadratic-section", f"locking.treatment={treatment}",
                               "beam.elements=1"))
@@ -199,21 +184,6 @@ def jacobian_at_points(beam, U, local):
 
 # -- small loads against beam theory (measured bounds) ---------------------------------
 
-def Jt(a, b):
-    """Saint-Venant's torsion constant of an a x b rectangle, a >= b (SPEC 9)."""
-    return a * b**3 / 3 * (1 - 192 / pi**5 * b / a * sum(tanh(n * pi * a / (2 * b)) / n**5 for n in range(1, 99, 2)))
-
-
-def small_load(treatment, load, L=1.0, h=0.04, w=0.04, elements=48):
-    s = study_scene("cantilever", "beam.element=quadratic-section", f"locking.treatment={treatment}",
-                    f"beam.elements={elements}", f"beam.length={L}", f"beam.height={h}", f"beam.width={w}",
-                    "gravity.enabled=false", *load, "probes.0.name=zp", 'probes.0.at=["L", 0, "w/2"]',
-                    "probes.1.name=zm", 'probes.1.at=["L", 0, "-w/2"]')
-    result = run_scene(s)
-    assert result["converged"], result["message"]
-    return result
-
-
 G, K = 2e6, 1e9
 E = 9 * K * G / (3 * K + G)
 
@@ -227,8 +197,8 @@ def test_one_layer_bends_as_euler_bernoulli_in_and_out_of_the_plane(treatment):
     L, h = 1.0, 0.04
     I = h**4 / 12
     F = 0.01 * L * 3 * E * I / L**3                             # a tip deflection of 0.01 L
-    inplane = small_load(treatment, [f"end_load.force=[0, {-F}, 0]"])["tip_displacement"][1]
-    lateral = small_load(treatment, [f"end_load.force=[0, 0, {F}]"])["tip_displacement"][2]
+    inplane = small_load("quadratic-section", treatment, [f"end_load.force=[0, {-F}, 0]"])["tip_displacement"][1]
+    lateral = small_load("quadratic-section", treatment, [f"end_load.force=[0, 0, {F}]"])["tip_displacement"][2]
     for ratio in (-inplane / (0.01 * L), lateral / (0.01 * L)):
         assert 0.985 < ratio < 0.995
 
@@ -237,7 +207,7 @@ def test_full_integration_locks_the_quadratic_section():
     ratios = []
     for elements in (10, 20, 40):
         F = 0.01 * 3 * E * 0.04**4 / 12
-        ratios.append(-small_load("full", [f"end_load.force=[0, {-F}, 0]"], elements=elements)
+        ratios.append(-small_load("quadratic-section", "full", [f"end_load.force=[0, {-F}, 0]"], elements=elements)
                       ["tip_displacement"][1] / 0.01)
     assert ratios[0] < 0.4 and ratios[1] < 0.6 and ratios[2] < 0.8 and ratios[0] < ratios[1] < ratios[2]
 
@@ -251,13 +221,13 @@ def test_torsion_against_saint_venant(h, w, elements, expected):
     gives the stiffness 4 I_z I_y / I_p: J_t / that = 0.8467 of Saint-Venant's (the
     24-coordinate layer: 0.7577)."""
     L = 1.0 if h == w else 0.35
-    GJ = G * Jt(max(h, w), min(h, w))
+    GJ = G * torsion_constant(max(h, w), min(h, w))
     M = 0.01 * GJ / L
     for treatment in ("sri", "fbar-linear"):
-        result = small_load(treatment, [f"end_load.moment=[{M}, 0, 0]"], L=L, h=h, w=w, elements=elements)
+        result = small_load("quadratic-section", treatment, [f"end_load.moment=[{M}, 0, 0]"], L=L, h=h, w=w, elements=elements)
         chord = np.subtract(result["probes"]["zp"], result["probes"]["zm"])
         twist = -np.arctan2(chord[1], w)
         assert expected[0] < twist / 0.01 < expected[1], twist / 0.01
     Iz, Iy = w * h**3 / 12, h * w**3 / 12
-    assert Jt(max(h, w), min(h, w)) / (4 * Iz * Iy / (Iz + Iy)) == pytest.approx(0.8434 if h == w else 0.8467,
+    assert torsion_constant(max(h, w), min(h, w)) / (4 * Iz * Iy / (Iz + Iy)) == pytest.approx(0.8434 if h == w else 0.8467,
                                                                                  abs=1e-4)

@@ -8,24 +8,22 @@ Saint-Venant and bends against Euler-Bernoulli, with the bounds measured on this
 x treatment on both are in tests/test_ancf_derivatives.py, the kernel paths in
 tests/test_ancf_kernels.py, rigid motions in tests/test_ancf_element.py.
 """
-from math import factorial, pi, tanh
+from math import factorial
 
 import numpy as np
 import pytest
-import scipy.linalg as la
 
 import scene
-from ancf.element.shape import (CUBIC_SECTION, ELEMENTS, LINEAR_SECTION, QUADRATIC_SECTION,
+from ancf.element.shape import (CUBIC_SECTION, ELEMENTS, QUADRATIC_SECTION,
                                 WARPING_SECTION)
 from ancf.element.treatments import dilatation_degree
-from ancf.model import build_model
 from ancf.model.beam import LayeredBeam
 from ancf.model.constraints import Constraints, NullSpace, layer_ties
 from ancf.model.inertia import mass_matrix
 from ancf.model.points import deformation_gradient_at, position
 from ancf.run import run_scene
 
-from ancf_helpers import scene as study_scene
+from ancf_helpers import free_spectrum, scene as study_scene, small_load, torsion_constant
 
 RICHER = {"warping-section": WARPING_SECTION, "cubic-section": CUBIC_SECTION}
 
@@ -123,16 +121,6 @@ def test_surface_ties_close_the_interface_of_richer_layers_at_every_z(element, c
             assert np.abs(gap[list(free)]).max() < 1e-13
 
 
-def free_spectrum(element, treatment, elements, count=9):
-    """The lowest eigenvalues of the unloaded free beam's pencil (K0, M) relative to the highest."""
-    s = study_scene("cantilever", f"beam.element={element}", f"locking.treatment={treatment}",
-                    f"beam.elements={elements}", "supports.clamp=false", "analysis.type=modal")
-    model = build_model(s, dynamic=True)
-    _, _, K = model.elastic.evaluate(np.zeros(model.beam.n_coordinates))
-    values = la.eigh(K.toarray(), model.mass.toarray(), eigvals_only=True)
-    return values[:count] / values[-1]
-
-
 @pytest.mark.parametrize("treatment", scene.TREATMENTS)
 @pytest.mark.parametrize("element", list(RICHER))
 def test_a_free_beam_of_two_elements_has_six_rigid_modes_and_no_other_zero_energy_mode(element, treatment):
@@ -160,25 +148,10 @@ G, K = 2e6, 1e9
 E = 9 * K * G / (3 * K + G)
 
 
-def Jt(a, b):
-    """Saint-Venant's torsion constant of an a x b rectangle, a >= b (SPEC 9)."""
-    return a * b**3 / 3 * (1 - 192 / pi**5 * b / a * sum(tanh(n * pi * a / (2 * b)) / n**5 for n in range(1, 99, 2)))
-
-
-def small_load(element, treatment, load, L=1.0, h=0.04, w=0.04, elements=48):
-    s = study_scene("cantilever", f"beam.element={element}", f"locking.treatment={treatment}",
-                    f"beam.elements={elements}", f"beam.length={L}", f"beam.height={h}", f"beam.width={w}",
-                    "gravity.enabled=false", *load, "probes.0.name=zp", 'probes.0.at=["L", 0, "w/2"]',
-                    "probes.1.name=zm", 'probes.1.at=["L", 0, "-w/2"]')
-    result = run_scene(s)
-    assert result["converged"], result["message"]
-    return result
-
-
 def twist_ratio(element, treatment, h, w, elements):
     """Tip twist under a couple over Saint-Venant's, G J_t theta' = M_x, from the chord of the end face."""
     L = 1.0 if h == w else 0.35
-    M = 0.01 * G * Jt(max(h, w), min(h, w)) / L
+    M = 0.01 * G * torsion_constant(max(h, w), min(h, w)) / L
     result = small_load(element, treatment, [f"end_load.moment=[{M}, 0, 0]"], L=L, h=h, w=w, elements=elements)
     chord = np.subtract(result["probes"]["zp"], result["probes"]["zm"])
     return -np.arctan2(chord[1], w + chord[2]) / 0.01
@@ -230,3 +203,18 @@ def test_the_default_section_rule_is_the_exact_one_to_a_millionth_on_the_table_1
                                            "beam.elements=24", f"quadrature.cross={n}"))["tip_displacement"])
             for n in (5, 7)]
     assert np.linalg.norm(tips[0] - tips[1]) < 1e-5 * np.linalg.norm(tips[1])
+
+
+@pytest.mark.parametrize("element", list(RICHER))
+def test_both_integrators_carry_the_richer_sections(element):
+    """The pendulum's first 0.25 s (SPEC 6 scene 1) with fbar-linear: Radau IIA and
+    generalized-alpha at their defaults agree on the tip to 0.7 % (measured 0.63 % and 0.65 %,
+    generalized-alpha's own error at its step), and the swing stays in its plane."""
+    tips = []
+    for integrator in ("radau", "generalized-alpha"):
+        result = run_scene(study_scene("pendulum", f"beam.element={element}", "locking.treatment=fbar-linear",
+                                       "analysis.end_time=0.25", f"analysis.integrator={integrator}"))
+        assert result["converged"], result["message"]
+        tips.append(np.array(result["time_series"]["tip_displacement"][-1]))
+    assert np.linalg.norm(tips[0] - tips[1]) < 7e-3 * np.linalg.norm(tips[0])
+    assert max(abs(tips[0][2]), abs(tips[1][2])) < 1e-8

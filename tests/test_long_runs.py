@@ -202,7 +202,7 @@ def free_spectrum_zeros(element: str, axial: int, cross: int) -> int:
     return int(np.sum(np.abs(values / values[-1]) < 1e-12))
 
 
-@pytest.mark.parametrize("element", ["linear-section", "quadratic-section"])
+@pytest.mark.parametrize("element", ["linear-section", "quadratic-section", "warping-section", "cubic-section"])
 def test_the_smallest_rule_is_the_smallest_with_only_rigid_zero_modes(element):
     from ancf.element.quadrature import SMALLEST_RULE
     axial, cross = SMALLEST_RULE["axial"], SMALLEST_RULE["cross"]

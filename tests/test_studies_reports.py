@@ -226,12 +226,18 @@ class _Case:
     (("beam.layers=3", "beam.layers_z=3"), "sri grid 3x3", "24"),
     (("beam.continuity=surface-shear",), "sri NoL 1", "24"),        # one layer has no ties
     (("beam.element=quadratic-section", "locking.treatment=fbar-linear"), "42: fbar-linear NoL 1", "42"),
+    (("beam.element=warping-section",), "54: sri NoL 1", "54"),
+    (("beam.element=cubic-section", "locking.treatment=fbar-linear"), "78: fbar-linear NoL 1", "78"),
 ])
 def test_an_ancf_case_is_named_by_its_scene(overrides, name, element):
-    from studies.reports import models
+    from studies.reports import models, plots
     case = _Case("locking.treatment=sri", *overrides)
     assert models.describe(case) == name and models.element(case) == element
-    style = models.style_of(case)
+    style = models.style_of(case, marker=True)
+    # a richer element has its own line and marker at any layer count; the others their layers'
+    layers = case.scene["beam"]["layers"]
+    looks = plots.RICHER_LOOKS.get(element, (plots.DASHES[layers], plots.MARKERS[layers]))
+    assert (style["linestyle"], style["marker"]) == looks
     assert (style["linestyle"] == (0, (8, 2, 2, 2))) == (element == "42")
 
 
@@ -242,6 +248,10 @@ def test_the_claims_models_are_found_by_what_they_are():
     layered = _Case("beam.layers=3", "locking.treatment=sri")
     tied = _Case("beam.layers=3", "locking.treatment=sri", "beam.continuity=surface-shear")
     assert [m.name for m in MODELS if m.matches(quadratic)] == ["42: sri NoL 1"]
+    for section, label in (("warping-section", "54"), ("cubic-section", "78")):
+        for treatment in ("sri", "fbar-linear"):
+            richer = _Case(f"beam.element={section}", f"locking.treatment={treatment}")
+            assert [m.name for m in MODELS if m.matches(richer)] == [f"{label}: {treatment} NoL 1"]
     assert [m.name for m in MODELS if m.matches(layered)] == ["sri NoL 3"]
     assert [m.name for m in MODELS if m.matches(tied)] == ["sri NoL 3, surface-shear ties"]
     assert not cases["sri NoL 3"].matches(_Case("beam.layers=3", "locking.treatment=fbar-constant"))

@@ -45,6 +45,37 @@ the dilatation b (x - l/2) as a zero-energy mode, which the nodal continuity of
 two or more elements removes; they are refused for one element per layer.  At
 small strains all of them give the same beam (docs/ancf.md "The quadratic
 section").
+
+**Warping and cubic sections** (54 and 78 coordinates, SPEC 12), derived the same way.
+Both contain the quadratic section, so they represent its pure dilatations, and no
+others: a dilatation without deviatoric strain is affine whatever the section, and
+its displacement is quadratic.  The penalty must still see {1, x, y, z} (the free
+element's spectrum says which rules do: tests/test_ancf_sections.py), and must not see
+a moment that only an axial derivative carries.  Linearized, tr eps = u_x,x + u_y,y +
+u_z,z; a monomial y^a z^b of it is balanced across the section if some section vector
+contributes to it through u_y,y or u_z,z, and otherwise it is d/dx of the x component
+of one vector, which the rule would tie to zero per element.
+
+* The warping section's new vectors give tr eps the monomials y^2 z, y z^2 (through
+  u_y,y and u_z,z), y^3, z^3 (through the other component) and y^3 z, y z^3 (axial
+  only); nothing balances y^2, z^2 or y z.  Its dilatations across are, as the
+  quadratic section's, of degree 1 (:func:`dilatation_degree`), and it keeps that
+  section's rules: sri at 1 x 2 x 2, F-bar onto S~(xi) + {y, z} at 4 x 4 across.  Rules
+  that see more lock or fail: 1 x 4 x 4 made the Table-1 tip (48 elements) 8.6 % stiff (it sees the
+  unbalanced y^2 moment), 1 x 3 x 3 did not converge.  What 1 x 2 x 2 leaves free is
+  the cubic transverse dilatation y^3 - h^2 y / 12 (and its twin in z), with deviatoric
+  energy only: the tip converges to 0.28 % softer than the solid (docs/ancf.md "The
+  warping section").  And 2 x 2 points see the y z moment, through which sri holds the
+  y z warping of a flat section at the clamp's zero (tests/test_ancf_sections.py).
+* The cubic section balances every monomial of degree 2 (y^2 through r_yyy, y z
+  through r_yyz and r_yzz, z^2 through r_zzz): its dilatations vary quadratically
+  across, degree 2.  sri gets 1 x 3 x 3 points (they see that variation; 1 x 2 x 2
+  left y^2 - h^2 / 12 free and the tip 0.44 % soft at 48 elements), F-bar the space S~(xi) + {y, z,
+  y^2, y z, z^2} at 7 x 7 points across (Jbar^(1/3) quadratic there, (Jbar - 1)^2 of
+  degree 12).
+
+On both, as on the quadratic section, sri and fbar-constant see the dilatation b (x -
+l/2) only through two or more elements, and are refused for one.
 """
 from __future__ import annotations
 

@@ -1,8 +1,9 @@
 """Report of the ``cantilever`` study: the ANCF tip beside the converged solid (SPEC 6 scene 2).
 
-For each element (24 coordinates, and 42 with the quadratic section of SPEC 11:
-the sweeps ``ancf`` and ``ancf-42``), material (NH, MR), treatment and layer
-count NoL the table gives the ANCF tip displacement (X, Y) = r(L, 0, 0) - (L, 0, 0)
+For each element (24 coordinates; 42 with the quadratic section of SPEC 11; 54,
+the warping section, and 78, the cubic section, of SPEC 12: the sweeps ``ancf``,
+``ancf-42``, ``ancf-54`` and ``ancf-78``, :data:`SWEEPS`), material (NH, MR),
+treatment and layer count NoL the table gives the ANCF tip displacement (X, Y) = r(L, 0, 0) - (L, 0, 0)
 at 48 elements per layer, its difference from the solid reference in per cent of that
 component, and the error |tip - reference| / |reference| in the (X, Y)
 plane, which is what the figures and the other studies use.  The reference
@@ -20,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from studies.reports import picture, plots
+from studies.reports import models, picture, plots
 from studies.reports.reference import from_file, model_of, stored_twin
 from studies.reports.reporting import Table, not_shown, outcome, percent, provenance, stamp
 
@@ -42,8 +43,19 @@ def references(results, sweep="ancf") -> dict:
     return found
 
 
-#: the element of each ANCF sweep (studies/definitions/cantilever.toml)
-SWEEPS = {"ancf": "24", "ancf-42": "42"}
+#: the element of each ANCF sweep (studies/definitions/cantilever.toml): ``ancf`` the 24-coordinate
+#: element, ``ancf-42``, ``ancf-54``, ``ancf-78`` the richer ones (models.RICHER)
+SWEEPS = {"ancf": "24", **{f"ancf-{element}": element for element in models.RICHER}}
+
+
+def element_key(elements) -> list[str]:
+    """The note that says what the ``element`` column's richer labels are, for those of
+    ``elements`` the table shows (none: no note), in the words of models.ELEMENT_NAMES."""
+    shown = set(elements)
+    named = [f"{e} {models.ELEMENT_NAMES[e]}" for e in models.RICHER if e in shown]
+    if not named:
+        return []
+    return [f"Element: the coordinates per element; 24 is the standard ANCF beam element, {', '.join(named)}.", ""]
 
 
 def tip_table(results, refs) -> tuple[Table, list]:
@@ -105,13 +117,20 @@ def solid_table(results, refs) -> tuple[Table, list]:
     return table, cases
 
 
+def drawn_sweeps(results) -> dict:
+    """The sweeps of :data:`SWEEPS` with a converged case, each with its element: a row of
+    ``tip_error.png`` each (an element with no record yet has no empty row)."""
+    return {sweep: element for sweep, element in SWEEPS.items() if results.converged(sweep)}
+
+
 def error_figure(results, refs):
     """Bars of the error per treatment, one bar per NoL, one panel per material and element
-    (a row per element; log scale, the same for all panels)."""
+    (a row per element of :func:`drawn_sweeps`; log scale, the same for all panels)."""
     materials = [m for m in results.labels("ancf", "material") if m in refs]
-    fig, axes = plots.figure(len(SWEEPS), max(len(materials), 1), width=6.0, sharey=True)
+    sweeps = drawn_sweeps(results)
+    fig, axes = plots.figure(max(len(sweeps), 1), max(len(materials), 1), width=6.0, sharey=True)
     cols = max(len(materials), 1)
-    for row, (sweep, element) in enumerate(SWEEPS.items()):
+    for row, (sweep, element) in enumerate(sweeps.items()):
         treatments = results.labels(sweep, "treatment")
         layers = results.labels(sweep, "layers")
         width = 0.8 / len(layers)
@@ -139,7 +158,8 @@ def report(results):
     refs = references(results)
     written = []
     table, shown = tip_table(results, refs)
-    written += table.write(out / "tip", notes=reference_notes(refs) + [""] + not_shown(results, *SWEEPS),
+    notes = element_key(models.element(case) for case in shown) + reference_notes(refs) + [""]
+    written += table.write(out / "tip", notes=notes + not_shown(results, *SWEEPS),
                            footer=provenance(results, shown))
     table, solid = solid_table(results, refs)
     written += table.write(out / "solid", notes=not_shown(results, "reference"),

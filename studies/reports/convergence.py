@@ -14,10 +14,12 @@
   of layers, NoL = 1 ... 5 at 48 elements per layer: which rule converges to
   the solid as layers are added, and which locks (``continuity.png``,
   ``continuity.md``).
-* ``elements-42``, ``layers-42``: the same for the 42-coordinate element
-  (SPEC 11), every treatment with one layer, and sri and fbar-linear with
-  NoL 1-3 (``elements_42.png``, ``elements-42.md``, ``layers-42.md``; its
-  one-layer curves are drawn in ``elements.png`` too).
+* ``elements-E``, ``layers-E`` for each richer element E (:data:`studies.reports.
+  models.RICHER`: 42, the quadratic section of SPEC 11; 54, the warping section
+  (SPEC 12); 78, the cubic section (SPEC 12)): the same for that element, every
+  treatment with one layer, and sri and fbar-linear with NoL 1-3
+  (``elements_E.png``, ``elements-E.md``, ``layers-E.md``; the one-layer curves
+  of every richer element are drawn in ``elements.png`` too).
 * the solid tip versus the mesh for each element technology, with the
   change per level and the Richardson value, from the solid reference's
   stored runs (:mod:`studies.reports.solid_convergence`; ``solid.png``, ``solid.md``).
@@ -29,7 +31,7 @@ from __future__ import annotations
 
 import math
 
-from studies.reports import plots
+from studies.reports import models, plots
 from studies.reports.reference import from_file
 from studies.reports.reporting import Table, not_shown, outcome, provenance, stamp
 from studies.reports.solid_convergence import solid_figure, solid_table
@@ -74,9 +76,15 @@ def ancf_table(results, sweep, reference, title) -> tuple[Table, list]:
     return t, cases
 
 
+def curve_name(name: str, element: str = "24") -> str:
+    """A curve's legend entry: ``name``, prefixed ``42: `` (``54: ``, ``78: ``) for a richer
+    element, as :func:`studies.reports.models.describe` names its configurations."""
+    return f"{element}: {name}" if element in models.RICHER else name
+
+
 def _curves(ax, results, sweep, reference, group, series, measure, element="24"):
     """One curve per label of axis ``series`` at fixed ``group`` labels, error versus elements
-    (``element`` "42": the sweep is of the 42-coordinate element, drawn and named so)."""
+    (``element`` "42", "54", "78": the sweep is of that richer element, drawn and named so)."""
     for label in results.labels(sweep, series):
         where = {**group, series: label}
         cases = [c for c in results.converged(sweep, **where)]
@@ -88,7 +96,7 @@ def _curves(ax, results, sweep, reference, group, series, measure, element="24")
         treatment = where.get("treatment")
         kw = plots.style(treatment, where.get("layers"), marker=True, element=element)
         name = f"{series} {label}" if series != "treatment" else label
-        ax.plot(*zip(*pairs), label=f"42: {name}" if element == "42" else name, **kw)
+        ax.plot(*zip(*pairs), label=curve_name(name, element), **kw)
     if reference is not None:
         ax.axhline(reference.relative_uncertainty, color="gray", linestyle="--", label="reference uncertainty")
     ax.set_xscale("log", base=2)
@@ -101,8 +109,9 @@ def elements_figure(results, reference):
     for n, treatment in enumerate(treatments):
         top, bottom = axes[n], axes[len(treatments) + n]
         _error_and_change(top, bottom, results, "elements", reference, {"treatment": treatment}, "layers")
-        _error_and_change(top, bottom, results, "elements-42", reference, {"treatment": treatment}, "layers",
-                          band=False, element="42")
+        for element in models.RICHER:
+            _error_and_change(top, bottom, results, f"elements-{element}", reference, {"treatment": treatment},
+                              "layers", band=False, element=element)
         plots.decorate(top, "elements per layer", "tip error against the solid (%)",
                        f"{treatment}: error against the solid")
         plots.decorate(bottom, "elements per layer", f"|r(n) - r({FINEST})| / |r({FINEST})| (%)",
@@ -128,14 +137,15 @@ def bases_figure(results, reference):
     return fig
 
 
-def elements_42_figure(results, reference):
-    """The 42-coordinate element, one layer: the error against the solid and the change to
-    the finest mesh versus the elements, one curve per treatment."""
+def richer_figure(results, reference, element: str):
+    """One layer of a richer element (``element`` "42", "54" or "78"): the error against the
+    solid and the change to the finest mesh versus the elements, one curve per treatment."""
     fig, (top, bottom) = plots.figure(1, 2, width=5.6, height=4.4)
-    _error_and_change(top, bottom, results, "elements-42", reference, {"layers": "1"}, "treatment", element="42")
-    plots.decorate(top, "elements", "tip error against the solid (%)", "42-coordinate element, one layer")
+    _error_and_change(top, bottom, results, f"elements-{element}", reference, {"layers": "1"}, "treatment",
+                      element=element)
+    plots.decorate(top, "elements", "tip error against the solid (%)", f"{element}-coordinate element, one layer")
     plots.decorate(bottom, "elements", f"|r(n) - r({FINEST})| / |r({FINEST})| (%)",
-                   f"42-coordinate element: change to {FINEST} elements")
+                   f"{element}-coordinate element: change to {FINEST} elements")
     return fig
 
 
@@ -199,6 +209,20 @@ def continuity_figure(results, reference):
     return fig
 
 
+def table_titles() -> dict:
+    """``{sweep: title}`` of the ANCF tables, in the order written: the 24-coordinate element's
+    sweeps, then ``elements-E`` and ``layers-E`` of each richer element E, named as
+    models.ELEMENT_NAMES names it."""
+    titles = {"elements": "Cantilever (NH): ANCF tip against elements per layer",
+              "bases": "Cantilever (NH): F-bar projection bases and sri against elements per layer",
+              "layers": "Cantilever (NH): ANCF tip against NoL 1-5 at 24, 48, 96 elements per layer"}
+    for element in models.RICHER:
+        name = models.ELEMENT_NAMES[element]
+        titles[f"elements-{element}"] = f"Cantilever (NH): {name}, tip against elements"
+        titles[f"layers-{element}"] = f"Cantilever (NH): layers of {name} at 24, 48, 96 elements per layer"
+    return titles
+
+
 def report(results):
     out, source = results.output_dir, stamp(results)
     reference = from_file("neo-hookean")
@@ -206,12 +230,7 @@ def report(results):
                  f"Y = {reference.value[1]:.5f} +- {reference.uncertainty[1]:.1e} m; source: {reference.source}.",
                  ""] if reference else ["No solid reference yet.", ""])
     written = []
-    for sweep, title in (("elements", "Cantilever (NH): ANCF tip against elements per layer"),
-                         ("bases", "Cantilever (NH): F-bar projection bases and sri against elements per layer"),
-                         ("layers", "Cantilever (NH): ANCF tip against NoL 1-5 at 24, 48, 96 elements per layer"),
-                         ("elements-42", "Cantilever (NH): the 42-coordinate element, tip against elements"),
-                         ("layers-42", "Cantilever (NH): layers of the 42-coordinate element at 24, 48, 96 "
-                                       "elements per layer")):
+    for sweep, title in table_titles().items():
         t, cases = ancf_table(results, sweep, reference, title)
         written += t.write(out / sweep, notes=ref_note + not_shown(results, sweep), footer=provenance(results, cases))
     t, cases = continuity_table(results, reference)
@@ -222,7 +241,10 @@ def report(results):
         "`python -m studies reference`); this study runs no solid case."],
         footer=provenance(results))
     for name, make in (("elements", elements_figure), ("bases", bases_figure), ("layers", layers_figure),
-                       ("continuity", continuity_figure), ("elements_42", elements_42_figure)):
+                       ("continuity", continuity_figure)):
         written.append(plots.save(make(results, reference), out / f"{name}.png", source))
+    for element in models.RICHER:
+        written.append(plots.save(richer_figure(results, reference, element), out / f"elements_{element}.png",
+                                  source))
     written.append(plots.save(solid_figure(reference), out / "solid.png", source))
     return written

@@ -16,7 +16,9 @@ are read (:func:`studies.reports.reporting.other_study`), so ``cost`` runs after
 them (``main`` orders it so).
 
 ``cost.md``/``.csv`` lists them sorted by wall time; ``pareto.png`` plots
-error against wall time (log-log) and marks the Pareto front: the
+error against wall time (log-log; an ANCF point's colour is its treatment, its
+marker its layer count or, for the richer elements 42, 54 and 78, its element:
+:func:`ancf_marker`) and marks the Pareto front: the
 configurations that no other one beats in both time and error.  Errors below
 the reference's own uncertainty cannot be ranked against each other (dashed
 line), and the solid runs on the meshes the reference was extrapolated from
@@ -101,14 +103,36 @@ def table(rows) -> Table:
 FLOOR = 1e-3   # per cent: errors below are drawn here (log axis)
 
 
+def ancf_marker(element: str, layers: int) -> dict:
+    """The marker keywords of an ANCF point: a richer element's own marker (plots.RICHER_LOOKS: the
+    star of the 42-coordinate element, the diamond of the warping section, the pentagon of the cubic
+    one) whatever its layers, else the marker of its layer count (plots.MARKERS).  A richer marker
+    that is also a layer count's (the warping section's diamond is NoL 4's) is edged in black, so
+    that the points, drawn without lines here, still tell the two apart."""
+    if element not in plots.RICHER_LOOKS:
+        return {"marker": plots.MARKERS.get(layers, "o")}
+    marker = plots.RICHER_LOOKS[element][1]
+    edge = {"markeredgecolor": "black", "markeredgewidth": 0.9} if marker in plots.MARKERS.values() else {}
+    return {"marker": marker, **edge}
+
+
+def marker_key(rows) -> list[tuple[dict, str]]:
+    """``[(marker keywords, legend text)]`` of what the ANCF markers mean, for the elements and layer
+    counts among ``rows``: one entry per NoL of the 24-coordinate element, one per richer element."""
+    ancf = [r for r in rows if r["kind"].startswith("ANCF")]
+    key = [(ancf_marker("24", n), f"ANCF NoL {n}") for n in sorted({r["layers"] for r in ancf
+                                                                      if r["element"] == "24"})]
+    shown = {r["element"] for r in ancf}
+    return key + [(ancf_marker(e, 1), f"ANCF {e}-coordinate element") for e in models.RICHER if e in shown]
+
+
 def figure(rows, reference):
     """Error against wall time, the Pareto front numbered; the legend and the numbers' key beside the axes."""
     fig, (ax,) = plots.figure(1, 1, width=12.0, height=6.8)
     seen = set()
     for r in rows:
         if r["kind"].startswith("ANCF"):
-            marker = "*" if r["element"] == "42" else plots.MARKERS.get(r["layers"], "o")
-            kw = {"color": plots.COLOURS.get(r["kind"][5:]), "marker": marker}
+            kw = {"color": plots.COLOURS.get(r["kind"][5:]), **ancf_marker(r["element"], r["layers"])}
         else:
             kw = {"color": "black", "marker": SOLID_MARKERS.get(r["kind"][6:], "x"), "fillstyle": "none"}
         ax.plot(r["time"], max(r["error"], FLOOR), linestyle="none", markersize=6, alpha=0.8,
@@ -124,11 +148,8 @@ def figure(rows, reference):
                     textcoords="offset points", ha="right", va="top", color="tab:red")
     ax.axhline(max(reference.relative_uncertainty, FLOOR), color="gray", linestyle="--",
                label="reference uncertainty")
-    for layers in sorted({r["layers"] for r in rows if r.get("element") == "24"}):
-        ax.plot([], [], linestyle="none", marker=plots.MARKERS.get(layers, "o"), color="gray",
-                label=f"ANCF NoL {layers}")
-    if any(r.get("element") == "42" for r in rows):
-        ax.plot([], [], linestyle="none", marker="*", color="gray", label="ANCF 42-coordinate element")
+    for marker, text in marker_key(rows):
+        ax.plot([], [], linestyle="none", color="gray", label=text, **marker)
     ax.set_xscale("log")
     ax.set_yscale("log")
     plots.decorate(ax, "wall time of the solve (s)", "tip error |r - r_ref| / |r_ref| (%)",

@@ -26,7 +26,7 @@ from studies.reports.reference import RESULTS
 from studies.reports.refinement import planar_distance
 from studies.reports.reporting import Table, not_shown, other_study, provenance, stamp
 from studies.reports.results import cost_time
-from studies.reports.series import from_case, stored_solid_runs
+from studies.reports.series import from_case, key_lines, stored_solid_runs
 
 # scene: (the other studies whose ANCF runs are points, the tip's key in both solvers' series)
 SCENES = {"rubber_cantilever": (("rubber",), "tip_displacement"),
@@ -100,21 +100,39 @@ def table(rows, scene: str) -> Table:
     return t
 
 
+#: marker -> its size: the richer elements' markers (plots.RICHER_LOOKS) larger, of about one area
+MARKER_SIZES = {"*": 8, "D": 6, "p": 7}
+
+
+def point_style(row) -> dict:
+    """The marker of a point: the solid an open black square; an ANCF run its treatment's colour and
+    its layers' marker, a richer element (42, 54, 78) its own marker whatever its layers
+    (:func:`studies.reports.plots.style`), drawn larger (:data:`MARKER_SIZES`)."""
+    if row["kind"] == "solid":
+        return {"color": "black", "marker": "s", "fillstyle": "none", "markersize": 5}
+    treatment = row["kind"].removeprefix("ANCF ")
+    look = plots.style(treatment, row["layers"], marker=True, element=row["element"])
+    return {"color": look["color"], "marker": look["marker"], "markersize": MARKER_SIZES.get(look["marker"], 5)}
+
+
+def legend_name(row) -> str:
+    """A point's legend entry: ``solid``, ``ANCF sri, NoL 3`` or, for a richer element whatever its
+    layers, ``54: sri`` (as :func:`studies.reports.models.describe` prefixes it)."""
+    if row["kind"] == "solid":
+        return "solid"
+    if row["element"] in models.RICHER:
+        return f"{row['element']}: {row['kind'].removeprefix('ANCF ')}"
+    return f"{row['kind']}, NoL {row['layers']}"
+
+
 def figure(panels):
-    fig, axes = plots.figure(1, len(panels), width=7.5, height=6.0)
+    fig, axes = plots.figure(1, len(panels), width=9.0, height=6.0)
     for ax, (scene, (rows, reference, floor)) in zip(axes, panels.items()):
         seen = set()
         for r in rows:
-            if r["kind"] == "solid":
-                kw = {"color": "black", "marker": "s", "fillstyle": "none"}
-            elif r["element"] == "42":
-                kw = {"color": plots.COLOURS.get(r["kind"][5:]), "marker": "*", "markersize": 8}
-            else:
-                kw = {"color": plots.COLOURS.get(r["kind"][5:]), "marker": plots.MARKERS.get(r["layers"], "o")}
-            name = (r["kind"] if r["kind"] == "solid" else f"42: {r['kind'][5:]}" if r["element"] == "42"
-                    else f"{r['kind']}, NoL {r['layers']}")
+            name = legend_name(r)
             ax.plot(r["time"], r["error"], linestyle="none", alpha=0.75,
-                    label=None if name in seen else name, **{"markersize": 5, **kw})
+                    label=None if name in seen else name, **point_style(r))
             seen.add(name)
         front = [r for r in rows if r["pareto"]]
         ax.step([r["time"] for r in front], [r["error"] for r in front], where="post", color="tab:red",
@@ -124,8 +142,7 @@ def figure(panels):
         ax.set_xscale("log")
         ax.set_yscale("log")
         plots.decorate(ax, "wall time of the solve (s)", f"max tip distance from the solid, 0-{END:g} s (mm)",
-                       TITLES[scene], legend=False)
-        ax.legend(fontsize=7, loc="upper right", framealpha=0.85)   # slow and far: the emptiest corner
+                       TITLES[scene])   # the legend beside the panel: a point per configuration, no corner is empty
     return fig
 
 
@@ -152,8 +169,8 @@ def report(results):
             notes += [f"- `{r['label']}` ({r['study']}, {r['source']})" for r in unusable] + [""]
         shown = [c for c, _ in ancf_cases(results, scene)]
         cases += shown
-        written += table(rows, scene).write(out / scene.split("_")[0], notes=notes + not_shown(results),
-                                            footer=provenance(results, shown))
+        notes += key_lines(shown) + not_shown(results)
+        written += table(rows, scene).write(out / scene.split("_")[0], notes=notes, footer=provenance(results, shown))
         panels[scene] = (rows, reference, floor)
     written.append(plots.save(figure(panels), out / "pareto.png", stamp(results)))
     return written

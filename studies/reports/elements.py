@@ -3,7 +3,9 @@
 The paper compares its three-layer beam with its authors' higher-order element of
 42 nodal parameters and says the layers "ensure the quality" of that element at a
 lower cost.  Here the models of that claim stand side by side -- one layer of the
-42-coordinate element (SPEC 11), NoL 3 and 5 of the 24-coordinate element with
+42-coordinate element (SPEC 11) and, richer still, of the warping section (SPEC 12,
+54 coordinates) and of the cubic section (SPEC 12, 78 coordinates), each with sri and
+fbar-linear (:data:`RICHER_MODELS`); NoL 3 and 5 of the 24-coordinate element with
 the paper's position ties and with surface-shear ties, the 3 x 3 layer grid -- and
 for every quantity the other studies measure, each model's error against the
 converged solid, computed by the measure of the study that owns the quantity (its
@@ -57,10 +59,14 @@ class Model:
                 and (beam["layers"] * beam["layers_z"] == 1 or beam["continuity"] == self.continuity))
 
 
-QUADRATIC = "quadratic-section"
-MODELS = (
-    Model("42: sri NoL 1", QUADRATIC, "sri"),
-    Model("42: fbar-linear NoL 1", QUADRATIC, "fbar-linear"),
+#: element label ("42", "54", "78") -> its ``beam.element`` (the inverse of models.ELEMENT_LABELS)
+SECTIONS = {label: element for element, label in models.ELEMENT_LABELS.items()}
+#: the treatments each richer element is compared with, one layer of it
+RICHER_TREATMENTS = ("sri", "fbar-linear")
+#: one layer of each richer element with each of RICHER_TREATMENTS, named as models.describe names it
+RICHER_MODELS = tuple(Model(f"{label}: {treatment} NoL 1", SECTIONS[label], treatment)
+                      for label in models.RICHER for treatment in RICHER_TREATMENTS)
+MODELS = RICHER_MODELS + (
     Model("sri NoL 3", layers=3),
     Model("fbar-constant NoL 3", treatment="fbar-constant", layers=3),
     Model("sri NoL 5", layers=5),
@@ -202,11 +208,19 @@ def jacobian_rows(results) -> list:
 
 def claim_table(rows) -> Table:
     t = Table(["quantity", *(m.name for m in MODELS)],
-              title="The paper's claim: layers of the 24-coordinate element against one layer of the 42-coordinate "
-                    "element, quantity by quantity (error against the converged solid)")
+              title="The paper's claim: layers of the 24-coordinate element against one layer of the richer "
+                    f"elements ({', '.join(models.RICHER)} coordinates), quantity by quantity "
+                    "(error against the converged solid)")
     for name, values in rows:
         t.add([name, *(values.get(m.name) for m in MODELS)])
     return t
+
+
+def richer_key() -> str:
+    """What the prefixed columns are: one layer of each richer element, named as
+    models.ELEMENT_NAMES names it (every one, run or not: the table has a column for each)."""
+    named = "; ".join(f"`{label}: ...` one layer of {models.ELEMENT_NAMES[label]}" for label in models.RICHER)
+    return f"Columns {named}; the others the 24-coordinate element."
 
 
 def report(results):
@@ -220,7 +234,7 @@ def report(results):
                for name, values in rows if len(values) < len(MODELS)]
     notes = ["Errors: each study's own measure (module docstring of studies/reports/elements.py); a dash is a "
              "model the study does not run (listed below). The static wall times are this study's own sweep, "
-             "run one case at a time; the 42-coordinate models are one layer of SPEC 11's element.", "",
+             "run one case at a time.", "", richer_key(), "",
              "Not run (the study that would have to add the case):", "", *missing]
     shown = [c for m in MODELS for c in [find(results, m, beam__elements=48)] if c is not None]
     return claim_table(rows).write(results.output_dir / "claim", notes=notes, footer=provenance(results, shown))

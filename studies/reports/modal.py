@@ -2,14 +2,15 @@
 
 For each geometry (scene 2, 1 m x 40 x 40 mm; scene 3, 0.35 m x 5 x 7 mm)
 and each model -- ANCF with layers across the height, a layer grid, slope
-ties, two treatments, and the solid -- the first frequency of every class of
-mode (in-plane and out-of-plane bending, torsion, axial; the class from
+ties, two treatments, the richer sections (42, 54 and 78 coordinates, SPEC
+11 and 12: models.prefix_key), and the solid -- the first frequency of
+every class of mode (in-plane and out-of-plane bending, torsion, axial; the class from
 :mod:`scene.modes`, the same rule in both solvers), its ratio to the analytic
 value (:mod:`studies.reports.beam_theory`), the lowest ``cross-section``
 mode (a deformation of the section, physical in the solid only far above
 these frequencies) and, for ANCF, the highest frequency of the model (what
 bounds an explicit step).  ``modal.md``/``.csv``; ``ratios.png`` draws the
-ratios class by class.
+ratios class by class (each richer element with its own marker, :func:`marker`).
 """
 from __future__ import annotations
 
@@ -22,9 +23,20 @@ NOTES = ["Beam theory: Euler-Bernoulli bending with E = 9kG/(3k+G), G = 2(mu10 +
          "torsion (free warping) with the rectangle's J_t; the axial rod (studies/reports/beam_theory.py). "
          "A class with no mode among the lowest `analysis.modes` is empty. One layer of the 24-coordinate "
          "element is 4G/3 stiff in bending, not E (docs/ancf.md: the small-strain ratio), so its bending "
-         "frequencies are 2/3 of Euler-Bernoulli's; layers across the height restore the in-plane ones only. "
-         "The 42-coordinate element (models `42: ...`, SPEC 11) bends as beam theory in both planes "
-         "(docs/ancf.md \"The quadratic section\")."]
+         "frequencies are 2/3 of Euler-Bernoulli's; layers across the height restore the in-plane ones only."]
+#: what a richer element does to these frequencies, where the documentation shows it (said when in the table)
+ELEMENT_NOTES = {"42": "bends as beam theory in both planes (docs/ancf.md \"The quadratic section\")"}
+#: marker -> its size, so that the markers of the figure look alike in size (a star is thin, a diamond wide)
+MARKER_SIZES = {"*": 9, "D": 6, "p": 8}
+
+
+def notes(found) -> list[str]:
+    """:data:`NOTES`, what the prefixes of the models shown mean (models.prefix_key) and what
+    :data:`ELEMENT_NOTES` says of the richer elements among them."""
+    cases = [r["case"] for r in found]
+    said = [f"{models.ELEMENT_NAMES[e][0].upper()}{models.ELEMENT_NAMES[e][1:]} {ELEMENT_NOTES[e]}."
+            for e in models.richer_among(cases) if e in ELEMENT_NOTES]
+    return [" ".join(filter(None, [NOTES[0], models.prefix_key(cases), *said]))]
 
 
 def first_of_each_class(result: dict) -> dict[str, float]:
@@ -71,18 +83,33 @@ def table(found) -> Table:
     return t
 
 
+def marker(case) -> dict:
+    """The point keywords of a row's case: open black squares for the solid, the element's own
+    marker for a richer ANCF element (plots.RICHER_LOOKS, sized by MARKER_SIZES), dots for the 24-coordinate one."""
+    if case.solver != "ancf":
+        return {"marker": "s", "markersize": 7, "fillstyle": "none"}
+    look = plots.RICHER_LOOKS.get(models.element(case))
+    shape = look[1] if look else "o"
+    return {"marker": shape, "markersize": MARKER_SIZES.get(shape, 7)}
+
+
+def offsets(count: int, span: float = 0.8) -> list[float]:
+    """x offsets of ``count`` rows around each class's tick, evenly within ``span``, so that the
+    rows of one class never reach the next one's however many models the study has."""
+    step = span / max(count, 1)
+    return [step * (n - (count - 1) / 2) for n in range(count)]
+
+
 def figure(found):
     geometries = list(dict.fromkeys(r["geometry"] for r in found))
     fig, axes = plots.figure(1, len(geometries), width=6.2, height=4.8)
     for ax, geometry in zip(axes, geometries):
-        for n, r in enumerate(r for r in found if r["geometry"] == geometry):
-            xs = [i + 0.06 * (n - 3) for i, name in enumerate(CLASSES) if r["first"].get(name)]
-            ys = [r["first"][name] / r["theory"][name] for name in CLASSES if r["first"].get(name)]
-            solid = r["model"].startswith("solid")
-            quadratic = not solid and models.element(r["case"]) == "42"
-            ax.plot(xs, ys, linestyle="none", marker="s" if solid else "*" if quadratic else "o",
-                    markersize=9 if quadratic else 7,
-                    color="black" if solid else f"C{n}", fillstyle="none" if solid else "full", label=r["model"])
+        mine = [r for r in found if r["geometry"] == geometry]
+        for n, (r, dx) in enumerate(zip(mine, offsets(len(mine)))):
+            shown = [i for i, name in enumerate(CLASSES) if r["first"].get(name)]
+            solid = r["case"].solver != "ancf"
+            ax.plot([i + dx for i in shown], [r["first"][CLASSES[i]] / r["theory"][CLASSES[i]] for i in shown],
+                    linestyle="none", color="black" if solid else f"C{n}", label=r["model"], **marker(r["case"]))
         ax.axhline(1.0, color="gray", linewidth=0.8)
         ax.set_xticks(range(len(CLASSES)), [name.replace(" bending", "\nbending") for name in CLASSES])
         plots.decorate(ax, "mode class (its first mode)", "frequency / beam theory", f"Clamped beam, {geometry}",
@@ -92,4 +119,5 @@ def figure(found):
 
 
 def report(results):
-    return write_report(results, rows(results), {"modal": table}, figure, NOTES)
+    found = rows(results)
+    return write_report(results, found, {"modal": table}, figure, notes(found))

@@ -21,6 +21,33 @@ def element(case) -> str:
     return ELEMENT_LABELS[case.scene["beam"].get("element", "linear-section")]
 
 
+#: element label -> what a text calls the richer elements (their prefix in a configuration's name)
+ELEMENT_NAMES = {"42": "the 42-coordinate element (SPEC 11)", "54": "the warping section (SPEC 12)",
+                 "78": "the cubic section (SPEC 12)"}
+#: element label -> its section field, as SPEC 11 and 12 define it
+SECTION_FIELDS = {"42": "the complete quadratic section",
+                  "54": "the quadratic section plus y^3 z and y z^3, which let the section warp as Saint-Venant "
+                        "torsion needs",
+                  "78": "the complete cubic section plus y^3 z and y z^3"}
+
+
+def richer_among(cases) -> list[str]:
+    """The labels of the richer elements that ``cases`` (ANCF or not) use, in :data:`RICHER` order."""
+    used = {element(c) for c in cases if getattr(c, "solver", "ancf") == "ancf"}
+    return [e for e in RICHER if e in used]
+
+
+def prefix_key(cases) -> str:
+    """What the prefixes of the configurations of ``cases`` mean ('' if none has one), for a table's
+    notes: ``Models `42: ...` are the 42-coordinate element (SPEC 11), the complete quadratic
+    section; `54: ...` the warping section (SPEC 12), ...; the others the 24-coordinate element.``
+    Only the elements among ``cases`` are named, so a table names what it shows."""
+    named = [f"`{e}: ...` {ELEMENT_NAMES[e]}, {SECTION_FIELDS[e]}" for e in richer_among(cases)]
+    if not named:
+        return ""
+    return f"Models {'; '.join(named)}; the others the 24-coordinate element.".replace("` the", "` are the", 1)
+
+
 def layout(case) -> str:
     """``NoL 3`` or ``grid 3x3``, with the tie rule where it is not the paper's ``position``."""
     beam = case.scene["beam"]

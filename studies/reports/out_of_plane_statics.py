@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from studies.reports import plots
+from studies.reports import models, plots
 from studies.reports.beam_theory import moduli, torsion_constant
 from studies.reports.reporting import Table, write_report
 
@@ -35,6 +35,8 @@ NOTES = ["The end load is a dead traction over X = L (docs/ancf.md \"End loads\"
          "large-load twist is not 100 times the small one; both solvers carry the same traction. "
          "Theory columns are for the small loads only: Saint-Venant torsion with the rectangle's J_t, "
          "Euler-Bernoulli with E = 9kG/(3k+G) (studies/reports/beam_theory.py)."]
+#: the figure's width per panel: at least this, and this much per model on its axis (the tick labels)
+PANEL_WIDTH, WIDTH_PER_MODEL = 6.4, 0.3
 
 
 def chords(case) -> tuple[float, float]:
@@ -112,24 +114,36 @@ def table(found, kind: str) -> Table:
     return t
 
 
+def notes(found) -> list[str]:
+    """:data:`NOTES`, then what the prefixes of the ANCF models shown mean (models.prefix_key)."""
+    key = models.prefix_key([r["case"] for r in found])
+    return [*NOTES, *([key] if key else [])]
+
+
+def panel_width(found) -> float:
+    """A panel's width, enough for one tick label per model of the geometry with the most."""
+    most = max((len({r["model"] for r in found if r["geometry"] == g}) for g in GEOMETRIES), default=0)
+    return max(PANEL_WIDTH, WIDTH_PER_MODEL * most)
+
+
 def figure(found):
     loads = list(dict.fromkeys(r["load"] for r in found))
     geometries = list(GEOMETRIES)
-    fig, axes = plots.figure(1, len(geometries), width=6.4, height=5.4)
+    fig, axes = plots.figure(1, len(geometries), width=panel_width(found), height=5.4)
     for ax, geometry in zip(axes, geometries):
         mine = [r for r in found if r["geometry"] == geometry and r["solid"]]
-        models = list(dict.fromkeys(r["model"] for r in mine))
+        names = list(dict.fromkeys(r["model"] for r in mine))
         for n, load in enumerate(loads):
             kind = "twist" if load.startswith("twist") else "lateral"
-            points = [(models.index(r["model"]), r["values"][kind] / r["solid"][kind])
+            points = [(names.index(r["model"]), r["values"][kind] / r["solid"][kind])
                       for r in mine if r["load"] == load]
             if points:
                 x, y = zip(*points)
                 ax.plot(np.array(x) + 0.12 * (n - 1.5), y, linestyle="none", marker="os^v"[n], color=f"C{n}",
                         label=load)
         ax.axhline(1.0, color="gray", linewidth=0.8)
-        ax.set_xticks(range(len(models)), [m.replace("ANCF ", "").replace("solid q2-q1 ", "solid ")
-                                           for m in models], rotation=70, ha="right", fontsize=7)
+        ax.set_xticks(range(len(names)), [m.replace("ANCF ", "").replace("solid q2-q1 ", "solid ")
+                                          for m in names], rotation=70, ha="right", fontsize=7)
         plots.decorate(ax, "", "tip value / solid (finest mesh)", f"End couple and lateral force, {geometry}",
                        legend=False)
     plots.figure_legend(fig, axes, ncol=4)
@@ -138,4 +152,5 @@ def figure(found):
 
 def report(results):
     tables = {"torsion": lambda found: table(found, "twist"), "lateral": lambda found: table(found, "lateral")}
-    return write_report(results, rows(results), tables, figure, NOTES)
+    found = rows(results)
+    return write_report(results, found, tables, figure, notes(found))

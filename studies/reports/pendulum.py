@@ -6,9 +6,14 @@ table flags a run whose tip leaves it by more than 1 mm), J at the
 point A = (L/2, h/2, 0) over time (``J_A.png``) and J across the thickness
 from A to B = (L/2, -h/2, 0) at t = 0.2 s (``J_AB.png``), for ``full``
 against ``fbar-constant``, ``fbar-linear`` and ``fbar-cubic`` with 1 and 3
-layers and ``sri``, beside the solid.  ``pendulum.md``/``.csv`` tabulates the
-maximum and RMS differences of tip Y from the solid over 0 <= t <= 1 s and
-the range of J.  With the scene's 4 elements A lies on a node station, where
+layers and ``sri``, and one layer of each richer element -- the 42-coordinate
+element (SPEC 11), the warping section (SPEC 12, 54 coordinates) and the cubic
+section (SPEC 12, 78 coordinates) -- with ``sri`` and ``fbar-linear`` (models
+``42-...``, ``54-...``, ``78-...``, each drawn with its element's own look,
+:func:`studies.reports.models.style_of`, and named in the tables' notes,
+:func:`label_key`), beside the solid.  ``pendulum.md``/``.csv`` tabulates
+the maximum and RMS differences of tip Y from the solid over 0 <= t <= 1 s
+and the range of J.  With the scene's 4 elements A lies on a node station, where
 the ANCF field, and so J, is two-valued: ``J_A`` is the element below A
 (``side = "minus"``, the one the figures draw), ``J_A_plus`` the element above;
 the table gives both ranges.
@@ -64,6 +69,16 @@ def refined(results, material) -> list:
     model = model_of(results, "ancf", material)
     return [from_case(c, f"ANCF {c.label('model')}, {c.scene['beam']['elements']} el.")
             for c in results.converged("refined") if c.scene["material"]["model"] == model]
+
+
+def label_key(cases) -> list[str]:
+    """Notes lines saying what the prefixes ``42-``, ``54-``, ``78-`` of the sweeps' model labels
+    mean, for the richer elements among ``cases`` only (then a blank line); none without any."""
+    shown = models.richer_among(cases)
+    if not shown:
+        return []
+    named = "; ".join(f"`{e}-...`: one layer of {models.ELEMENT_NAMES[e]}" for e in shown)
+    return [f"Models {named}; the others: the 24-coordinate element.", ""]
 
 
 def J_range(run, probe: str) -> tuple:
@@ -154,17 +169,23 @@ def _j_at_a(ax, ancf, solids):
     plot_runs(ax, ancf, solids, "J_A")
 
 
+def _j_line(run):
+    """``(y, J)`` along A-B at LINE_TIME (A at y = h/2, B at y = -h/2), or None if not written then."""
+    line = run.line("J_AB", LINE_TIME)
+    if line is None:
+        return None
+    s, values = line
+    return s[-1] / 2 - s, values
+
+
 def _line_at(ax, ancf, solids):
-    for run in ancf + solids[:1]:
-        line = run.line("J_AB", LINE_TIME)
-        if line is None:
-            continue
-        s, values = line
-        y = s[-1] / 2 - s          # A is at y = h/2, B at y = -h/2
-        if run.case is not None:
-            ax.plot(y, values, label=run.label, **models.style_of(run.case, marker=True))
-        else:
-            ax.plot(y, values, label=run.label, **plots.SOLID)
+    """J along A-B at LINE_TIME: the ANCF runs in their study-wide look with markers, the solid
+    reference in the solid's (its run is a case of the study ``reference``, not an ANCF case)."""
+    looks = [(run, models.style_of(run.case, marker=True)) for run in ancf]
+    for run, look in looks + [(run, plots.SOLID) for run in solids[:1]]:
+        line = _j_line(run)
+        if line is not None:
+            ax.plot(*line, label=run.label, **look)
 
 
 # the refinement sweeps: (what is refined, how finely: larger is finer, as a column)
@@ -190,8 +211,10 @@ def convergence_table(results, sweep: str) -> tuple[Table, list]:
 
 def j_convergence_table(results) -> tuple[Table, list]:
     """J at A over the second for every run of the ``elements`` sweep: does the pointwise volume
-    change of a model settle near 1 as its elements are refined (docs/ancf.md, "The quadratic
-    section": the 42-coordinate sri controls J only at each element's mid-section)?"""
+    change of a model settle near 1 as its elements are refined?  On every richer element (42,
+    54, 78) sri holds J at each element's mid-section only (one axial point,
+    ``ancf/element/treatments.py``; docs/ancf.md, "The quadratic section": "What sri does not
+    control"); fbar-linear's projection sees J's variation along the element too."""
     table = Table(["model", "elements", "J_A min", "J_A max", "J_A min (element above A)",
                    "J_A max (element above A)"], title="Pendulum (NH): J at A = (L/2, h/2, 0) over 0-1 s against the elements")
     shown = []
@@ -209,7 +232,8 @@ def report(results):
     t, shown = table(results, materials)
     notes = ["dY: ANCF minus the solid reference's tip Y over the span both cover (on the ANCF output "
              "times, the solid interpolated). J: det F of the ANCF field at A and along A-B (before any F-bar "
-             "projection); the solid's J is its volume change 1 + p/k (docs/reference_fem.md).", ""] + not_shown(results)
+             "projection); the solid's J is its volume change 1 + p/k (docs/reference_fem.md).", ""]
+    notes += label_key(shown) + not_shown(results)
     written = t.write(out / "pendulum", notes=notes, footer=provenance(results, shown))
     for sweep in (s for s in REFINEMENTS if s in results.sweeps):
         convergence, cases = convergence_table(results, sweep)
@@ -217,12 +241,13 @@ def report(results):
             "The tip is the position of (L, 0, 0); the finest run is each model's last (32 elements; "
             "rtol 1e-7), its own row empty; the solid is the reference of the study `reference` (NH q2-q1 "
             "[40,2,2], line pin). |Z|: the motion out of the plane Z = 0 (the scene is symmetric about it), "
-            "compared as a magnitude (studies/reports/refinement.py). Distances in mm.", ""])
+            "compared as a magnitude (studies/reports/refinement.py). Distances in mm.", ""] + label_key(cases))
     if "elements" in results.sweeps:
         j_table, cases = j_convergence_table(results)
         written += j_table.write(out / "J_A_elements", footer=provenance(results, cases), notes=[
             "J: det F of the ANCF field at A (before any F-bar projection); A lies on a node station for "
-            "every even element count, where J is two-valued: the element below A and the one above.", ""])
+            "every even element count, where J is two-valued: the element below A and the one above.", ""]
+            + label_key(cases))
     figures = {
         "tip_y.png": (lambda ax, a, s: plot_runs(ax, a, s, "tip", 1), "tip Y (m)", "t (s)"),
         "tip_z.png": (plot_out_of_plane, "|tip Z| (m), log; dotted: 1 mm", "t (s)"),

@@ -2,8 +2,10 @@
 
 The tip displacement X(t), Y(t) and |Z|(t) (log axis: the scene is symmetric
 about Z = 0, so any Z breaks the symmetry) of the ANCF beam with 1 and 3
-layers, ``sri`` and ``fbar-constant``, and one layer of the 42-coordinate
-element (SPEC 11) with ``sri`` and ``fbar-linear``, beside the solid (``tip.png``; a run
+layers, ``sri`` and ``fbar-constant``, and one layer of each richer element --
+the 42-coordinate element (SPEC 11), the warping section (SPEC 12, 54
+coordinates) and the cubic section (SPEC 12, 78 coordinates) -- with ``sri``
+and ``fbar-linear`` (:data:`ANCF_SWEEPS`), beside the solid (``tip.png``; a run
 whose tip leaves the plane by more than 1 mm is flagged in its table row), and the maximum and RMS
 differences from the solid over the time both cover (``differences.md`` /
 ``.csv``, in metres and in per cent of the length L).
@@ -28,9 +30,10 @@ The convergence sweeps (NoL 1, 3, 5 x sri, fbar-constant,
 fbar-linear x 30 / 60 / 120 elements per layer at rtol 1e-5, ``convergence``;
 30 and 120 elements again at rtol 1e-6, ``convergence_time``; with position
 ties; ``convergence_ties`` sri and fbar-constant with surface-shear ties, NoL
-3 and 5, at rtol 1e-5; ``convergence-42`` one layer of the 42-coordinate element,
-SPEC 11, sri and fbar-linear) give ``convergence.md``, ``convergence_ties.md``
-and ``convergence_42.md``
+3 and 5, at rtol 1e-5; ``convergence-42``, ``convergence-54`` and
+``convergence-78`` one layer of each richer element, sri and fbar-linear) give
+``convergence.md``, ``convergence_ties.md`` and ``convergence_42.md``,
+``convergence_54.md``, ``convergence_78.md`` (:data:`CONVERGENCE`)
 (:func:`studies.reports.refinement.refinement_table`: each run against its
 model's finest run and the solid, per component, over 0-0.2, 0-0.5, 0-0.8 and
 0-1 s) and ``convergence_summary.md``: per model, the largest X-Y distance
@@ -43,14 +46,21 @@ from studies.reports import budget, models, plots
 from studies.reports.reference import RESULTS
 from studies.reports.refinement import UNCERTAINTY_ROW, planar_distance, refinement_table
 from studies.reports.reporting import Table, not_shown, provenance, stamp
-from studies.reports.series import (PLANE_HEADER, SOLID_TABLE_NOTE, difference, from_case, plane_columns,
-                                    plot_out_of_plane, plot_runs, solid_table, stored_solid_runs)
+from studies.reports.series import (PLANE_HEADER, SOLID_TABLE_NOTE, difference, from_case, key_lines,
+                                    plane_columns, plot_out_of_plane, plot_runs, solid_table, stored_solid_runs)
 
 COMPONENTS = {"X": 0, "Y": 1}
 SPANS = (0.2, 0.5, 0.8)   # s: the differences up to these times as well (the whip starts after 0.6 s)
 
 
-ANCF_SWEEPS = ("ancf", "ancf-42")   # the 24- and the 42-coordinate element at 30 elements
+def ancf_sweep(element: str) -> str:
+    """The sweep of the ``element``'s runs at 30 elements (the scene's mesh): ``ancf`` for the
+    24-coordinate element, ``ancf-42``, ``ancf-54``, ``ancf-78`` for the richer ones (rubber.toml;
+    the whip study finds its unseeded twins here)."""
+    return "ancf" if element == "24" else f"ancf-{element}"
+
+
+ANCF_SWEEPS = tuple(ancf_sweep(e) for e in ("24", *models.RICHER))   # every element at 30 elements
 
 
 def runs(results):
@@ -114,10 +124,10 @@ def figure(ancf, solids):
     return fig
 
 
-# table: (its sweeps, what their models share)
+# table: (its sweeps, what their models share); a table per richer element, its sweep convergence-<label>
 CONVERGENCE = {"convergence": (("convergence", "convergence_time"), "position ties"),
                "convergence_ties": (("convergence_ties",), "surface-shear ties"),
-               "convergence_42": (("convergence-42",), "the 42-coordinate element")}
+               **{f"convergence_{e}": ((f"convergence-{e}",), models.ELEMENT_NAMES[e]) for e in models.RICHER}}
 
 
 def convergence_models(results, table: str) -> list:
@@ -166,22 +176,26 @@ def summary_table(groups, solid, uncertainty: dict) -> Table:
 
 
 def convergence_tables(results, solids) -> list:
-    """convergence.md, convergence_ties.md and convergence_summary.md (module docstring)."""
+    """convergence.md, convergence_ties.md, one convergence_<element>.md per richer element and
+    convergence_summary.md (module docstring)."""
     out, solid, written, groups, cases = results.output_dir, (solids[0] if solids else None), [], [], []
     uncertainty = budget.uncertainty("rubber_cantilever", "neo-hookean", RESULTS)
-    for name in (n for n, (sweeps, _) in CONVERGENCE.items() if sweeps[0] in results.sweeps):
+    for name, (sweeps, shared) in CONVERGENCE.items():
+        if sweeps[0] not in results.sweeps:
+            continue
         found = convergence_models(results, name)
         table, shown = refinement_table(found, solid, "tip_displacement",
                                         [("elements", lambda sc: sc["beam"]["elements"]),
                                          ("rtol", lambda sc: sc["analysis"]["rtol"])],
-                                        f"Rubber cantilever ({CONVERGENCE[name][1]}): the tip against the elements "
+                                        f"Rubber cantilever, {shared}: the tip against the elements "
                                         "and the tolerance -- to the finest ANCF run and to the solid",
                                         uncertainty=uncertainty)
         written += table.write(out / name, footer=provenance(results, shown), notes=[
             "The tip displacement of (L, 0, 0); the finest run is each model's last (120 elements per layer at "
             "the tightest tolerance), its own row empty; the solid is " + (solid.label if solid else "missing")
             + ". |Z| compared as a magnitude (a beam that leaves its plane by itself picks its side by "
-            "round-off). Distances in mm; empty: the run did not reach the span's end.", ""])
+            "round-off). Distances in mm; empty: the run did not reach the span's end.", ""]
+            + key_lines(shown) + not_shown(results, *(s for s in sweeps if s in results.sweeps)))
         groups += found
         cases += shown
     if groups:
@@ -189,7 +203,8 @@ def convergence_tables(results, solids) -> list:
                                                       notes=["Each mesh at the sweep's loosest tolerance (rtol "
                                                              "1e-5); the finest run: 120 elements at rtol 1e-6 "
                                                              "(NoL 1 and 3 of sri and fbar-constant with "
-                                                             "position ties), else at 1e-5.", ""])
+                                                             "position ties), else at 1e-5.", ""]
+                                                      + key_lines(cases))
     return written
 
 
@@ -201,13 +216,14 @@ def report(results):
              f"the interval both runs cover, 0-{solids[0].times()[-1]:.2f} s{stopped}, on the "
              "ANCF output times with the solid interpolated." if solids else
              "No stored solid run yet (the study reference, sweep rubber)."]
-    written = table(ancf, solids).write(out / "differences", notes=notes + [""] + not_shown(results, *ANCF_SWEEPS),
+    notes += [""] + key_lines([r.case for r in ancf])
+    written = table(ancf, solids).write(out / "differences", notes=notes + not_shown(results, *ANCF_SWEEPS),
                                         footer=provenance(results, [r.case for r in ancf]))
     written.append(plots.save(figure(ancf, solids), out / "tip.png", stamp(results)))
     convergence = solid_table(solids, SPANS, "Rubber cantilever: the solid reference's own convergence "
                                              "(mesh and time step), every stored run against the first")
     written += convergence.write(out / "solid", notes=[SOLID_TABLE_NOTE, ""], footer=provenance(results))
     table_short, cases = short_table(results, ancf, solids)
-    written += table_short.write(out / "short", notes=notes + [""] + not_shown(results, "short_solid"),
+    written += table_short.write(out / "short", notes=notes + not_shown(results, "short_solid"),
                                  footer=provenance(results, cases))
     return written + convergence_tables(results, solids)

@@ -180,14 +180,23 @@ def solid_table(solids: list[Run], spans, title: str):
     return table
 
 
+def key_lines(cases) -> list[str]:
+    """Notes lines saying what the prefixes ``42: ``, ``54: ``, ``78: `` of the ANCF configurations
+    among ``cases`` mean (:func:`studies.reports.models.prefix_key`, then a blank line); none if no
+    case is of a richer element, so a table names only what it shows."""
+    key = models.prefix_key([c for c in cases if c is not None])
+    return [key, ""] if key else []
+
+
 def model_label(case) -> tuple[str, int]:
     """``(treatment, NoL)`` of an ANCF case, read from its resolved scene."""
     return case.scene["locking"]["treatment"], case.scene["beam"]["layers"]
 
 
 def plot_runs(ax, ancf: list[Run], solids: list[Run], key: str, component: int | None = None):
-    """ANCF runs coloured by treatment and dashed by NoL (the 42-coordinate element a look of its own,
-    :func:`studies.reports.models.style_of`); the solid runs in black/grey, each its own dashes."""
+    """ANCF runs coloured by treatment and dashed by NoL, each richer element (42, 54, 78) a look of
+    its own at any NoL (:func:`studies.reports.models.style_of`); the solid runs in black/grey, each
+    its own dashes."""
     from studies.reports import plots   # noqa: PLC0415 (matplotlib only for figures)
     for run in ancf:
         ax.plot(run.times(), run.values(key, component), **{"linewidth": 1.3, **models.style_of(run.case)},

@@ -23,12 +23,16 @@ against statics of its own deformed beam (SPEC 10),
 
 c the deformed centre of mass of the part beyond the station, r_c the
 section's deformed centroid.  ``profiles_*.png`` draw sigma_nn, sigma_nt, p
-against the height.  The ANCF models: the 24-coordinate element with NoL 1-5
-and every treatment, the 42-coordinate element (SPEC 11) with NoL 1-3, the
-24-coordinate NoL 3 and 5 with surface-shear ties and the 3 x 3 layer grid
-(:data:`ANCF_SWEEPS`).  The rubber cantilever: the fibre stress (sigma_xx of the
-straight beam, :func:`rubber_series`) at the top and bottom surface at
-x = 0.1 L over time (``rubber.md``, ``rubber.png``).
+against the height (:func:`profile_cases`).  The ANCF models: the
+24-coordinate element with NoL 1-5 and every treatment, each richer element
+-- the 42-coordinate element (SPEC 11), the warping section and the cubic
+section (SPEC 12; 54 and 78 coordinates) -- with NoL 1-3 and every
+treatment, the 24-coordinate NoL 3 and 5 with surface-shear ties and the
+3 x 3 layer grid (:data:`ANCF_SWEEPS`).  The rubber cantilever: the fibre
+stress (sigma_xx of the straight beam, :func:`rubber_series`) at the top and
+bottom surface at x = 0.1 L over time (``rubber.md``, ``rubber.png``), for
+the models of its sweep, the richer elements among them.  Every table of
+ANCF models says what their prefixes mean (:func:`key`).
 """
 from __future__ import annotations
 
@@ -46,9 +50,21 @@ SPANS = (0.3, 1.0)      # s: the rubber's differences up to these times (the whi
 # stress: from 0.5 L on it is 1-3 % of it, and there the solid's own meshes differ by 10-60 % in it
 # (solid.md: the C0 solid's pointwise shear near a free surface is not converged at that level).
 SHEAR_FLOOR = 0.05
-#: the cantilever's ANCF sweeps: the 24-coordinate element with position ties, the 42-coordinate
-#: element, surface-shear ties and a 3 x 3 grid (studies/definitions/stresses.toml)
-ANCF_SWEEPS = ("ancf", "ancf-42", "ancf-ties", "ancf-grid")
+#: what profiles.md says of its errors and of its stations
+PROFILES_NOTE = ("e_f = max over the 21 points of |f - f_solid| / max |f_solid| (module docstring); the shear "
+                 f"stress only where its peak is at least {SHEAR_FLOOR:g} of the peak bending stress (x <= 0.25 L "
+                 "here; beyond, the solid's own meshes disagree on it). Stations "
+                 "0.25, 0.5, 0.75 L are nodes of the 48-element ANCF mesh: minus and plus are the elements "
+                 "below and above. ANCF p is the treatment's own k (J* - 1) (docs/ancf.md, \"Stresses and "
+                 "section resultants\"), the solid's p its mixed pressure field.")
+#: the cantilever's sweeps of the richer elements, one per element (``ancf-42``, ``ancf-54``, ``ancf-78``)
+RICHER_SWEEPS = tuple(f"ancf-{element}" for element in models.RICHER)
+#: the cantilever's ANCF sweeps: the 24-coordinate element with position ties, the richer elements,
+#: surface-shear ties and a 3 x 3 grid (studies/definitions/stresses.toml)
+ANCF_SWEEPS = ("ancf", *RICHER_SWEEPS, "ancf-ties", "ancf-grid")
+#: the profile figures' curves, a readable few of the sweeps: (sweeps, layers, treatments)
+PROFILE_CURVES = ((("ancf",), ("1", "3", "5"), ("sri", "fbar-constant")),
+                  (RICHER_SWEEPS, ("1",), ("sri", "fbar-linear")))
 
 
 def stations(result) -> list[str]:
@@ -157,12 +173,17 @@ def equilibrium_table(results) -> Table:
     return t
 
 
+def profile_cases(results) -> list:
+    """The ANCF cases the profile figures draw (:data:`PROFILE_CURVES`), in that order."""
+    return [c for sweeps, layers, treatments in PROFILE_CURVES for sweep in sweeps
+            for c in results.converged(sweep) if c.label("layers") in layers and c.label("treatment") in treatments]
+
+
 def profile_figure(results, reference, station, title):
+    """sigma_nn, sigma_nt and p against the height at ``station``: :func:`profile_cases`, each
+    element in its own look (models.style_of), beside every mesh of the solid."""
     fig, axes = plots.figure(1, 3, width=4.2, height=4.6)
-    shown = [c for c in results.converged("ancf") if c.label("layers") in ("1", "3", "5")
-             and c.label("treatment") in ("sri", "fbar-constant")]
-    shown += [c for c in results.converged("ancf-42") if c.label("layers") == "1"
-              and c.label("treatment") in ("sri", "fbar-linear")]
+    shown = profile_cases(results)
     names = {"sigma_nn": "sigma_nn (Pa)", "sigma_nt": "sigma_nt (Pa)", "p": "p (Pa)"}
     for ax, q in zip(axes, QUANTITIES):
         for case in shown:
@@ -227,6 +248,12 @@ def rubber_figure(results):
     return fig
 
 
+def key(cases) -> list[str]:
+    """The notes line that says what the prefixes of the ANCF models among ``cases`` mean, if any."""
+    text = models.prefix_key(cases)
+    return [text] if text else []
+
+
 def report(results):
     out = results.output_dir
     reference = results.one("solid", mesh=REFERENCE_MESH)
@@ -235,22 +262,19 @@ def report(results):
     missing = not_shown(results)
     if reference is not None:
         summary, detail = profile_tables(results, reference)
-        notes = ["e_f = max over the 21 points of |f - f_solid| / max |f_solid| (module docstring); the shear "
-                 f"stress only where its peak is at least {SHEAR_FLOOR:g} of the peak bending stress (x <= 0.25 L "
-                 "here; beyond, the solid's own meshes disagree on it). Stations "
-                 "0.25, 0.5, 0.75 L are nodes of the 48-element ANCF mesh: minus and plus are the elements "
-                 "below and above. ANCF p is the treatment's own k (J* - 1) (docs/ancf.md, \"Stresses and "
-                 "section resultants\"), the solid's p its mixed pressure field.", "", *missing]
+        notes = [PROFILES_NOTE, *(["", *key(shown)] if key(shown) else []), "", *missing]
         written += summary.write(out / "profiles", notes=notes, footer=footer)
-        written += detail.write(out / "profiles_by_station", footer=footer)
+        written += detail.write(out / "profiles_by_station", notes=key(shown), footer=footer)
         written += solid_table(results, reference).write(out / "solid", footer=footer)
+        from studies.reports import stress_refinement   # noqa: PLC0415 (it builds on this module)
+        written += stress_refinement.write(results, reference)
         for station, title in (("0p1L", "x = 0.1 L"), ("0p5L_minus", "x = 0.5 L (minus side)"),
                                (CLAMP, "x = 0.02 L (clamp region)")):
             written.append(plots.save(profile_figure(results, reference, station, title),
                                       out / f"profiles_{station}.png", stamp(results)))
-    written += equilibrium_table(results).write(out / "equilibrium", footer=footer)
+    written += equilibrium_table(results).write(out / "equilibrium", notes=key(shown), footer=footer)
     rubber = [*results.converged("rubber-ancf"), *results.converged("rubber-solid")]
     if rubber:
-        written += rubber_table(results).write(out / "rubber", footer=provenance(results, rubber))
+        written += rubber_table(results).write(out / "rubber", notes=key(rubber), footer=provenance(results, rubber))
         written.append(plots.save(rubber_figure(results), out / "rubber.png", stamp(results)))
     return written

@@ -5,8 +5,11 @@ plane Z = 0, so the tip's Z is the motion that breaks the symmetry.  A run
 without a seed can leave the plane only from round-off (1e-16 m); this study
 gives ANCF and the solid the same seed, gravity tilted by 1e-6 rad about X
 (a lateral load of 1e-6 of the weight), and sets each seeded run beside its
-unseeded twin (the ``rubber`` study's ANCF runs, the ``reference`` study's
-solid [60,2,2]).
+unseeded twin (the ``rubber`` study's ANCF run of the same element, treatment
+and layers, :func:`studies.reports.rubber.ancf_sweep`; the ``reference``
+study's solid [60,2,2]).  The ANCF models are the 24-coordinate element's and
+one layer of each richer element: the 42-coordinate element (SPEC 11), the
+warping section (SPEC 12, 54 coordinates) and the cubic section (SPEC 12, 78).
 
 A stable motion answers a seed of 1e-6 with a Z of order 1e-6 times the
 motion's own scale (the tip moves ~0.3 m: Z ~ 1e-7 m), growing no faster
@@ -14,16 +17,21 @@ than the motion does; an unstable one grows exponentially, |Z| ~ exp(s t),
 until it is as large as the motion.  The table gives |Z| at a few times, its
 largest value, and the growth rate s fitted (least squares on ln |Z|) over
 the times where |Z| lies between 1e-10 m and 1e-3 m, i.e. above round-off and
-below the nonlinear saturation; ``whip.png`` draws |Z|(t) on a log axis.
+below the nonlinear saturation; ``whip.png`` draws |Z|(t) on a log axis, a
+panel per element family (:data:`PANELS`: the 24-coordinate element's models,
+then the richer sections', each with the solid), so that no two runs of a
+panel share a colour; a richer element's curves carry its marker
+(:data:`studies.reports.plots.RICHER_LOOKS`).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from studies.reports import models, plots
+from studies.reports import rubber as rubber_report
 from studies.reports.reference import reference_study
 from studies.reports.reporting import Table, not_shown, other_study, provenance, stamp
-from studies.reports.series import (PLANAR_LIMIT, Run, Z_FLOOR, from_case, model_label, out_of_plane)
+from studies.reports.series import PLANAR_LIMIT, Run, Z_FLOOR, from_case, key_lines, model_label, out_of_plane
 
 TIMES = (0.2, 0.4, 0.6, 0.8, 1.0, 1.25, 1.5)   # s: |Z| at these times (the scene's second; one run goes on)
 WINDOW = (1e-10, 1e-3)                    # m: the range of |Z| the growth rate is fitted on
@@ -57,8 +65,8 @@ def pairs(results) -> list[tuple[str, Run, Run | None]]:
         grid, ties = case.scene["beam"]["layers_z"], case.scene["beam"]["continuity"]
         plain = (rubber and grid == 1 and (ties == "position" or layers == 1)   # the rubber study's ties
                  and case.scene["analysis"]["end_time"] == 1.0)
-        sweep = "ancf-42" if models.element(case) == "42" else "ancf"            # the rubber study's sweeps
-        twin = rubber.one(sweep, treatment=treatment, layers=layers) if plain else None
+        sweep = rubber_report.ancf_sweep(models.element(case))   # the rubber study's sweep of this element
+        twin = rubber.one(sweep, treatment=treatment, layers=layers) if plain and sweep in rubber.sweeps else None
         label = (f"ANCF {models.describe(case)}"
                  + (f", to {case.scene['analysis']['end_time']:g} s" if case.scene["analysis"]["end_time"] != 1.0
                     else ""))
@@ -85,18 +93,46 @@ def table(found) -> Table:
     return t
 
 
-def figure(found):
-    fig, (ax,) = plots.figure(1, 1, width=9.0, height=5.6)
+def element_of(run: Run) -> str | None:
+    """"24", "42", "54" or "78": the element of an ANCF run; None for a solid run."""
+    return models.element(run.case) if run.case.solver == "ancf" else None
+
+
+#: the panels of whip.png: (their titles, the elements of their ANCF runs); the solid is in each
+PANELS = (("The 24-coordinate element", ("24",)),
+          ("The richer sections (SPEC 11, 12)", models.RICHER))
+
+
+def in_panel(found, elements) -> list:
+    """The pairs of :func:`pairs` that a panel of ``elements`` draws: theirs and the solid's."""
+    return [pair for pair in found if element_of(pair[1]) in (*elements, None)]
+
+
+def draw(ax, found) -> None:
+    """|Z|(t) of every pair on a log axis: a colour per pair, seeded solid, unseeded dotted,
+    a richer element's marker on its curves."""
     for n, (label, seeded, plain) in enumerate(found):
-        colour = f"C{n}"
+        look = {"color": f"C{n}"}
+        marker = plots.RICHER_LOOKS.get(element_of(seeded), (None, None))[1]
+        if marker:
+            look.update(marker=marker, markevery=20, markersize=5)   # every 20th output: not the values
         for run, dash, seed in ((seeded, "-", "seeded"), (plain, ":", "no seed")):
             if run is not None:
                 ax.plot(run.times(), np.maximum(np.abs(run.values("tip_displacement", 2)), Z_FLOOR),
-                        color=colour, linestyle=dash, label=f"{label}, {seed}")
+                        linestyle=dash, label=f"{label}, {seed}", **look)
     ax.axhline(PLANAR_LIMIT, color="gray", linewidth=0.8, linestyle="--", label="1 mm")
     ax.set_yscale("log")
-    plots.decorate(ax, "t (s)", "|tip Z| (m)", "Rubber cantilever: leaving the plane Z = 0, with and "
-                   "without a 1e-6 rad seed")
+
+
+TITLE = "Rubber cantilever: leaving the plane Z = 0, with and without a 1e-6 rad seed"
+
+
+def figure(found):
+    """whip.png: a panel per entry of :data:`PANELS`, its legend beside it."""
+    fig, axes = plots.figure(len(PANELS), 1, width=9.0, height=5.0)
+    for ax, (title, elements) in zip(axes, PANELS):
+        draw(ax, in_panel(found, elements))
+        plots.decorate(ax, "t (s)", "|tip Z| (m)", title)
     return fig
 
 
@@ -106,8 +142,8 @@ def report(results):
     notes = ["Seed: gravity tilted by 1e-6 rad about X, g = 9.81 (0, -cos 1e-6, -sin 1e-6) m/s^2. "
              f"Growth rate: least squares of ln |Z| against t where {WINDOW[0]:g} m < |Z| < {WINDOW[1]:g} m "
              "(empty: |Z| never in that range, i.e. no growth above round-off or never below 1 mm).", ""]
-    notes += not_shown(results)
+    notes += key_lines([run.case for _, run, _ in found]) + not_shown(results)
     written = table(found).write(out / "whip", notes=notes,
                                  footer=provenance(results, [run.case for _, run, _ in found]))
-    written.append(plots.save(figure(found), out / "whip.png", stamp(results)))
+    written.append(plots.save(figure(found), out / "whip.png", stamp(results), title=TITLE))
     return written
