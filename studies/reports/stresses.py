@@ -32,7 +32,11 @@ treatment, the 24-coordinate NoL 3 and 5 with surface-shear ties and the
 stress (sigma_xx of the straight beam, :func:`rubber_series`) at the top and
 bottom surface at x = 0.1 L over time (``rubber.md``, ``rubber.png``), for
 the models of its sweep, the richer elements among them.  Every table of
-ANCF models says what their prefixes mean (:func:`key`).
+ANCF models says what their prefixes mean (:func:`key`).  ``refinement.md``: the
+closest models refined along the beam, 48 to 384 elements, and what each error
+sequence says (converging to the target, to a model error, or not converging;
+:mod:`studies.reports.stress_refinement`), at the node station 0.5 L for each side
+and for the mean of the two sides' profiles.
 """
 from __future__ import annotations
 
