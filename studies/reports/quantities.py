@@ -11,7 +11,9 @@ own (its report's function, imported here; one definition, not a copy):
 quantity                               owner         error                                       scale
 =====================================  ============  ==========================================  ==================================
 static tip (scene 2)                   cost          |r - r_ref| in X-Y (cost.points)            |r_ref|
-sigma_nn at 0.5 L, 0.1 L; p; sigma_nt  stresses      max_points |f - f_solid| (stresses.errors)  max |f_solid| over the height
+sigma_nn at 0.5 L, 0.1 L; p; sigma_nt  stresses      max_points |f - f_solid| (stresses.errors;  max |f_solid| over the height
+                                                     at 0.5 L the worse side, or the mean of
+                                                     both sides' profiles)
 section resultants' balance            stresses      max over sections of the force and          m g beyond the station and its
                                                      moment residuals (stresses.equilibrium)     moment (the residuals' own)
 first frequency of each mode class     modal         |f - f_solid|                               f_solid
@@ -35,7 +37,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from studies.reports import cost, dynamic_cost, modal, models, out_of_plane_statics, pendulum, stresses, whip
+from studies.reports import (cost, dynamic_cost, modal, models, out_of_plane_statics, pendulum, stress_refinement,
+                             stresses, whip)
 from studies.reports.budget import reference_uncertainty
 from studies.reports.reference import RESULTS, from_file
 from studies.reports.reporting import other_study
@@ -102,6 +105,8 @@ def static_tip(root) -> list[Quantity]:
 
 
 STRESS_ROWS = (("bending stress sigma_nn at 0.5 L (NH)", ("0p5L_minus", "0p5L_plus"), "sigma_nn"),
+               ("bending stress sigma_nn at 0.5 L, mean of the node's two sides (NH)", ("0p5L_mean",), "sigma_nn"),
+               ("pressure p at 0.5 L, mean of the node's two sides (NH)", ("0p5L_mean",), "p"),
                ("bending stress sigma_nn at 0.1 L (NH)", ("0p1L",), "sigma_nn"),
                ("pressure p at 0.5 L (NH)", ("0p5L_minus", "0p5L_plus"), "p"),
                ("pressure p at 0.1 L (NH)", ("0p1L",), "p"),
@@ -113,10 +118,14 @@ def stress_quantities(root) -> list[Quantity]:
     reference = study.one("solid", mesh=stresses.REFERENCE_MESH) if study is not None else None
     if reference is None:
         return []
-    ancf = stresses.ancf_cases(study)
+    ancf = stresses.ancf_cases(study) + study.converged(stress_refinement.SWEEP)
     solids = [c for c in study.converged("solid") if c.case_id != reference.case_id]
     stations = {st for _, names, _ in STRESS_ROWS for st in names}
-    per_case = {c.case_id: {st: stresses.errors(c.result, reference.result, st) for st in stations}
+
+    def with_mean(result):                  # the node's mean side, 0p5L_mean (stress_refinement)
+        return stress_refinement.with_node_mean(result, stress_refinement.NODE)
+    solid = with_mean(reference.result)
+    per_case = {c.case_id: {st: stresses.errors(with_mean(c.result), solid, st) for st in stations}
                 for c in ancf + solids}                 # every profile compared once
     found = []
     for name, names, quantity in STRESS_ROWS:
