@@ -94,7 +94,7 @@ def section_resultants(elastic, U, E, x, n_points: int) -> dict:
         N = int_A0 P n0 dA0,   M = int_A0 (r - r_c) x (P n0) dA0,   r_c = int_A0 r dA0 / A0,
 
     n0 = (1, 0, 0), by an ``n_points`` x ``n_points`` Gauss rule over each layer's
-    section (r is a polynomial of degree <= 2 in y and z, so r_c is exact; P is rational
+    section (r is a polynomial of degree <= 3 in y and in z, so r_c is exact; P is rational
     in them).
     """
     beam = elastic.beam
@@ -117,8 +117,8 @@ def beyond(beam, E, j: int, x, density: float) -> dict:
     layers; element coordinates ``E`` (n_elements, slots, 3)): the elements after j and
     the part [x, l] of element j.  r is cubic in x, and across a layer's section a
     polynomial whose odd monomials (y, z, y z) have zero mean: the centroid of a
-    section is r(x, 0, 0) plus, for the quadratic section, (h_l^2 r_yy + w_l^2 r_zz) / 24
-    interpolated linearly in x.  A two-point Gauss rule along x is exact for both.  At
+    section is r(x, 0, 0) plus, for the richer sections, (h_l^2 r_yy + w_l^2 r_zz) / 24
+    interpolated linearly in x (their cubic and warping monomials are odd: mean zero).  A two-point Gauss rule along x is exact for both.  At
     the end face X = L nothing is beyond: the mass is 0 and the centre the limit, the
     face's centroid."""
     l, A = beam.element_length, beam.layer_height * beam.layer_width

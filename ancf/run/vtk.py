@@ -2,7 +2,8 @@
 
 At a node the position across the section is the node's section field
 (SPEC sections 1 and 11): r + y r_y + z r_z for the linear section, plus
-y^2/2 r_yy + y z r_yz + z^2/2 r_zz for the quadratic one, so the corners of an
+y^2/2 r_yy + y z r_yz + z^2/2 r_zz for the quadratic one (and the cubic and
+warping terms of SPEC 12), so the corners of an
 element's box in the deformed state are exact, computed from the nodal
 coordinates alone (a quadratic section's curved faces are drawn flat between them).  Each layer keeps its own corner points (layers tied in
 position share them geometrically, layers tied otherwise need not).  Point
