@@ -4,7 +4,7 @@ The solver goals (:data:`benchmarks.solver_goals.GOALS`, docs/ancf.md "Performan
 wall times on the machine their "before" figures were measured on; the machines that run
 this repository differ by factors of two to four on the same code.  So the goals are
 judged on this machine after scaling them by the ratio of the two machines, measured
-here: the code of commit :data:`ISSUE_COMMIT` (the commit those figures were measured
+here: the code of commit :data:`GOALS_COMMIT` (the commit those figures were measured
 on) runs in a temporary git worktree, in a subprocess with this interpreter, on the
 cases of those figures:
 
@@ -18,7 +18,7 @@ cases of those figures:
   over the second, and the 3-layer fbar-constant rubber with surface-shear ties
   integrated by Radau IIA to 0.5 s, one run each.
 
-Each figure's ratio to the "before" figure (:data:`ISSUE_FIGURES`; a range by its middle)
+Each figure's ratio to the "before" figure (:data:`GOALS_FIGURES`; a range by its middle)
 is that figure's machine ratio; their median is :func:`machine_factor`.  Written to
 results/ancf/baseline_commit.{json,md} with provenance.  ``benchmarks.solver_goals``
 calls :func:`measure` itself, just before and just after its sections, and divides
@@ -46,9 +46,9 @@ from benchmarks.step_control import CASES
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "results" / "ancf"
-ISSUE_COMMIT = "2da63d6"       # main when the solver goals were set (2026-12-21)
+GOALS_COMMIT = "2da63d6"       # main when the solver goals were set (2026-12-21)
 # figure: (what, the "before" figure as it reads, its value in the measured unit)
-ISSUE_FIGURES = {
+GOALS_FIGURES = {
     "table1_3layer": ("3-layer static Table-1 cantilever (s)", "1.0-1.4 s", 1.2),
     "table1_all": ("all 30 Table-1 cases (s)", "29 s", 29.0),
     "ga_iteration": ("one GA Newton iteration, 3-layer rubber (ms)", "9 ms", 9.0),
@@ -66,7 +66,7 @@ GA_ITERATION = ["beam.layers=3", "analysis.end_time=0.1", "analysis.integrator=g
 RUBBER_DEFAULTS = CASES["rubber-ss"][1]
 RUBBER_RADAU = CASES["rubber-fbar"][1] + ["analysis.integrator=radau", "analysis.end_time=0.5"]
 
-# Runs inside the worktree of ISSUE_COMMIT, on the cases above (argv[2], JSON): only what that
+# Runs inside the worktree of GOALS_COMMIT, on the cases above (argv[2], JSON): only what that
 # commit already had (scene.load_scene, ancf.run.run_scene, benchmarks.bench_ancf.static_solves).
 _MEASURE = r"""
 import json, statistics, sys
@@ -123,20 +123,20 @@ def measure_at(commit: str, repeat: int) -> dict:
 
 
 def machine_factor(data: dict) -> float:
-    """How much faster the goals' machine ran the code of ISSUE_COMMIT than this one (< 1: this one is faster)."""
-    return statistics.median(ISSUE_FIGURES[k][2] / v for k, v in data["figures"].items())
+    """How much faster the goals' machine ran the code of GOALS_COMMIT than this one (< 1: this one is faster)."""
+    return statistics.median(GOALS_FIGURES[k][2] / v for k, v in data["figures"].items())
 
 
 def pooled_factor(measurements: list[dict]) -> float:
     """The machine factor of several re-measurements (e.g. one before and one after a
     benchmark's section): the median of all their figures' ratios."""
-    return statistics.median(ISSUE_FIGURES[k][2] / v for m in measurements for k, v in m["figures"].items())
+    return statistics.median(GOALS_FIGURES[k][2] / v for m in measurements for k, v in m["figures"].items())
 
 
 def measure(repeat: int, command: str) -> dict:
     """One re-measurement of the "before" figures here, with its provenance and factor."""
-    data = {"commit": ISSUE_COMMIT, "provenance": provenance(command),
-            "figures": measure_at(ISSUE_COMMIT, repeat)}
+    data = {"commit": GOALS_COMMIT, "provenance": provenance(command),
+            "figures": measure_at(GOALS_COMMIT, repeat)}
     data["machine_factor"] = machine_factor(data)
     return data
 
@@ -147,7 +147,7 @@ def markdown(data: dict) -> str:
              f"of commit {data['commit']}, on which the \"before\" figures were measured, run on this machine.\n",
              "| figure | before | commit " + data["commit"] + " here | before / here |", "|---|---|---|---|"]
     for key, value in data["figures"].items():
-        what, quoted, number = ISSUE_FIGURES[key]
+        what, quoted, number = GOALS_FIGURES[key]
         lines.append(f"| {what} | {quoted} | {value:.3g} | {number / value:.2f} |")
     lines += ["", f"Machine factor (the median ratio): {machine_factor(data):.2f}. The goals' wall-time bounds, "
               "divided by it, are the goals on this machine (`results/ancf/solver_goals.md`).\n",

@@ -26,7 +26,7 @@ average at the start of each section).  Three sections, each replacing its store
 
 A wall-time goal is judged against its bound divided by a machine factor measured in
 the same run: the code the "before" figures were measured on (commit
-:data:`benchmarks.baseline_commit.ISSUE_COMMIT`, run by :mod:`benchmarks.baseline_commit`)
+:data:`benchmarks.baseline_commit.GOALS_COMMIT`, run by :mod:`benchmarks.baseline_commit`)
 runs just before the run's first section and just after its last, and the median of the
 ten ratios of the "before" figures to those re-measurements is the factor of every
 section of the run (stored with it, beside the two factors it pools, whose difference
@@ -336,7 +336,7 @@ def markdown(data: dict) -> str:
     lines = ["# Solver goals\n",
              "Written by `python -m benchmarks.solver_goals` (its docstring says what is measured). "
              "\"Before\" is the figure measured when the goals were set, on that machine. That code (commit "
-             f"{baseline_commit.ISSUE_COMMIT}) ran on this machine just before and just after each run of these "
+             f"{baseline_commit.GOALS_COMMIT}) ran on this machine just before and just after each run of these "
              "sections (`benchmarks.baseline_commit`); the median ratio of the \"before\" figures to those is the "
              "run's machine factor, and a wall-time goal is met here below its bound divided by the factor of "
              "the section that measures it (\"goal here\").\n",

@@ -58,7 +58,7 @@ def machine(factor):
     return {"factor": factor, "start": factor, "end": factor, "figures": []}
 
 
-def test_a_wall_time_goal_is_scaled_by_how_much_faster_this_machine_runs_the_issues_code():
+def test_a_wall_time_goal_is_scaled_by_how_much_faster_this_machine_runs_the_goals_commit():
     data = {"accuracy": {"pendulum-3": case("pendulum-3", [row("scene defaults", 2.0, 0.8)])}}
     met = {key: met for key, _, met in goals.goal_rows(data)}
     assert met["pendulum"] is True                             # 2.0 s < 3 s on the goals' machine
@@ -88,7 +88,7 @@ def test_each_goal_is_scaled_by_the_factor_measured_with_its_own_section():
     assert "| accuracy | 2.20 | 2.80 | 2.50 |" in goals.markdown(data)
 
 
-def test_the_machine_factor_is_the_median_ratio_of_the_issues_figures_to_their_remeasurement():
+def test_the_machine_factor_is_the_median_ratio_of_the_goals_figures_to_their_remeasurement():
     from benchmarks import baseline_commit
     figures = {"table1_3layer": 0.4, "table1_all": 29.0 / 2.5, "ga_iteration": 3.0}   # ratios 3, 2.5, 3
     assert abs(baseline_commit.machine_factor({"figures": figures}) - 3.0) < 1e-12

@@ -81,7 +81,7 @@ def test_a_report_only_study_needs_no_sweep_but_a_study_without_either_is_refuse
         load_study("empty", tmp_path)
 
 
-ISSUE_ROWS = ("static tip", "bending stress sigma_nn at 0.5 L", "bending stress sigma_nn at 0.1 L", "pressure p",
+REQUIRED_ROWS = ("static tip", "bending stress sigma_nn at 0.5 L", "bending stress sigma_nn at 0.1 L", "pressure p",
               "shear stress", "section resultants' balance", "first in-plane bending frequency",
               "first out-of-plane bending frequency", "first torsion frequency", "tip twist",
               "lateral tip deflection", "rubber cantilever tip over 0-0.5 s", "rubber cantilever tip over 0-1 s",
@@ -94,9 +94,9 @@ def committed():
     return quantities.every_quantity(stored_study("recommendations", RESULTS))
 
 
-def test_every_quantity_of_the_issue_has_a_row_with_ancf_runs_from_the_committed_records(committed):
+def test_every_quantity_the_table_must_answer_has_a_row_with_ancf_runs_from_the_committed_records(committed):
     names = [q.name for q in committed]
-    for row in ISSUE_ROWS:
+    for row in REQUIRED_ROWS:
         assert any(name.startswith(row) for name in names), row
     for q in committed:
         assert sum(not p.solid for p in q.points) >= 2, q.name

@@ -109,7 +109,7 @@ def _repair_tip(scene: dict, result: dict) -> str:
     if result.get("tip_displacement") is not None:
         result["tip_displacement"] = [x - o for x, o in zip(result["tip_displacement"], origin)]
     return ("tip_displacement (final and time series) was the position of the probe 'tip' "
-            "(issue 14 item 1); replaced by that position minus (L, 0, 0)")
+            "(the series convention of the first stored solid runs); replaced by that position minus (L, 0, 0)")
 
 
 def record_of(case, path: Path, code: dict, now: str) -> dict:
