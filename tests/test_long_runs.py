@@ -173,7 +173,9 @@ def test_checkpoint_states_come_back_exactly():
      "analysis.output_step: end_time 1e+09 s / output_step 1e-09 s is 1e+18 output states; at most 1e+07"),
     (["quadrature.cross=1"], "quadrature.cross: 1 point(s) leave zero-energy modes"),
     (["quadrature.axial=2"], "quadrature.axial: 2 point(s) leave zero-energy modes"),
-], ids=["samples", "cross", "axial"])
+    (["beam.element=warping-section", "quadrature.cross=2"],
+     "quadrature.cross: 2 point(s) leave zero-energy modes (a rank-deficient element); at least 3"),
+], ids=["samples", "cross", "axial", "cross of the warping section"])
 def test_runs_that_cannot_finish_are_refused_before_they_start(overrides, says):
     sets = [item for override in overrides for item in ("--set", override)]
     done = subprocess.run([sys.executable, "-m", "ancf", "run", PENDULUM, *sets], capture_output=True, text=True,
@@ -205,7 +207,9 @@ def free_spectrum_zeros(element: str, axial: int, cross: int) -> int:
 @pytest.mark.parametrize("element", ["linear-section", "quadratic-section", "warping-section", "cubic-section"])
 def test_the_smallest_rule_is_the_smallest_with_only_rigid_zero_modes(element):
     from ancf.element.quadrature import SMALLEST_RULE
-    axial, cross = SMALLEST_RULE["axial"], SMALLEST_RULE["cross"]
+    from ancf.element.shape import ELEMENTS
+    axial, cross = SMALLEST_RULE["axial"], ELEMENTS[element].smallest_cross
+    assert cross >= SMALLEST_RULE["cross"]
     assert free_spectrum_zeros(element, axial, cross) == 6
     assert free_spectrum_zeros(element, axial - 1, cross) > 6
     assert free_spectrum_zeros(element, axial, cross - 1) > 6

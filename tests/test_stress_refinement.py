@@ -255,5 +255,5 @@ def test_records_moved_by_round_off_write_the_same_bytes(tmp_path):
 
 def test_the_stresses_report_writes_the_refinement_table(tmp_path):
     results = _results(tmp_path)
-    written = stresses.report(results)
+    written = sr.report(results)
     assert tmp_path / "stresses" / "refinement.md" in written

@@ -42,19 +42,22 @@ def box_rule(n_axial: int, n_cross: int, l: float, height: float, width: float):
     return np.stack([X.ravel(), Y.ravel(), Z.ravel()], axis=1), W.ravel()
 
 
-#: The smallest rule of either element whose free, unloaded element has no zero-energy
-#: mode but the six rigid ones, in every treatment: fewer points leave modes the rule does
-#: not see (one point across: bending and the section's stretch, whose strain vanishes on
-#: the centre line; two along: the element's curvature varying along it).  Measured with
-#: the tangent's spectrum, which tests/test_long_runs.py checks at the limit and below it.
+#: The smallest rule whose free, unloaded element has no zero-energy mode but the six rigid
+#: ones, in every treatment: fewer points leave modes the rule does not see (one point across:
+#: bending and the section's stretch, whose strain vanishes on the centre line; two along: the
+#: element's curvature varying along it).  Across it is the element's own
+#: (:attr:`ancf.element.shape.Element.smallest_cross`: 2, or 3 for the warping and cubic
+#: sections); ``cross`` here is the smallest of any element.  Measured with the tangent's
+#: spectrum, which tests/test_long_runs.py checks at the limit and below it.
 SMALLEST_RULE = {"axial": 3, "cross": 2}
 
 
-def check_rule(axial: int, cross: int) -> None:
-    """Refuse (:class:`scene.SceneError`, one line) a rule below :data:`SMALLEST_RULE`:
-    its tangent is singular and the run could only end in a singular-tangent failure."""
+def check_rule(axial: int, cross: int, smallest_cross: int = SMALLEST_RULE["cross"]) -> None:
+    """Refuse (:class:`scene.SceneError`, one line) a rule below :data:`SMALLEST_RULE` (across:
+    below ``smallest_cross``, the element's own): its tangent is singular and the run could only
+    end in a singular-tangent failure."""
     from scene import SceneError                     # noqa: PLC0415 (the kernels import this module)
-    for key, points in (("axial", axial), ("cross", cross)):
-        if points < SMALLEST_RULE[key]:
+    for key, points, least in (("axial", axial, SMALLEST_RULE["axial"]), ("cross", cross, smallest_cross)):
+        if points < least:
             raise SceneError(f"quadrature.{key}", f"{points} point(s) leave zero-energy modes (a "
-                                                  f"rank-deficient element); at least {SMALLEST_RULE[key]}")
+                                                  f"rank-deficient element); at least {least}")

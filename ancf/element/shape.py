@@ -67,11 +67,16 @@ class Element:
     which includes the tangent at the reference (degree 2 d = 6, so the small-strain
     stiffness and the free element's spectrum are exact), at half the points; what the
     cheaper rule leaves out is measured in docs/ancf.md "The warping section".
+    ``smallest_cross`` is the fewest points across whose free, unloaded element has no
+    zero-energy mode but the six rigid ones (:func:`ancf.element.quadrature.check_rule`):
+    2 for the linear and quadratic sections, 3 for the warping and cubic ones (with 2 they
+    keep 14 and 34 zero modes, measured by tests/test_long_runs.py).
     """
 
     name: str
     section: tuple
     cross_points: int
+    smallest_cross: int = 2
 
     # ---- the slot layout -------------------------------------------------
     @property
@@ -204,10 +209,10 @@ QUADRATIC_SECTION = Element("quadratic-section", (("r_y", 1, 0), ("r_z", 0, 1), 
                                                    ("r_yz", 1, 1), ("r_zz", 0, 2)), cross_points=5)
 #: the element types by the names of ``beam.element`` (scene.ELEMENTS lists the same)
 WARPING_SECTION = Element("warping-section", QUADRATIC_SECTION.section + (("r_yyyz", 3, 1), ("r_yzzz", 1, 3)),
-                          cross_points=5)
+                          cross_points=5, smallest_cross=3)
 CUBIC_SECTION = Element("cubic-section", QUADRATIC_SECTION.section + (("r_yyy", 3, 0), ("r_yyz", 2, 1),
                                                                        ("r_yzz", 1, 2), ("r_zzz", 0, 3))
-                        + WARPING_SECTION.section[5:], cross_points=5)
+                        + WARPING_SECTION.section[5:], cross_points=5, smallest_cross=3)
 ELEMENTS = {element.name: element for element in (LINEAR_SECTION, QUADRATIC_SECTION, WARPING_SECTION,
                                                    CUBIC_SECTION)}
 

@@ -32,9 +32,10 @@ def check_scene(scene: dict) -> None:
     """The cheap ANCF checks of a resolved scene that need no model; SceneError if refused."""
     from ancf.element.treatments import check_treatment     # noqa: PLC0415 (only it reads the treatment)
     from ancf.element.quadrature import check_rule          # noqa: PLC0415
+    from ancf.element.shape import ELEMENTS                 # noqa: PLC0415
     beam = scene["beam"]
     check_treatment(scene["locking"]["treatment"], beam["element"], scene["quadrature"]["axial"], beam["elements"])
-    check_rule(scene["quadrature"]["axial"], scene["quadrature"]["cross"])
+    check_rule(scene["quadrature"]["axial"], scene["quadrature"]["cross"], ELEMENTS[beam["element"]].smallest_cross)
     if scene["analysis"]["type"] == "static":
         if not scene["supports"]["clamp"] and not scene["joints"]:
             raise SceneError("supports.clamp", "a free body has no static equilibrium: set supports.clamp = "

@@ -264,3 +264,12 @@ def write(results, reference) -> list[Path]:
              *(["", *not_shown(results, SWEEP)] if not_shown(results, SWEEP) else [])]
     return refinement_table(found, reference.result).write(results.output_dir / "refinement", notes=notes,
                                                            footer=provenance(results, shown))
+
+
+def report(results) -> list[Path]:
+    """The stresses study's report (its ``report`` entry): :func:`studies.reports.stresses.report`
+    and, when the solid's converged case is stored, ``refinement.md`` (:func:`write`).  This
+    module builds on that one, so the study enters here rather than there."""
+    written = stresses.report(results)
+    reference = results.one("solid", mesh=stresses.REFERENCE_MESH)
+    return written + (write(results, reference) if reference is not None else [])

@@ -270,8 +270,6 @@ def report(results):
         written += summary.write(out / "profiles", notes=notes, footer=footer)
         written += detail.write(out / "profiles_by_station", notes=key(shown), footer=footer)
         written += solid_table(results, reference).write(out / "solid", footer=footer)
-        from studies.reports import stress_refinement   # noqa: PLC0415 (it builds on this module)
-        written += stress_refinement.write(results, reference)
         for station, title in (("0p1L", "x = 0.1 L"), ("0p5L_minus", "x = 0.5 L (minus side)"),
                                (CLAMP, "x = 0.02 L (clamp region)")):
             written.append(plots.save(profile_figure(results, reference, station, title),
