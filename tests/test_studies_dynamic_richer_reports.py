@@ -1,62 +1,22 @@
 """The reports of the dynamic studies (rubber, whip, pendulum, dynamic_cost) name and draw every
 richer element.
 
-The cases of the warping (54) and cubic (78) sections (SPEC 12) may have no record yet, so the
-studies are read from a copy of their committed records in which a case of those elements
-without one takes the record of its 42-coordinate twin (the same case but for the element; its
-scene, and so its element, is the case's own): what a report writes of such a case is its name,
-its look and where it goes, which come from the scene, not from the numbers.  The copy is on
-disk because these reports read each other's studies beside their own.  No solver runs.
+Each study is read from its committed records, with those of the warping (54) and cubic (78) sections
+(SPEC 12) among them; these reports read each other's studies beside their own, in the same
+results folder.  Nothing is written and no solver runs.
 """
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
-import pytest
 
 from studies.reports import dynamic_cost, models, pendulum, plots, rubber, whip
 from studies.reports.reporting import stored_study
 from studies.runner.definition import load_study
-from studies.runner.plan import expand
-from studies.runner.store import Store
 
 ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "results"
 NEW = ("54", "78")
-STUDIES = ("rubber", "whip", "pendulum", "dynamic_cost")
-
-
-def twin_name(name: str) -> str:
-    """The name of the 42-coordinate twin of a case of the 54 or 78 element (the name itself otherwise):
-    ``ancf-54/...``, ``rubber_fixed_54/...``, ``.../model=54-sri-1/...``."""
-    for element in NEW:
-        for before, after in ((f"-{element}/", "-42/"), (f"_{element}/", "_42/"), (f"={element}-", "=42-")):
-            name = name.replace(before, after)
-    return name
-
-
-def copy_with_twins(study_name: str, root: Path) -> None:
-    """``root``/<study>/cases/: the committed records of the study's cases, and for a case without one
-    its twin's record under the case's id."""
-    cases = expand(load_study(study_name))
-    records, _ = Store(ROOT / "results", study_name).records()
-    ids = {case.name: case.case_id for case in cases}
-    folder = root / study_name / "cases"
-    folder.mkdir(parents=True)
-    for case in cases:
-        record = records.get(case.case_id)
-        if record is None and ids.get(twin_name(case.name)) in records:
-            record = {**records[ids[twin_name(case.name)]], "case_id": case.case_id}
-        if record is not None:
-            (folder / f"{case.case_id}.json").write_text(json.dumps(record))
-
-
-@pytest.fixture(scope="module")
-def root(tmp_path_factory):
-    root = tmp_path_factory.mktemp("dynamic_richer")
-    for name in STUDIES:
-        copy_with_twins(name, root)
-    return root
 
 
 def labels(fig) -> dict:
@@ -64,12 +24,12 @@ def labels(fig) -> dict:
     return {line.get_label(): line for ax in fig.axes for line in ax.get_lines()}
 
 
-def test_rubber_tables_convergence_and_figure_have_every_richer_element(root):
+def test_rubber_tables_convergence_and_figure_have_every_richer_element():
     study = load_study("rubber")
     declared = {s.name for s in study.sweeps}
     assert set(rubber.ANCF_SWEEPS) <= declared and rubber.ANCF_SWEEPS[1:] == ("ancf-42", "ancf-54", "ancf-78")
     assert {sweeps[0] for sweeps, _ in rubber.CONVERGENCE.values()} <= declared
-    results = stored_study("rubber", root)
+    results = stored_study("rubber", RESULTS)
     ancf, solids = rubber.runs(results)
     names = {f"ANCF {e}: {t} NoL 1" for e in models.RICHER for t in ("sri", "fbar-linear")}
     assert names <= {run.label for run in ancf}
@@ -85,8 +45,8 @@ def test_rubber_tables_convergence_and_figure_have_every_richer_element(root):
     assert len({tuple(drawn[f"ANCF {e}: sri NoL 1"]._unscaled_dash_pattern[1]) for e in models.RICHER}) == 3
 
 
-def test_whip_seeds_every_richer_element_beside_its_twin_and_draws_it_in_the_richer_panel(root):
-    found = whip.pairs(stored_study("whip", root))
+def test_whip_seeds_every_richer_element_beside_its_twin_and_draws_it_in_the_richer_panel():
+    found = whip.pairs(stored_study("whip", RESULTS))
     twins = {label: plain and models.element(plain.case) for label, _, plain in found}
     for element in NEW:
         for treatment in ("sri", "fbar-linear"):
@@ -109,8 +69,8 @@ def test_whip_seeds_every_richer_element_beside_its_twin_and_draws_it_in_the_ric
         assert len(set(colours.values())) == len(colours)
 
 
-def test_pendulum_tables_name_and_figures_draw_every_richer_element(root):
-    results = stored_study("pendulum", root)
+def test_pendulum_tables_name_and_figures_draw_every_richer_element():
+    results = stored_study("pendulum", RESULTS)
     table, shown = pendulum.table(results, ["NH"])
     status = {row[1]: row[-1] for row in table.rows}
     for element in NEW:
@@ -125,8 +85,8 @@ def test_pendulum_tables_name_and_figures_draw_every_richer_element(root):
     assert solid.get_color() == plots.SOLID["color"] and solid.get_marker() in ("None", None, "")
 
 
-def test_dynamic_cost_points_and_legend_have_every_richer_element(root):
-    results = stored_study("dynamic_cost", root)
+def test_dynamic_cost_points_and_legend_have_every_richer_element():
+    results = stored_study("dynamic_cost", RESULTS)
     for scene, treatments in (("rubber_cantilever", ("sri", "fbar-linear")), ("pendulum", ("sri",))):
         rows, unusable, _ = dynamic_cost.points(results, scene)
         named = {dynamic_cost.legend_name(r): dynamic_cost.point_style(r)["marker"] for r in rows + unusable

@@ -1,46 +1,20 @@
 """The reports of the modal, out_of_plane and stresses studies name and draw every richer element.
 
-The cases of the warping (54) and cubic (78) sections (SPEC 12) may have no record yet, so each
-study is read from its committed records with, for a case of those elements that has none, the
-record of its 42-coordinate twin (the same case but for the element; its scene, and so its
-element, is the case's own): what a report writes of such a case is its name and look, which
-come from the scene, not from the numbers.  No solver runs.
+Each study is read from its committed records, with those of the warping (54) and cubic (78) sections
+(SPEC 12) among them.  Nothing is written and no solver runs.
 """
 from __future__ import annotations
 
 from pathlib import Path
 
-import pytest
 
 from scene import load_scene
 from studies.reports import modal, models, out_of_plane_statics, plots, stresses
-from studies.reports.results import StudyResults
-from studies.runner.definition import load_study
-from studies.runner.plan import expand
-from studies.runner.store import Store
+from studies.reports.reporting import stored_study
 
 ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "results"
 NEW = ("54", "78")
-
-
-def twin_name(name: str) -> str:
-    """The name of the 42-coordinate twin of a case of the 54 or 78 element (the name itself otherwise)."""
-    for element in NEW:
-        name = name.replace(f"ancf-{element}/", "ancf-42/").replace(f"={element}: ", "=42: ")
-    return name
-
-
-def with_twins(study_name: str, output: Path) -> StudyResults:
-    """The committed records of a study, a case of the new elements without one taking its twin's."""
-    study = load_study(study_name)
-    cases = expand(study)
-    records, _ = Store(ROOT / "results", study_name).records()
-    ids = {case.name: case.case_id for case in cases}
-    for case in cases:
-        twin = ids.get(twin_name(case.name))
-        if twin != case.case_id and case.case_id not in records and twin in records:
-            records[case.case_id] = {**records[twin], "case_id": case.case_id}
-    return StudyResults(study, cases, records, output / study_name)
 
 
 def named(text: str) -> bool:
@@ -65,13 +39,8 @@ def test_the_prefix_key_names_only_the_elements_shown():
     assert models.describe(warping) == "54: sri NoL 1"
 
 
-@pytest.fixture(scope="module")
-def out(tmp_path_factory):
-    return tmp_path_factory.mktemp("richer")
-
-
-def test_modal_lists_draws_and_names_the_new_elements(out):
-    found = modal.rows(with_twins("modal", out))
+def test_modal_lists_draws_and_names_the_new_elements():
+    found = modal.rows(stored_study("modal", RESULTS))
     models_shown = {r["model"] for r in found}
     assert {f"ANCF {e}: {t} NoL 1" for e in NEW for t in ("sri", "fbar-linear")} <= models_shown
     assert named(modal.notes(found)[0])
@@ -83,8 +52,8 @@ def test_modal_lists_draws_and_names_the_new_elements(out):
     assert len(set(modal.offsets(len(found)))) == len(found) and max(map(abs, modal.offsets(18))) < 0.5
 
 
-def test_out_of_plane_tables_have_rows_of_the_new_elements(out):
-    found = out_of_plane_statics.rows(with_twins("out_of_plane", out))
+def test_out_of_plane_tables_have_rows_of_the_new_elements():
+    found = out_of_plane_statics.rows(stored_study("out_of_plane", RESULTS))
     for kind in ("twist", "lateral"):
         rows = out_of_plane_statics.table(found, kind).rows
         for element in NEW:
@@ -93,8 +62,8 @@ def test_out_of_plane_tables_have_rows_of_the_new_elements(out):
     assert out_of_plane_statics.panel_width(found) > out_of_plane_statics.PANEL_WIDTH   # 25 models a panel
 
 
-def test_stresses_tables_figures_and_rubber_rows_have_the_new_elements(out):
-    results = with_twins("stresses", out)
+def test_stresses_tables_figures_and_rubber_rows_have_the_new_elements():
+    results = stored_study("stresses", RESULTS)
     assert [s for s in stresses.ANCF_SWEEPS if s.startswith("ancf-") and s[5:].isdigit()] == \
         ["ancf-42", "ancf-54", "ancf-78"]
     drawn = [models.describe(c) for c in stresses.profile_cases(results)]

@@ -1,46 +1,21 @@
 """The reports of the cantilever, convergence, cost and elements studies name and draw every
 richer element (42, 54, 78 coordinates: studies.reports.models.RICHER).
 
-The cases of the warping (54) and cubic (78) sections (SPEC 12) may have no record yet, so each
-study is read from its committed records with, for a case of those elements that has none, the
-record of its 42-coordinate twin (the same case but for the element: ``ancf-54/...`` is
-``ancf-42/...``, ``model=78: sri NoL 1`` is ``model=42: sri NoL 1``).  The scene, and so the
-element, stays the case's own, and a report's rows, names and looks come from the scene, not from
-the numbers.  Nothing is written and no solver runs.
+Each study is read from its committed records, with those of the warping (54) and cubic (78) sections
+(SPEC 12) among them.  Nothing is written and no solver runs.
 """
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import pytest
 
 from studies.reports import cantilever, convergence, cost, elements, models, plots
 from studies.reports.reference import from_file
-from studies.reports.results import StudyResults
-from studies.runner.definition import load_study
-from studies.runner.plan import expand
-from studies.runner.store import Store
+from studies.reports.reporting import stored_study
 
 RESULTS = Path(__file__).resolve().parent.parent / "results"
 NEW = ("54", "78")
-# a new element's label in a sweep's name (``ancf-54/``, ``layers-78/``) or a model's (``=54: ``, ``=78-``)
-_NEW_LABEL = re.compile(r"(?<=-)(54|78)(?=/)|(?<==)(54|78)(?=: |-)")
-
-
-def with_twins(study_name: str) -> StudyResults:
-    """The committed records of a study, a case of the new elements without one taking its twin's."""
-    study = load_study(study_name)
-    cases = expand(study)
-    records, _ = Store(RESULTS, study_name).records()
-    ids = {case.name: case.case_id for case in cases}
-    for case in cases:
-        twin = ids.get(_NEW_LABEL.sub("42", case.name))
-        if twin != case.case_id and case.case_id not in records and twin in records:
-            records[case.case_id] = {**records[twin], "case_id": case.case_id}
-    return StudyResults(study, cases, records, RESULTS / study_name)
-
-
 @pytest.fixture(scope="module")
 def reference():
     found = from_file("neo-hookean")
@@ -61,7 +36,7 @@ def legend(fig) -> dict:
 
 
 def test_the_cantilever_tabulates_and_draws_a_row_per_element():
-    results = with_twins("cantilever")
+    results = stored_study("cantilever", RESULTS)
     assert cantilever.SWEEPS == {"ancf": "24", "ancf-42": "42", "ancf-54": "54", "ancf-78": "78"}
     refs = cantilever.references(results)
     table, shown = cantilever.tip_table(results, refs)
@@ -78,7 +53,7 @@ def test_the_cantilever_tabulates_and_draws_a_row_per_element():
 
 
 def test_the_convergence_tables_and_figures_have_every_richer_element(reference):
-    results = with_twins("convergence")
+    results = stored_study("convergence", RESULTS)
     titles = convergence.table_titles()
     for element in models.RICHER:
         assert models.ELEMENT_NAMES[element] in titles[f"elements-{element}"]
@@ -110,7 +85,7 @@ def test_the_cost_markers_are_the_elements_own():
 
 
 def test_the_cost_figure_draws_the_new_elements(reference):
-    rows, _ = cost.points(with_twins("cost"), reference)
+    rows, _ = cost.points(stored_study("cost", RESULTS), reference)
     quadratic = next(r for r in rows if r.get("element") == "42")
     rows += [{**quadratic, "element": e, "label": quadratic["label"].replace("42: ", f"{e}: "), "pareto": False}
              for e in NEW]
@@ -123,7 +98,7 @@ def test_the_claim_compares_one_layer_of_every_richer_element(reference):
     names = [m.name for m in elements.RICHER_MODELS]
     assert names == [f"{e}: {t} NoL 1" for e in models.RICHER for t in ("sri", "fbar-linear")]
     assert [m.name for m in elements.MODELS[:len(names)]] == names
-    static = elements.static_rows(with_twins("elements"), reference)
+    static = elements.static_rows(stored_study("elements", RESULTS), reference)
     assert all(set(names) <= set(values) for _, values in static)      # coordinates, wall time, error
     table = elements.claim_table(static)
     assert table.header[1:len(names) + 1] == names and "42, 54, 78 coordinates" in table.title

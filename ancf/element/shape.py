@@ -207,12 +207,12 @@ def _taylor(t, n: int):
 LINEAR_SECTION = Element("linear-section", (("r_y", 1, 0), ("r_z", 0, 1)), cross_points=3)
 QUADRATIC_SECTION = Element("quadratic-section", (("r_y", 1, 0), ("r_z", 0, 1), ("r_yy", 2, 0),
                                                    ("r_yz", 1, 1), ("r_zz", 0, 2)), cross_points=5)
-#: the element types by the names of ``beam.element`` (scene.ELEMENTS lists the same)
 WARPING_SECTION = Element("warping-section", QUADRATIC_SECTION.section + (("r_yyyz", 3, 1), ("r_yzzz", 1, 3)),
                           cross_points=5, smallest_cross=3)
 CUBIC_SECTION = Element("cubic-section", QUADRATIC_SECTION.section + (("r_yyy", 3, 0), ("r_yyz", 2, 1),
                                                                        ("r_yzz", 1, 2), ("r_zzz", 0, 3))
                         + WARPING_SECTION.section[5:], cross_points=5, smallest_cross=3)
+#: the element types by the names of ``beam.element`` (scene.ELEMENTS lists the same)
 ELEMENTS = {element.name: element for element in (LINEAR_SECTION, QUADRATIC_SECTION, WARPING_SECTION,
                                                    CUBIC_SECTION)}
 

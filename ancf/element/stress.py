@@ -118,9 +118,9 @@ def beyond(beam, E, j: int, x, density: float) -> dict:
     the part [x, l] of element j.  r is cubic in x, and across a layer's section a
     polynomial whose odd monomials (y, z, y z) have zero mean: the centroid of a
     section is r(x, 0, 0) plus, for the richer sections, (h_l^2 r_yy + w_l^2 r_zz) / 24
-    interpolated linearly in x (their cubic and warping monomials are odd: mean zero).  A two-point Gauss rule along x is exact for both.  At
-    the end face X = L nothing is beyond: the mass is 0 and the centre the limit, the
-    face's centroid."""
+    interpolated linearly in x (their cubic and warping monomials are odd: mean zero).  A
+    two-point Gauss rule along x is exact for both.  At the end face X = L nothing is
+    beyond: the mass is 0 and the centre the limit, the face's centroid."""
     l, A = beam.element_length, beam.layer_height * beam.layer_width
     element = beam.element
     E = E.reshape(beam.n_beams, beam.elements, element.slots, 3)

@@ -42,10 +42,9 @@ def prefix_key(cases) -> str:
     notes: ``Models `42: ...` are the 42-coordinate element (SPEC 11), the complete quadratic
     section; `54: ...` the warping section (SPEC 12), ...; the others the 24-coordinate element.``
     Only the elements among ``cases`` are named, so a table names what it shows."""
-    named = [f"`{e}: ...` {ELEMENT_NAMES[e]}, {SECTION_FIELDS[e]}" for e in richer_among(cases)]
-    if not named:
-        return ""
-    return f"Models {'; '.join(named)}; the others the 24-coordinate element.".replace("` the", "` are the", 1)
+    named = [f"`{e}: ...` {'are ' if n == 0 else ''}{ELEMENT_NAMES[e]}, {SECTION_FIELDS[e]}"
+             for n, e in enumerate(richer_among(cases))]
+    return f"Models {'; '.join(named)}; the others the 24-coordinate element." if named else ""
 
 
 def layout(case) -> str:
