@@ -1,0 +1,4 @@
+"""Report of the held-out study (being written)."""
+
+def report(results):
+    return []
