@@ -105,6 +105,59 @@ mesh = {{ "reference.divisions" = [[20, 2, 2], [40, 4, 4]], label = ["coarse", "
     assert len({c.case_id for c in cases}) == len(cases)
 
 
+def test_a_like_sweep_is_its_model_sweep_refined_and_nothing_else(tmp_path):
+    write_study(tmp_path, "x", f'''
+scene = "cantilever.toml"
+solver = "fake"
+[[sweep]]
+name = "coarse"
+timeout_s = 60
+[sweep.set]
+beam.elements = 12
+"material.k" = 1e9
+[sweep.axes]
+material = [{NH}, {MR}]
+layers = {{ "beam.layers" = [1, 3] }}
+[[sweep.exclude]]
+material = "MR"
+layers = [3]
+[[sweep]]
+name = "fine"
+like = "coarse"
+set = {{ "beam.elements" = 24 }}
+[[sweep]]
+name = "fine-layers"
+like = "fine"
+axes = {{ layers = {{ "beam.layers" = [2, 3] }} }}
+''')
+    study = load_study("x", tmp_path)
+    cases = {c.name: c for c in plan.expand(study)}
+    coarse = {n.split("/", 1)[1]: c for n, c in cases.items() if n.startswith("coarse/")}
+    fine = {n.split("/", 1)[1]: c for n, c in cases.items() if n.startswith("fine/")}
+    assert list(fine) == list(coarse) == ["material=NH/layers=1", "material=NH/layers=3", "material=MR/layers=1"]
+    for name, case in fine.items():        # the same scene but for the elements: dotted and nested keys merged
+        other = coarse[name].scene
+        assert case.scene["beam"]["elements"] == 24 and other["beam"]["elements"] == 12
+        assert {**case.scene, "beam": {}} == {**other, "beam": {}}
+        assert {k: v for k, v in case.scene["beam"].items() if k != "elements"} == \
+            {k: v for k, v in other["beam"].items() if k != "elements"}
+    assert [n for n in cases if n.startswith("fine-layers/")] == [       # its own axis, the exclusion kept
+        "fine-layers/material=NH/layers=2", "fine-layers/material=NH/layers=3", "fine-layers/material=MR/layers=2"]
+    assert cases["fine-layers/material=MR/layers=2"].scene["beam"]["elements"] == 24
+    assert {s.name: s.launch for s in study.sweeps}["fine"] == {s.name: s.launch for s in study.sweeps}["coarse"]
+    write_study(tmp_path, "y", '''
+scene = "cantilever.toml"
+solver = "fake"
+[[sweep]]
+name = "fine"
+like = "coarse"
+[[sweep]]
+name = "coarse"
+''')
+    with pytest.raises(StudyError, match="sweep 'fine': like must name an earlier sweep .got 'coarse'; earlier: none"):
+        load_study("y", tmp_path)
+
+
 def test_same_inputs_give_the_same_id_whatever_the_spelling_or_key_order(tmp_path):
     write_study(tmp_path, "a", f'''
 scene = "cantilever.toml"

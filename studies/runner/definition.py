@@ -20,8 +20,11 @@ DEFINITIONS = Path(__file__).resolve().parents[1] / "definitions"
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 
 STUDY_KEYS = ("description", "alias", "solver", "scene", "set", "outputs", "report", "sweep")
-SWEEP_KEYS = ("name", "description", "solver", "scene", "set", "axes", "exclude", "when",
+SWEEP_KEYS = ("name", "like", "description", "solver", "scene", "set", "axes", "exclude", "when",
               "mpi_processes", "mpirun", "timeout_s")
+#: what a ``like = "other"`` sweep takes from the earlier sweep it names (its own keys win;
+#: ``set`` and ``axes`` are merged key by key, an axis of its own replacing the one of that name)
+LIKE_KEYS = ("solver", "scene", "set", "axes", "exclude", "when", "mpi_processes", "mpirun", "timeout_s")
 WHEN_KEYS = ("match", "set")
 DEFAULT_MPIRUN = ("mpirun", "-n", "{n}")
 _IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -189,6 +192,28 @@ def _scene_path(name, where: str) -> Path:
     return SCENES / name   # an absolute name stays absolute
 
 
+def _like(table: dict, earlier: dict, where: str) -> dict:
+    """A sweep table with what its ``like`` names filled in: the refinement of a sweep (the same
+    models at twice the elements, say) without writing its axes twice."""
+    if "like" not in table:
+        return table
+    name = table["like"]
+    if name not in earlier:
+        known = ", ".join(earlier) or "none"
+        raise StudyError(f"{where}: sweep {table.get('name')!r}: like must name an earlier sweep (got {name!r}; "
+                         f"earlier: {known})")
+    base = earlier[name]
+    merged = {key: base[key] for key in LIKE_KEYS if key in base}
+    for key, value in table.items():
+        if key == "set" and isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = {**dict(flatten(merged[key])), **dict(flatten(value))}   # dotted or nested alike
+        elif key == "axes" and isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = {**merged[key], **value}
+        elif key != "like":
+            merged[key] = value
+    return merged
+
+
 def _sweep(table, study: dict, n: int, where: str) -> Sweep:
     if not isinstance(table, dict):
         raise StudyError(f"{where}: sweep must be an array of tables ([[sweep]])")
@@ -267,7 +292,14 @@ def load_study(name: str, definitions: Path = DEFINITIONS) -> Study:
     if not sweeps and "report" not in table:
         raise StudyError(f"{where}: no [[sweep]] block; a study needs at least one, or a report that reads "
                          "other studies' records")
-    sweeps = tuple(_sweep(s, table, n, where) for n, s in enumerate(sweeps))
+    earlier, tables = {}, []
+    for sweep in sweeps:
+        if isinstance(sweep, dict):
+            sweep = _like(sweep, earlier, where)
+            if isinstance(sweep.get("name"), str):
+                earlier[sweep["name"]] = sweep
+        tables.append(sweep)
+    sweeps = tuple(_sweep(s, table, n, where) for n, s in enumerate(tables))
     names = [s.name for s in sweeps]
     if len(set(names)) != len(names):
         raise StudyError(f"{where}: sweep names must be unique (got {', '.join(names)})")
