@@ -54,6 +54,7 @@ def test_main_runs_every_study_but_the_solid_reference_and_cost_after_its_source
     assert names.index("cantilever") < names.index("cost") and names.index("convergence") < names.index("cost")
     assert names.index("rubber") < names.index("whip")      # its unseeded twins
     assert names[-1] == "recommendations"                   # it reads every other study's records
+    assert names[-2] == "held_out"                          # whose picks' runs the answer's column reads
 
 
 def test_reference_error_is_the_relative_distance_in_the_plane():
