@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from studies.reports import quantities, recommendations
+from studies.reports import quantities, recommendations, robust
 from studies.reports.quantities import Point, Quantity
 from studies.reports.reporting import stored_study
 from studies.reports.series import Run
@@ -31,13 +31,32 @@ def quantity(*points):
 
 
 def test_the_cheapest_is_the_fastest_run_of_its_solver_within_the_tolerance():
-    points = (ancf(0.02, 1.0), ancf(0.004, 3.0), ancf(0.009, 2.0), ancf(0.001, None), solid(0.0001, 50.0),
-              solid(0.03, 5.0))
+    points = (ancf(0.02, 1.0, "a", 8), ancf(0.004, 3.0, "b", 8), ancf(0.009, 2.0, "c", 8), ancf(0.001, None, "d", 8),
+              *(ancf(e, 9.0, s, 16) for s, e in zip("abcd", (0.02, 0.004, 0.009, 0.001))), solid(0.0001, 50.0), solid(0.03, 5.0))
     assert recommendations.cheapest(points, 0.01, solid=False).time == 2.0       # not the faster 2 %
     assert recommendations.cheapest(points, 0.05, solid=False).time == 1.0
     assert recommendations.cheapest(points, 0.01, solid=True).time == 50.0
     assert recommendations.cheapest(points, 0.0001, solid=False) is None          # the untimed run is no pick
     assert recommendations.gap(quantity(*points)) is None
+
+
+def test_a_run_counts_only_if_every_finer_run_of_its_model_is_within_the_tolerance_too():
+    lucky = (ancf(0.0003, 1.0, "m", 48), ancf(0.0016, 2.0, "m", 96), ancf(0.0028, 4.0, "m", 192))
+    steady = (ancf(0.006, 3.0, "n", 24), ancf(0.007, 6.0, "n", 48))
+    alone = (ancf(0.0001, 0.5, "lone", 48),)
+    points = lucky + steady + alone
+    pick = robust.cheapest_robust(points, 0.002)        # the 0.03 % run is 0.28 % when refined
+    assert pick is None
+    assert [(p.model, why) for p, why in robust.removed(points, 0.002)] == [
+        ("lone", "no finer run of its model stored"), ("m", "0.28 % at 192 el."), ("m", "0.28 % at 192 el.")]
+    pick = robust.cheapest_robust(points, 0.005)
+    assert (pick.point.model, pick.point.elements, pick.confirmed_to) == ("m", 48, 192)
+    assert pick.error == 0.0028                         # quoted as its model's, not as the lucky run's
+    pick = robust.cheapest_robust(points + (ancf(0.012, 12.0, "n", 96),), 0.01)
+    assert (pick.point.model, pick.error) == ("m", 0.0028)
+    assert robust.cheapest_robust(steady + (ancf(0.012, 12.0, "n", 96),), 0.01) is None   # n leaves 1 % at 96
+    assert robust.cheapest_robust(steady, 0.01).error == 0.007
+    assert robust.removed(steady, 0.01) == []
 
 
 def test_a_gap_says_whether_refining_the_closest_model_approaches_the_tolerance():

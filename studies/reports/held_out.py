@@ -1,4 +1,228 @@
-"""Report of the held-out study (being written)."""
+"""Report of the ``held_out`` study: do the recommendations' picks hold on beams they were not chosen on?
+
+Every pick of the recommendation table is the cheapest robust configuration on
+the scene it was chosen on (:mod:`studies.reports.robust`).  Whether it holds
+elsewhere is a claim about the model, and this study tests it: each static
+pick whose quantity a held-out scene measures is run there with its own
+settings, verbatim (:mod:`studies.reports.settings`, what ``--recommended``
+applies), and its error is measured as the owning study measures it, against
+the held-out scene's own converged solid:
+
+==========================  ======================================  ==============================
+quantity of the table        held-out loads                          error
+==========================  ======================================  ==============================
+static tip                   square MR (self-weight and force), flat  |r - r_ref| / |r_ref| in X-Y
+                             (force), tall (self-weight)
+tip twist, small / large     flat, couple small / large              |phi - phi_ref| / |phi_ref|
+lateral deflection           tall, lateral force small / large       |u_z - u_z,ref| / |u_z,ref|
+stresses at 0.1 L, 0.5 L     the three in-plane loads                the stresses study's e_f
+==========================  ======================================  ==============================
+
+The tip, twist and lateral references are Richardson extrapolations of the
+three graded q2-q1 levels, per component
+(:func:`studies.reports.solid_convergence.richardson`), with 1.25 times the
+distance of the finest level as their uncertainty (the solid reference's
+GCI); where the changes do not shrink, the finest level with the last change.
+The stresses are compared with the finest level, as in the stresses study,
+and the middle level's own error against it is listed.  A pick *held* on the
+held-out scenes if its error is within its tolerance on every load that
+measures its quantity; picks of quantities no held-out scene measures
+(frequencies, dynamics, the resultants' balance) are listed as such.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from studies.reports import out_of_plane_statics, robust, stress_refinement, stresses
+from studies.reports.quantities import STRESS_ROWS, every_quantity
+from studies.reports.reporting import Table, number, provenance
+from studies.reports.settings import settings
+from studies.reports.solid_convergence import richardson
+
+GEOMETRIES = ("square", "flat", "tall")
+IN_PLANE = (("square", "self-weight and force"), ("flat", "force"), ("tall", "self-weight"))
+SAFETY = 1.25          # the reference's uncertainty: SAFETY x |extrapolated - finest| (as the solid reference)
+GEOMETRY_NAMES = {"square": "square MR 0.6 m x 30 x 30 mm", "flat": "flat NH 0.4 m x 8 x 40 mm",
+                  "tall": "tall NH 1.2 m x 50 x 25 mm"}
+
+
+def checks(quantity: str) -> tuple[str, list[tuple[str, str]]]:
+    """``(kind, [(geometry, load)])``: how and where the held-out scenes measure ``quantity``
+    (kind "" and no loads: not measured here)."""
+    size = "small" if "small load" in quantity else "large"
+    if quantity.startswith("static tip"):
+        return "tip", list(IN_PLANE)
+    if quantity.startswith("tip twist"):
+        return "twist", [("flat", f"twist, {size}")]
+    if quantity.startswith("lateral tip deflection"):
+        return "lateral", [("tall", f"lateral, {size}")]
+    if any(quantity == name for name, _, _ in STRESS_ROWS):
+        return "stress", list(IN_PLANE)
+    return "", []
+
+
+def _scalar(case, kind: str) -> np.ndarray:
+    """The measured value of a case: the tip in X-Y, the twist or the lateral deflection."""
+    tip = case.result["tip_displacement"]
+    if kind == "tip":
+        return np.array(tip[:2], float)
+    return np.array([out_of_plane_statics.twist(case) if kind == "twist" else tip[2]], float)
+
+
+@dataclass(frozen=True)
+class Reference:
+    """The converged solid of one held-out load: its three levels, coarse to fine."""
+
+    geometry: str
+    load: str
+    levels: tuple          # CaseResult, coarse to fine
+
+    def value(self, kind: str) -> tuple[np.ndarray, float, float | None]:
+        """(extrapolated value, its uncertainty relative to |value|, observed order or None)."""
+        values = np.array([_scalar(c, kind) for c in self.levels])
+        out, orders, change = [], [], []
+        for component in values.T:
+            extrapolated, order = richardson(list(component))
+            if extrapolated is None:
+                extrapolated, order = component[-1], None
+                change.append(abs(component[-1] - component[-2]))
+            else:
+                change.append(SAFETY * abs(extrapolated - component[-1]))
+            out.append(extrapolated)
+            orders.append(order)
+        value = np.array(out)
+        known = [o for o in orders if o is not None]
+        return value, float(np.linalg.norm(change) / np.linalg.norm(value)), (min(known) if known else None)
+
+    @property
+    def finest(self):
+        return self.levels[-1]
+
+
+def references(results) -> dict[tuple[str, str], Reference]:
+    out = {}
+    for geometry in GEOMETRIES:
+        sweep = f"solid-{geometry}"
+        meshes = results.labels(sweep, "mesh")
+        for load in results.labels(sweep, "load"):
+            levels = [results.one(sweep, load=load, mesh=m) for m in meshes]
+            if all(levels):
+                out[(geometry, load)] = Reference(geometry, load, tuple(levels))
+    return out
+
+
+def error(case, reference: Reference, kind: str, quantity: str) -> float | None:
+    """The case's error on one held-out load, as the owning study measures ``quantity``."""
+    if kind == "stress":
+        names, field = next((n, f) for name, n, f in STRESS_ROWS if name == quantity)
+        mine, ref = (stress_refinement.with_node_mean(r, stress_refinement.NODE)
+                     for r in (case.result, reference.finest.result))
+        found = [stresses.errors(mine, ref, st)[field] for st in names]
+        return None if None in found else max(found)
+    value, _, _ = reference.value(kind)
+    return float(np.linalg.norm(_scalar(case, kind) - value) / np.linalg.norm(value))
+
+
+def ancf_runs(results, geometry: str, load: str) -> dict[tuple, object]:
+    """The held-out ANCF runs of one load, keyed by their settings (the pick they run)."""
+    return {tuple(settings(c.scene, False)): c for c in results.converged(f"ancf-{geometry}", load=load)}
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """A pick on the held-out scenes: every load's error (None: not run there), and whether it held."""
+
+    quantity: str
+    tolerance: float
+    pick: robust.Pick
+    errors: tuple          # ((geometry, load, error or None), ...)
+
+    @property
+    def measured(self) -> bool:
+        return bool(self.errors)
+
+    @property
+    def complete(self) -> bool:
+        return self.measured and all(e is not None for _, _, e in self.errors)
+
+    @property
+    def held(self) -> bool | None:
+        """True: within the tolerance on every load; False: outside it on one; None: not measured."""
+        if not self.complete:
+            return None
+        return max(e for _, _, e in self.errors) <= self.tolerance
+
+    def text(self) -> str:
+        """The recommendation table's cell."""
+        if not self.measured:
+            return "not measured on the held-out scenes"
+        if not self.complete:
+            return "not run on every held-out load (held_out.toml would add it)"
+        g, load, worst = max(self.errors, key=lambda x: x[2])
+        return (f"{'held' if self.held else 'not held'}: worst {number(100 * worst, 2)} % ({g}, {load}) "
+                f"on {len(self.errors)} load{'s' if len(self.errors) > 1 else ''}")
+
+
+def verdicts(results, found=None) -> dict[tuple[str, float], Verdict]:
+    """Every ANCF pick of the recommendation table (its quantities ``found``, read from the
+    records if not given) on the held-out scenes, by (quantity, tolerance)."""
+    refs, out = references(results), {}
+    runs = {key: ancf_runs(results, *key) for key in refs}
+    for q in (every_quantity(results) if found is None else found):
+        kind, loads = checks(q.name)
+        for tolerance in robust.TOLERANCES:
+            pick = robust.cheapest_robust(q.points, tolerance)
+            if pick is None or pick.point.case is None:
+                continue
+            wanted = tuple(settings(pick.point.case.scene, False))
+            errors = []
+            for key in loads:
+                case = runs.get(key, {}).get(wanted)
+                errors.append((*key, None if case is None or key not in refs else
+                               error(case, refs[key], kind, q.name)))
+            out[(q.name, tolerance)] = Verdict(q.name, tolerance, pick, tuple(errors))
+    return out
+
+
+def reference_table(refs) -> Table:
+    t = Table(["scene", "load", "quantity", "levels (coarse to fine)", "converged", "uncertainty (%)",
+               "observed order"], title="Held-out scenes: their converged solids (q2-q1, three graded levels)")
+    for (geometry, load), ref in refs.items():
+        kinds = ["tip"] if (geometry, load) in IN_PLANE else ["twist" if "twist" in load else "lateral"]
+        for kind in kinds:
+            value, uncertainty, order = ref.value(kind)
+            levels = "; ".join(", ".join(number(float(v), 6) for v in _scalar(c, kind)) for c in ref.levels)
+            t.add([GEOMETRY_NAMES[geometry], load, kind, levels, ", ".join(number(float(v), 6) for v in value),
+                   100 * uncertainty, order])
+    return t
+
+
+def picks_table(found: dict) -> Table:
+    t = Table(["quantity", "tolerance", "pick (its own scene)", "its model's error there (%)",
+               "held-out load", "error there (%)", "held"],
+              title="The recommendations' picks on the held-out scenes")
+    for (name, tolerance), v in found.items():
+        for geometry, load, e in (v.errors or [("-", "-", None)]):
+            held = "-" if e is None else ("yes" if e <= tolerance else "no")
+            t.add([name, f"{100 * tolerance:g} %", v.pick.point.label, 100 * v.pick.error,
+                   f"{geometry}, {load}" if v.errors else "not measured here", None if e is None else 100 * e,
+                   held])
+    return t
+
 
 def report(results):
-    return []
+    refs, found = references(results), verdicts(results)
+    measured = [v for v in found.values() if v.measured]
+    held = [v for v in measured if v.held]
+    notes = [f"{len(held)} of the {len(measured)} picks measured here held their tolerance on every held-out load "
+             "that measures their quantity; the recommendation table carries the verdict beside each pick. "
+             "A pick runs with its settings verbatim (elements included, as `--recommended` applies them), "
+             "so on a longer or shorter beam its element length differs from its own scene's."]
+    cases = [c for r in refs.values() for c in r.levels] + [c for s in results.sweeps if s.startswith("ancf")
+                                                           for c in results.converged(s)]
+    stem = results.output_dir / "held_out"
+    written = picks_table(found).write(stem, notes=notes, footer=provenance(results, cases))
+    written += reference_table(refs).write(results.output_dir / "references", footer=provenance(results, cases))
+    return written

@@ -47,14 +47,16 @@ def first_of_each_class(result: dict) -> dict[str, float]:
     return found
 
 
-def rows(results) -> list[dict]:
+def rows(results, sweeps=("ancf", "solid")) -> list[dict]:
+    """A row per converged case of ``sweeps`` (the report's table: the scene's resolution; the
+    recommendations add ``ancf-refined``, the same models at twice the elements)."""
     out = []
-    for sweep in ("ancf", "solid"):
+    for sweep in sweeps:
         for case in results.converged(sweep):
             theory = analytic(case.scene)
             first = first_of_each_class(case.result)
             highest = case.result.get("highest_frequencies_hz") or [None]
-            label = (f"ANCF {case.label('model')}" if sweep == "ancf" else
+            label = (f"ANCF {case.label('model')}" if sweep != "solid" else
                      "solid q2-q1 " + "x".join(map(str, case.scene["reference"]["divisions"])))
             out.append({"geometry": case.label("geometry"), "model": label, "case": case, "theory": theory,
                         "first": first, "cross-section": first.get("cross-section"),

@@ -118,7 +118,7 @@ def stress_quantities(root) -> list[Quantity]:
     reference = study.one("solid", mesh=stresses.REFERENCE_MESH) if study is not None else None
     if reference is None:
         return []
-    ancf = stresses.ancf_cases(study) + study.converged(stress_refinement.SWEEP)
+    ancf = stresses.ancf_cases(study) + _refined(study)
     solids = [c for c in study.converged("solid") if c.case_id != reference.case_id]
     stations = {st for _, names, _ in STRESS_ROWS for st in names}
 
@@ -143,11 +143,18 @@ def stress_quantities(root) -> list[Quantity]:
     return found + [_balance(study)]
 
 
+def _refined(study) -> list:
+    """The stresses study's runs of its models at more elements: the refinement sweep and the
+    ``*-refined`` twins of every ANCF sweep (the robust rule, studies/reports/robust.py)."""
+    return [c for sweep in (stress_refinement.SWEEP, *(f"{s}-refined" for s in stresses.ANCF_SWEEPS))
+            for c in study.converged(sweep)]
+
+
 def _balance(study) -> Quantity:
     """The section resultants against statics of the run's own deformed beam (no solid needed)."""
     points = []
-    for sweep in ("solid", *stresses.ANCF_SWEEPS):
-        for case in study.converged(sweep):
+    for sweep, cases in (("solid", study.converged("solid")), ("ancf", stresses.ancf_cases(study) + _refined(study))):
+        for case in cases:
             gravity = case.scene["gravity"]["acceleration"]
             residuals = [max(stresses.equilibrium(s, gravity)) for name, s in case.result.get("sections", {}).items()
                          if name != f"section_{stresses.CLAMP}"]   # away from the clamp, as the study reads it
@@ -165,7 +172,7 @@ def _balance(study) -> Quantity:
 
 def modal_quantities(root) -> list[Quantity]:
     study = other_study(root, "modal")
-    found = modal.rows(study) if study is not None else []
+    found = modal.rows(study, ("ancf", "ancf-refined", "solid")) if study is not None else []
     out = []
     for geometry in dict.fromkeys(r["geometry"] for r in found):
         mine = [r for r in found if r["geometry"] == geometry]
@@ -204,12 +211,12 @@ def out_of_plane_quantities(root) -> list[Quantity]:
             kind = "twist" if load.startswith("twist") else "lateral"
             v_ref = out_of_plane_statics.measured(reference)[kind]
             points = []
-            for sweep in (ancf, solid):
+            for sweep in (ancf, f"{ancf}-refined", solid):
                 for case in study.converged(sweep, load=load):
                     if case.case_id == reference.case_id:
                         continue
                     e = abs(out_of_plane_statics.measured(case)[kind] / v_ref - 1.0)
-                    points.append(ancf_point(case, e) if sweep == ancf else
+                    points.append(ancf_point(case, e) if sweep != solid else
                                   solid_point(f"solid q2-q1 {case.label('mesh')}", e, case.cost_time_s,
                                               case.result.get("dofs"), case))
             name = "tip twist" if kind == "twist" else "lateral tip deflection"
@@ -302,8 +309,10 @@ def whip_quantity(root) -> list[Quantity]:
         return float(np.abs(run.values("tip_displacement", 2)[t <= 1.0 + 1e-9]).max())
 
     z_ref = largest_z(solids[0])
-    points = [ancf_point(seeded.case, abs(largest_z(seeded) - z_ref) / z_ref, dynamic=True)
-              for label, seeded, _ in found if not label.startswith("solid") and seeded.times()[-1] >= 1.0 - 1e-9]
+    seeded = [s for label, s, _ in found if not label.startswith("solid")]
+    seeded += [from_case(case, "seeded") for case in study.converged("refined")]   # the closest models refined
+    points = [ancf_point(s.case, abs(largest_z(s) - z_ref) / z_ref, dynamic=True)
+              for s in seeded if s.times()[-1] >= 1.0 - 1e-9]
     return [Quantity("seeded whip's out-of-plane response, max |Z_tip| over 0-1 s (NH)", "whip",
                      "| max|Z| - max|Z|_solid |", f"max |Z|_solid = {z_ref:.3g} m (the seed: 1e-6 rad)",
                      tuple(points), f"solid {solids[0].case.label('mesh')}")]

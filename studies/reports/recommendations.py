@@ -4,9 +4,12 @@ The study's answer in one table.  For every quantity of
 :mod:`studies.reports.quantities` (its owner's error measure, divided by its
 scale) and for a tolerance of 1 % and of 5 % of that scale, the cheapest
 stored ANCF configuration within it -- the one with the shortest wall time
-among those whose error is at most the tolerance -- with its error, wall time
-and DOFs, and the cheapest solid run within it; ``none`` where no stored run
-reaches it.  Nothing is rerun: the study has no cases of its own and reads the
+among those within it by the robust rule of :mod:`studies.reports.robust`
+(its model stays within the tolerance at every finer stored resolution) --
+with its model's error from its resolution on, wall time and DOFs, and the
+cheapest solid run within it; ``none`` where no stored run reaches it.  The
+runs the rule removes (cheaper, within the tolerance by their own error) are
+listed with the reason.  Nothing is rerun: the study has no cases of its own and reads the
 records of the studies that own the quantities, so it runs after them (last
 in ``main``).
 
@@ -23,19 +26,23 @@ from __future__ import annotations
 
 import math
 
-from studies.reports import models, plots
+from studies.reports import all_round, held_out, models, plots, robust
 from studies.reports.settings import command_line, key, settings
 from studies.reports.quantities import Point, Quantity, every_quantity
 from scene.files import write_text_atomic
-from studies.reports.reporting import Table, number, provenance, stamp
+from studies.reports.reporting import Table, number, other_study, provenance, stamp
 
-TOLERANCES = (0.01, 0.05)   # fractions of the quantity's scale
+TOLERANCES = robust.TOLERANCES   # fractions of the quantity's scale
 ONLY_REFERENCE = "(the reference is the only solid run)"
 
 
 def cheapest(points, tolerance: float, solid: bool) -> Point | None:
-    """The point of the shortest wall time whose error is at most ``tolerance`` (None if there is none)."""
-    within = [p for p in points if p.solid == solid and p.time is not None and p.error <= tolerance]
+    """The run of the shortest wall time within ``tolerance`` (None if there is none): for ANCF by
+    the robust rule (:func:`studies.reports.robust.cheapest_robust`), for the solid by its error."""
+    if not solid:
+        pick = robust.cheapest_robust(points, tolerance)
+        return pick.point if pick else None
+    within = [p for p in points if p.solid and p.time is not None and p.error <= tolerance]
     return min(within, key=lambda p: (p.time, p.error), default=None)
 
 
@@ -66,10 +73,19 @@ def gap(quantity: Quantity) -> str | None:
 
 
 def _cells(point: Point | None, with_dofs: bool, alone: bool = False) -> list:
-    """A pick's cells; ``alone``: the reference is the only solid run of the quantity."""
+    """A solid pick's cells; ``alone``: the reference is the only solid run of the quantity."""
     if point is None:
         return [ONLY_REFERENCE if alone else "none", None, None] + ([None] if with_dofs else [])
     return [point.label, 100.0 * point.error, point.time] + ([point.dofs] if with_dofs else [])
+
+
+def _pick_cells(pick: robust.Pick | None) -> list:
+    """An ANCF pick's cells: its label, its own error, its model's error to the finest stored
+    resolution (e_M) and that resolution, wall time, DOFs."""
+    if pick is None:
+        return ["none", None, None, None, None, None]
+    p = pick.point
+    return [p.label, 100.0 * p.error, 100.0 * pick.error, pick.confirmed_to, p.time, p.dofs]
 
 
 def _percent(error: float) -> str:
@@ -82,31 +98,65 @@ def _percent(error: float) -> str:
     return text
 
 
+def _seconds(time: float) -> str:
+    return f"{time:.2g}" if time < 10 else f"{time:.0f}"
+
+
 def _text(point: Point | None, alone: bool = False) -> str:
     """One Markdown cell: the configuration with its error, wall time (and DOFs)."""
     if point is None:
         return ONLY_REFERENCE if alone else "none"
     dofs = f", {point.dofs} DOFs" if point.dofs and not point.solid else ""
-    seconds = f"{point.time:.2g}" if point.time < 10 else f"{point.time:.0f}"
-    return f"{point.label} ({_percent(point.error)} %, {seconds} s{dofs})"
+    return f"{point.label} ({_percent(point.error)} %, {_seconds(point.time)} s{dofs})"
 
 
-def values_table(found: list[Quantity]) -> Table:
-    """Every number of the answer, a column each (the CSV)."""
+def _pick_text(pick: robust.Pick | None) -> str:
+    """One Markdown cell of an ANCF pick: its model's error up to the finest stored resolution."""
+    if pick is None:
+        return "none"
+    p = pick.point
+    return (f"{p.label} ({_percent(pick.error)} % up to {pick.confirmed_to} el., {_seconds(p.time)} s, "
+            f"{p.dofs} DOFs)")
+
+
+def _all_round_text(row: all_round.AllRound) -> str:
+    """The Markdown cell of a class's all-round model at one tolerance."""
+    if not row.model:
+        return "no model is measured on every quantity"
+    span = sorted({p.point.elements for _, p in row.picks})
+    elements = f"{span[0]}" if len(span) == 1 else f"{span[0]}-{span[-1]}"
+    said = f"{row.model}, {elements} el. (worst {_percent(row.worst)} %: {row.worst_quantity}"
+    if not row.holds:
+        return f"none; the smallest worst case: {said})"
+    return f"{said}; {_seconds(row.time)} s for all {len(row.picks)})"
+
+
+def _held(verdicts: dict, q: Quantity) -> str:
+    """The held-out cell of a quantity: its picks' verdicts (held_out.md)."""
+    said = [f"{100 * t:g} %: {verdicts[(q.name, t)].text()}" for t in TOLERANCES if (q.name, t) in verdicts]
+    return "; ".join(said)
+
+
+def values_table(found: list[Quantity], verdicts: dict | None = None, classes=()) -> Table:
+    """Every number of the answer, a column each (the CSV), and a row per class's all-round model."""
+    verdicts = verdicts or {}
     header = ["quantity", "owner study", "error measure", "scale (100 %)"]
     for tolerance in TOLERANCES:
         t = f"{100 * tolerance:g} %"
-        header += [f"ANCF within {t}", f"ANCF within {t}: error (%)", f"ANCF within {t}: wall (s)",
+        header += [f"ANCF within {t}", f"ANCF within {t}: error (%)",
+                   f"ANCF within {t}: its model's largest error when refined (%)",
+                   f"ANCF within {t}: refined up to (el.)", f"ANCF within {t}: wall (s)",
                    f"ANCF within {t}: DOFs", f"solid within {t}", f"solid within {t}: error (%)",
                    f"solid within {t}: wall (s)"]
     header += ["closest ANCF run", "closest ANCF run: error (%)", "ANCF runs", "solid runs", "reference",
                "reference's own uncertainty (%)", "caveat", "key"]
     header += [f"{who} within {100 * tolerance:g} %: settings" for tolerance in TOLERANCES for who in ("ANCF", "solid")]
+    header += [f"ANCF within {100 * tolerance:g} %: on the held-out scenes" for tolerance in TOLERANCES]
     t = Table(header)
     for q in found:
         row, alone = [q.name, q.owner, q.measure, q.scale], not any(p.solid for p in q.points)
         for tolerance in TOLERANCES:
-            row += _cells(cheapest(q.points, tolerance, solid=False), True)
+            row += _pick_cells(robust.cheapest_robust(q.points, tolerance))
             row += _cells(cheapest(q.points, tolerance, solid=True), False, alone)
         best = closest(q.points)
         row += [best.label if best else "none", 100.0 * best.error if best else None,
@@ -114,6 +164,24 @@ def values_table(found: list[Quantity]) -> Table:
                 None if q.uncertainty is None else 100.0 * q.uncertainty, q.caveat, key(q.name)]
         row += [_settings(cheapest(q.points, tolerance, solid=solid)) for tolerance in TOLERANCES
                 for solid in (False, True)]
+        row += [verdicts[(q.name, tl)].text() if (q.name, tl) in verdicts else None for tl in TOLERANCES]
+        t.add(row)
+    for name in dict.fromkeys(c.name for c in classes):
+        mine = {c.tolerance: c for c in classes if c.name == name}
+        row = [f"all-round: {name}", "recommendations", "every quantity of the class (studies/reports/all_round.py)",
+               "each quantity's own"]
+        for tolerance in TOLERANCES:
+            c = mine[tolerance]
+            top = c.demanding if c.holds else None
+            row += ([c.model, 100 * c.worst, 100 * c.worst, top.confirmed_to, c.time, top.point.dofs] if top
+                    else ["none", None, None, None, None, None]) + ["", None, None]
+        smallest = next((c for c in mine.values() if c.model), None)
+        row += [smallest.model if smallest else "none", 100 * smallest.worst if smallest else None,
+                None, None, "", None, "", key(f"all-round: {name}")]
+        for tolerance in TOLERANCES:
+            c = mine[tolerance]
+            row += [" ".join(settings(c.demanding.point.case.scene, False)) if c.holds else None, None]
+        row += [None for _ in TOLERANCES]
         t.add(row)
     return t
 
@@ -131,8 +199,8 @@ def how_to_run(found: list[Quantity]) -> list[str]:
              "the settings of the cheapest ANCF configuration within 1 % (`KEY@5`: within 5 %) before your own "
              "`--set` items and prints them; they are the configuration's keys of its case record "
              "(element, elements, layers, ties, treatment, quadrature; for dynamics the integrator and its "
-             "steps), not the study's beam, material or load. A pick is the cheapest on its own scene: "
-             "whether it holds on yours is not measured here.", ""]
+             "steps), not the study's beam, material or load. A pick is the cheapest on its own scene; "
+             "results/held_out/held_out.md says whether it held on beams it was not chosen on.", ""]
     for q in found:
         picks = [(tolerance, cheapest(q.points, tolerance, solid=False)) for tolerance in TOLERANCES]
         picks = [(t, p) for t, p in picks if p is not None and p.case is not None]
@@ -144,22 +212,52 @@ def how_to_run(found: list[Quantity]) -> list[str]:
     return lines + [""]
 
 
+RULE = ("A configuration counts as within a tolerance only if its model (element, treatment, layers, ties, "
+        "quadrature; in dynamics also the integrator and its step control) stays within it at every finer "
+        "stored resolution, and there is one; the error quoted is the largest of its own and of those finer "
+        "runs, never closer by cancellation (studies/reports/robust.py, docs/studies.md \"Robust picks\"). "
+        "Cheaper runs within a tolerance by their own error that the rule removes:")
+
+
+def removed_lines(found: list[Quantity], shown: int = 3) -> list[str]:
+    """The Markdown list of what the rule removes, per quantity and tolerance (the cheapest few)."""
+    lines = []
+    for q in found:
+        for tolerance in TOLERANCES:
+            gone = robust.removed(q.points, tolerance)
+            if not gone:
+                continue
+            named = "; ".join(f"{p.label} ({_percent(p.error)} %: {why})" for p, why in gone[:shown])
+            more = f"; and {len(gone) - shown} more" if len(gone) > shown else ""
+            lines.append(f"- {q.name}, within {100 * tolerance:g} %: {named}{more}")
+    return lines or ["- none"]
+
+
 TITLE = ("Which model reaches which accuracy for which quantity, at what cost: the cheapest stored "
          "configuration within 1 % and 5 % of each quantity's scale")
 
 
-def answer_table(found: list[Quantity]) -> Table:
-    """The table people read (the Markdown): a cell per pick, its error, time and DOFs in it."""
+def answer_table(found: list[Quantity], verdicts: dict | None = None, classes=()) -> Table:
+    """The table people read (the Markdown): a cell per pick, its error, time and DOFs in it, then
+    a row per class's all-round model."""
+    verdicts = verdicts or {}
     header = ["quantity (owner study)", "scale (100 %)"]
     for tolerance in TOLERANCES:
         header += [f"cheapest ANCF within {100 * tolerance:g} %", f"cheapest solid within {100 * tolerance:g} %"]
-    t = Table(header + ["closest ANCF run", "reference's own uncertainty"], title=TITLE)
+    t = Table(header + ["closest ANCF run", "reference's own uncertainty", "the ANCF picks on the held-out scenes"],
+              title=TITLE)
     for q in found:
         row, alone = [f"{q.name} ({q.owner})", q.scale], not any(p.solid for p in q.points)
         for tolerance in TOLERANCES:
-            row += [_text(cheapest(q.points, tolerance, solid=False)),
+            row += [_pick_text(robust.cheapest_robust(q.points, tolerance)),
                     _text(cheapest(q.points, tolerance, solid=True), alone)]
-        t.add(row + [_text(closest(q.points)), _uncertainty(q)])
+        t.add(row + [_text(closest(q.points)), _uncertainty(q), _held(verdicts, q)])
+    for name in dict.fromkeys(c.name for c in classes):
+        mine = {c.tolerance: c for c in classes if c.name == name}
+        row = [f"**all-round: {name}** (`{key('all-round: ' + name)}`)", "each quantity's own"]
+        for tolerance in TOLERANCES:
+            row += [_all_round_text(mine[tolerance]), ""]
+        t.add(row + ["", "", ""])
     return t
 
 
@@ -208,6 +306,9 @@ def figure(found: list[Quantity]):
 
 def report(results):
     found = every_quantity(results)
+    held = other_study(results, "held_out")
+    verdicts = held_out.verdicts(held, found) if held is not None else {}
+    classes = all_round.every_class(found)
     gaps = [(q.name, gap(q)) for q in found]
     notes = ["Each quantity's error is its owner study's measure (studies/reports/quantities.py) divided by the "
              "scale named; \"cheapest\" is the shortest wall time of a stored run within the tolerance, as its "
@@ -226,11 +327,12 @@ def report(results):
     measures = ["Error measures and references, quantity by quantity:", "",
                 *(f"- {q.name}: {q.measure}, against {q.reference}" + (f". {q.caveat}." if q.caveat else ".")
                   for q in found), ""]
-    answer = answer_table(found)
-    md = [f"# {answer.title}", "", *answer.markdown(), "", *notes, "", *how_to_run(found), *measures,
+    answer = answer_table(found, verdicts, classes)
+    md = [f"# {answer.title}", "", *answer.markdown(), "", *notes, "", RULE, "", *removed_lines(found), "",
+          *how_to_run(found), *measures,
           *provenance(results, cases)]
     write_text_atomic(stem.with_suffix(".md"), "\n".join(md) + "\n")
-    write_text_atomic(stem.with_suffix(".csv"), values_table(found).csv())
+    write_text_atomic(stem.with_suffix(".csv"), values_table(found, verdicts, classes).csv())
     written = [stem.with_suffix(".md"), stem.with_suffix(".csv")]
     written.append(plots.save(figure(found), stem.with_suffix(".png"), stamp(results, cases)))
     return written
