@@ -69,8 +69,7 @@ def _best(points, tolerance: float | None) -> robust.Pick | None:
 def _rows(quantities, model: str, tolerance: float | None):
     picks = []
     for q in quantities:
-        pick = _best([p for p in q.points if not p.solid and p.case is not None and structure(p) == model],
-                     tolerance)
+        pick = _best([p for p in q.points if not p.solid and structure(p) == model], tolerance)
         if pick is None:
             return None
         picks.append((q.name, pick))
@@ -79,7 +78,7 @@ def _rows(quantities, model: str, tolerance: float | None):
 
 def all_round(name: str, quantities, tolerance: float) -> AllRound:
     """The all-round model of one class at ``tolerance`` (module docstring)."""
-    candidates = sorted({structure(p) for q in quantities for p in q.points if not p.solid and p.case is not None})
+    candidates = sorted({structure(p) for q in quantities for p in q.points if not p.solid})
     holding = [(m, picks) for m in candidates if (picks := _rows(quantities, m, tolerance))]
     holds = bool(holding)
     if not holds:

@@ -180,7 +180,8 @@ def values_table(found: list[Quantity], verdicts: dict | None = None, classes=()
                 None, None, "", None, "", key(f"all-round: {name}")]
         for tolerance in TOLERANCES:
             c = mine[tolerance]
-            row += [" ".join(settings(c.demanding.point.case.scene, False)) if c.holds else None, None]
+            top = c.demanding if c.holds else None
+            row += [" ".join(settings(top.point.case.scene, False)) if top and top.point.case else None, None]
         row += [None for _ in TOLERANCES]
         t.add(row)
     return t
@@ -281,8 +282,9 @@ def figure(found: list[Quantity]):
     columns = 5
     fig, axes = plots.figure(math.ceil(len(found) / columns), columns, width=3.6, height=3.0)
     for ax, q in zip(axes, found):
-        for element, style in (("24", {"color": "tab:blue", "marker": "o"}), ("42", {"color": "tab:orange",
-                                                                                   "marker": "*"})):
+        looks = {"24": "o", **{e: star for e, (_, star) in plots.RICHER_LOOKS.items()}}
+        for (element, marker), color in zip(looks.items(), ("tab:blue", "tab:orange", "tab:green", "tab:purple")):
+            style = {"color": color, "marker": marker}
             mine = [p for p in q.points if not p.solid and p.time and models.element(p.case) == element]
             ax.plot([p.time for p in mine], [max(100 * p.error, FLOOR) for p in mine], linestyle="none",
                     markersize=4, alpha=0.7, label=f"ANCF {element}-coordinate", **style)

@@ -1,0 +1,93 @@
+"""The held-out verdicts and the all-round rows (studies/reports/held_out.py, all_round.py):
+the reference's extrapolation, what 'held' means, and the all-round rule on synthetic points;
+then the committed records: every measured pick was run on every held-out load."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from studies.reports import all_round, held_out, robust
+from studies.reports.quantities import Point, Quantity
+from studies.reports.reporting import stored_study
+
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+
+
+class Level:
+    """A stand-in for a solid level's CaseResult: only its tip."""
+
+    def __init__(self, tip):
+        self.result = {"tip_displacement": list(tip)}
+
+
+def test_the_held_out_reference_is_extrapolated_per_component_with_its_uncertainty():
+    exact, h = np.array([-0.4, -0.7]), np.array([4.0, 2.0, 1.0])
+    levels = [Level(list(exact + [0.01 * s**2, -0.03 * s**2]) + [0.0]) for s in h]
+    ref = held_out.Reference("square", "force", tuple(levels))
+    value, uncertainty, order = ref.value("tip")
+    assert value == pytest.approx(exact, abs=1e-12) and order == pytest.approx(2.0)
+    assert uncertainty == pytest.approx(held_out.SAFETY * np.hypot(0.01, 0.03) / np.hypot(*exact))
+    wobbly = held_out.Reference("flat", "force", tuple(Level([-0.4 + d, -0.7, 0.0]) for d in (0.01, -0.005, 0.001)))
+    value, uncertainty, order = wobbly.value("tip")       # changes that flip sign: the finest, its last change
+    assert value[0] == pytest.approx(-0.399) and order is None   # and Y, which does not change, has none either
+    assert uncertainty == pytest.approx(0.006 / np.hypot(0.399, 0.7))
+
+
+def pick(error=0.004, elements=48):
+    return robust.Pick(Point(f"m, {elements} el.", error, 1.0, 10, False, "m", elements), error, 2 * elements)
+
+
+def test_a_pick_held_only_if_it_is_within_its_tolerance_on_every_load_that_measures_it():
+    held = held_out.Verdict("q", 0.01, pick(), (("square", "force", 0.004), ("flat", "force", 0.0099)))
+    assert held.held is True and held.text().startswith("held: worst 0.99 % (flat, force) on 2 loads")
+    missed = held_out.Verdict("q", 0.01, pick(), (("square", "force", 0.004), ("flat", "force", 0.0101)))
+    assert missed.held is False and missed.text().startswith("not held")
+    unrun = held_out.Verdict("q", 0.01, pick(), (("square", "force", 0.004), ("flat", "force", None)))
+    assert unrun.held is None and "not run" in unrun.text()
+    assert held_out.Verdict("q", 0.01, pick(), ()).text() == "not measured on the held-out scenes"
+
+
+def test_held_out_checks_name_the_loads_that_measure_each_kind_of_quantity():
+    assert held_out.checks("static tip, Table-1 cantilever (NH)") == ("tip", list(held_out.IN_PLANE))
+    assert held_out.checks("tip twist, scene 3, large load") == ("twist", [("flat", "twist, large")])
+    assert held_out.checks("lateral tip deflection, scene 2, small load") == ("lateral", [("tall", "lateral, small")])
+    assert held_out.checks("pressure p at 0.1 L (NH)")[0] == "stress"
+    assert held_out.checks("first torsion frequency, scene 2") == ("", [])
+
+
+def run(model, elements, error, time):
+    return Point(f"{model}, {elements} el.", error, time, 10, False, model, elements)
+
+
+def test_the_all_round_model_holds_every_quantity_or_has_the_smallest_worst_case():
+    a = Quantity("tip twist, a", "o", "e", "1", (run("cheap", 8, 0.002, 1.0), run("cheap", 16, 0.003, 2.0),
+                                                 run("steady", 8, 0.004, 3.0), run("steady", 16, 0.004, 6.0)))
+    b = Quantity("tip twist, b", "o", "e", "1", (run("cheap", 8, 0.03, 1.0), run("cheap", 16, 0.03, 2.0),
+                                                 run("steady", 8, 0.006, 3.0), run("steady", 16, 0.007, 6.0)))
+    one = all_round.all_round("out of the plane", [a, b], 0.01)
+    assert (one.model, one.holds, one.worst, one.worst_quantity, one.time) == ("steady", True, 0.007, "tip twist, b", 6.0)
+    five = all_round.all_round("out of the plane", [a, b], 0.05)
+    assert (five.model, five.worst, five.time) == ("cheap", 0.03, 2.0)          # cheaper, and within 5 % on both
+    none = all_round.all_round("out of the plane", [a, b], 0.001)
+    assert (none.model, none.holds, none.worst) == ("steady", False, 0.007)    # 0.7 % at worst against 3 %
+    lone = Quantity("tip twist, c", "o", "e", "1", (run("cheap", 8, 0.001, 1.0),))
+    assert all_round.all_round("out of the plane", [a, lone], 0.01).model == ""  # nobody refined on every quantity
+    assert [c.name for c in all_round.every_class([a, b], (0.01,))] == ["out of the plane"]
+
+
+@pytest.fixture(scope="module")
+def committed():
+    study = stored_study("held_out", RESULTS)
+    if study is None or not study.converged():
+        pytest.skip("no held-out records")
+    return study
+
+
+def test_every_pick_measured_on_the_held_out_scenes_was_run_on_every_load(committed):
+    found = held_out.verdicts(committed)
+    measured = [v for v in found.values() if v.measured]
+    assert measured, "no pick of the recommendations is measured on the held-out scenes"
+    missing = [(v.quantity, v.tolerance, v.pick.point.label) for v in measured if not v.complete]
+    assert not missing, f"held_out.toml lacks these picks: {missing}"
