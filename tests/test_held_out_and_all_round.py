@@ -91,3 +91,20 @@ def test_every_pick_measured_on_the_held_out_scenes_was_run_on_every_load(commit
     assert measured, "no pick of the recommendations is measured on the held-out scenes"
     missing = [(v.quantity, v.tolerance, v.pick.point.label) for v in measured if not v.complete]
     assert not missing, f"held_out.toml lacks these picks: {missing}"
+
+
+def test_each_held_out_ancf_load_is_the_scene_of_its_solid():
+    from studies.runner.definition import load_study
+    from studies.runner.plan import expand
+    cases = expand(load_study("held_out"))
+    physics = ("material", "gravity", "end_load")
+
+    def beam(scene):
+        return {k: scene["beam"][k] for k in ("length", "height", "width")}
+    solids = {(c.name.split("/")[0].removeprefix("solid-"), c.labels["load"]): c.scene for c in cases
+              if c.solver == "reference_fem" and "load" in c.labels}
+    ancf = {tuple(c.labels["load"].split(", ", 1)): c.scene for c in cases if c.name.startswith("ancf/")}
+    assert set(ancf) == set(solids) == {*held_out.IN_PLANE, ("flat", "twist, small"), ("flat", "twist, large"),
+                                        ("tall", "lateral, small"), ("tall", "lateral, large")}
+    for key, scene in ancf.items():
+        assert beam(scene) == beam(solids[key]) and all(scene[t] == solids[key][t] for t in physics), key

@@ -16,6 +16,8 @@ static tip                   square MR (self-weight and force), flat  |r - r_ref
 tip twist, small / large     flat, couple small / large              |phi - phi_ref| / |phi_ref|
 lateral deflection           tall, lateral force small / large       |u_z - u_z,ref| / |u_z,ref|
 stresses at 0.1 L, 0.5 L     the three in-plane loads                the stresses study's e_f
+dynamic tips over 0-0.5 s    the tall beam falling from rest         max_t max(|dX|, |dY|) / the
+                                                                     solid tip's largest excursion
 ==========================  ======================================  ==============================
 
 The tip, twist and lateral references are Richardson extrapolations of the
@@ -24,7 +26,10 @@ three graded q2-q1 levels, per component
 distance of the finest level as their uncertainty (the solid reference's
 GCI); where the changes do not shrink, the finest level with the last change.
 The stresses are compared with the finest level, as in the stresses study,
-and the middle level's own error against it is listed.  A pick *held* on the
+and the middle level's own error against it is listed.  The falling beam's
+reference is its finest level; its uncertainty is the sum of the last mesh
+change and of the step change (the middle level at half the step), as the
+dynamic references' budgets (results/reference/budget.md).  A pick *held* on the
 held-out scenes if its error is within its tolerance on every load that
 measures its quantity; picks of quantities no held-out scene measures
 (frequencies, dynamics, the resultants' balance) are listed as such.
@@ -36,7 +41,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from studies.reports import out_of_plane_statics, robust, stress_refinement, stresses
-from studies.reports.quantities import STRESS_ROWS, every_quantity
+from studies.reports.quantities import STRESS_ROWS, every_quantity, motion_scale
+from studies.reports.refinement import planar_distance
+from studies.reports.series import from_case
 from studies.reports.reporting import Table, number, provenance
 from studies.reports.settings import settings
 from studies.reports.solid_convergence import richardson
@@ -45,7 +52,10 @@ GEOMETRIES = ("square", "flat", "tall")
 IN_PLANE = (("square", "self-weight and force"), ("flat", "force"), ("tall", "self-weight"))
 SAFETY = 1.25          # the reference's uncertainty: SAFETY x |extrapolated - finest| (as the solid reference)
 GEOMETRY_NAMES = {"square": "square MR 0.6 m x 30 x 30 mm", "flat": "flat NH 0.4 m x 8 x 40 mm",
-                  "tall": "tall NH 1.2 m x 50 x 25 mm"}
+                  "tall": "tall NH 1.2 m x 50 x 25 mm", "falling": "tall NH 1.2 m x 50 x 25 mm, falling"}
+FALLING = ("falling", "released from rest")          # the dynamic held-out load
+SPAN = 0.5                                           # s: its duration, the span of the dynamic tips it checks
+TIP = "tip_displacement"
 
 
 def checks(quantity: str) -> tuple[str, list[tuple[str, str]]]:
@@ -60,6 +70,8 @@ def checks(quantity: str) -> tuple[str, list[tuple[str, str]]]:
         return "lateral", [("tall", f"lateral, {size}")]
     if any(quantity == name for name, _, _ in STRESS_ROWS):
         return "stress", list(IN_PLANE)
+    if quantity.endswith(f"tip over 0-{SPAN:g} s (NH)"):
+        return "dynamic", [FALLING]
     return "", []
 
 
@@ -101,8 +113,34 @@ class Reference:
         return self.levels[-1]
 
 
+@dataclass(frozen=True)
+class FallingReference:
+    """The falling beam's solid: its finest level the reference, with the mesh and step changes."""
+
+    levels: tuple          # CaseResult, coarse to fine, at one step
+    half_step: object      # the middle level at half the step
+
+    @property
+    def finest(self):
+        return self.levels[-1]
+
+    def scale(self) -> float:
+        return motion_scale(from_case(self.finest, ""), TIP, SPAN)
+
+    def uncertainty(self) -> float:
+        """(last mesh change + step change) / scale, over 0-SPAN."""
+        run = lambda c: from_case(c, "")        # noqa: E731
+        mesh = planar_distance(run(self.levels[-1]), run(self.levels[-2]), TIP, SPAN)
+        step = planar_distance(run(self.half_step), run(self.levels[-2]), TIP, SPAN)
+        return (mesh + step) / self.scale()
+
+
 def references(results) -> dict[tuple[str, str], Reference]:
     out = {}
+    levels = [results.one("solid-falling", mesh=m) for m in ("12x1x1", "24x2x2", "48x4x4")]
+    half = results.one("solid-falling", mesh="24x2x2 0.5ms")
+    if all(levels) and half is not None:
+        out[FALLING] = FallingReference(tuple(levels), half)
     for geometry in GEOMETRIES:
         sweep = f"solid-{geometry}"
         meshes = results.labels(sweep, "mesh")
@@ -115,6 +153,9 @@ def references(results) -> dict[tuple[str, str], Reference]:
 
 def error(case, reference: Reference, kind: str, quantity: str) -> float | None:
     """The case's error on one held-out load, as the owning study measures ``quantity``."""
+    if kind == "dynamic":
+        d = planar_distance(from_case(case, ""), from_case(reference.finest, ""), TIP, SPAN)
+        return None if d is None else d / reference.scale()
     if kind == "stress":
         names, field = next((n, f) for name, n, f in STRESS_ROWS if name == quantity)
         mine, ref = (stress_refinement.with_node_mean(r, stress_refinement.NODE)
@@ -127,7 +168,9 @@ def error(case, reference: Reference, kind: str, quantity: str) -> float | None:
 
 def ancf_runs(results, geometry: str, load: str) -> dict[tuple, object]:
     """The held-out ANCF runs of one load, keyed by their settings (the pick they run)."""
-    return {tuple(settings(c.scene, False)): c for c in results.converged(f"ancf-{geometry}", load=load)}
+    cases = (results.converged("ancf-falling") if (geometry, load) == FALLING else
+             results.converged("ancf", load=f"{geometry}, {load}"))
+    return {tuple(settings(c.scene, False)): c for c in cases}
 
 
 @dataclass(frozen=True)
@@ -190,6 +233,11 @@ def reference_table(refs) -> Table:
     t = Table(["scene", "load", "quantity", "levels (coarse to fine)", "converged", "uncertainty (%)",
                "observed order"], title="Held-out scenes: their converged solids (q2-q1, three graded levels)")
     for (geometry, load), ref in refs.items():
+        if isinstance(ref, FallingReference):
+            t.add([GEOMETRY_NAMES[geometry], load, f"tip over 0-{SPAN:g} s: its largest excursion (m)",
+                   "; ".join(number(motion_scale(from_case(c, ""), TIP, SPAN), 6) for c in ref.levels),
+                   number(ref.scale(), 6), 100 * ref.uncertainty(), None])
+            continue
         kinds = ["tip"] if (geometry, load) in IN_PLANE else ["twist" if "twist" in load else "lateral"]
         for kind in kinds:
             value, uncertainty, order = ref.value(kind)
