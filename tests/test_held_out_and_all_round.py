@@ -40,13 +40,18 @@ def pick(error=0.004, elements=48):
 
 
 def test_a_pick_held_only_if_it_is_within_its_tolerance_on_every_load_that_measures_it():
-    held = held_out.Verdict("q", 0.01, pick(), (("square", "force", 0.004), ("flat", "force", 0.0099)))
-    assert held.held is True and held.text().startswith("held: worst 0.99 % (flat, force) on 2 loads")
-    missed = held_out.Verdict("q", 0.01, pick(), (("square", "force", 0.004), ("flat", "force", 0.0101)))
-    assert missed.held is False and missed.text().startswith("not held")
-    unrun = held_out.Verdict("q", 0.01, pick(), (("square", "force", 0.004), ("flat", "force", None)))
+    held = held_out.Verdict("q", 0.01, pick(), (("square", "force", 0.004, 0.001), ("flat", "force", 0.0099, 0.002)))
+    assert held.held is True and held.text() == "held: worst 0.99 % (flat, force) on 2 loads"
+    missed = held_out.Verdict("q", 0.01, pick(), (("square", "force", 0.004, 0.0), ("flat", "force", 0.0101, 0.0)))
+    assert missed.held is False and missed.text().startswith("not held: worst 1 % (flat, force)")
+    unrun = held_out.Verdict("q", 0.01, pick(), (("square", "force", 0.004, 0.0), ("flat", "force", None, 0.0)))
     assert unrun.held is None and "not run" in unrun.text()
     assert held_out.Verdict("q", 0.01, pick(), ()).text() == "not measured on the held-out scenes"
+    # a load whose solid is itself uncertain by more than the tolerance decides nothing
+    vague = held_out.Verdict("q", 0.01, pick(), (("square", "force", 0.004, 0.001), ("tall", "g", 0.03, 0.02)))
+    assert vague.held is True and vague.text().endswith("on 1 load; 1 load undecided (its solid uncertain by more)")
+    lost = held_out.Verdict("q", 0.01, pick(), (("tall", "g", 0.003, 0.02),))
+    assert lost.held is None and lost.text().startswith("undecided")
 
 
 def test_held_out_checks_name_the_loads_that_measure_each_kind_of_quantity():

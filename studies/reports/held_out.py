@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from studies.reports import out_of_plane_statics, robust, stress_refinement, stresses
+from studies.reports import all_round, out_of_plane_statics, robust, stress_refinement, stresses
 from studies.reports.quantities import STRESS_ROWS, every_quantity, motion_scale
 from studies.reports.refinement import planar_distance
 from studies.reports.series import from_case
@@ -175,12 +175,13 @@ def ancf_runs(results, geometry: str, load: str) -> dict[tuple, object]:
 
 @dataclass(frozen=True)
 class Verdict:
-    """A pick on the held-out scenes: every load's error (None: not run there), and whether it held."""
+    """A pick on the held-out scenes: per load its error (None: not run there) and the reference's
+    own uncertainty there; whether it held."""
 
     quantity: str
     tolerance: float
     pick: robust.Pick
-    errors: tuple          # ((geometry, load, error or None), ...)
+    errors: tuple          # ((geometry, load, error or None, the reference's uncertainty or None), ...)
 
     @property
     def measured(self) -> bool:
@@ -188,14 +189,19 @@ class Verdict:
 
     @property
     def complete(self) -> bool:
-        return self.measured and all(e is not None for _, _, e in self.errors)
+        return self.measured and all(e is not None for _, _, e, _ in self.errors)
+
+    def decided(self) -> list[tuple]:
+        """The loads whose reference is known to within the tolerance: only they can decide."""
+        return [x for x in self.errors if x[2] is not None and x[3] is not None and x[3] <= self.tolerance]
 
     @property
     def held(self) -> bool | None:
-        """True: within the tolerance on every load; False: outside it on one; None: not measured."""
-        if not self.complete:
+        """True: within the tolerance on every load that decides; False: outside it on one;
+        None: not run everywhere, or no load decides."""
+        if not self.complete or not self.decided():
             return None
-        return max(e for _, _, e in self.errors) <= self.tolerance
+        return max(e for _, _, e, _ in self.decided()) <= self.tolerance
 
     def text(self) -> str:
         """The recommendation table's cell."""
@@ -203,41 +209,81 @@ class Verdict:
             return "not measured on the held-out scenes"
         if not self.complete:
             return "not run on every held-out load (held_out.toml would add it)"
-        g, load, worst = max(self.errors, key=lambda x: x[2])
+        undecided = len(self.errors) - len(self.decided())
+        rest = (f"; {undecided} load{'s' if undecided > 1 else ''} undecided (its solid uncertain by more)"
+                if undecided else "")
+        if not self.decided():
+            return f"undecided: the held-out solids are uncertain by more than {100 * self.tolerance:g} %"
+        g, load, worst, _ = max(self.decided(), key=lambda x: x[2])
+        n = len(self.decided())
         return (f"{'held' if self.held else 'not held'}: worst {number(100 * worst, 2)} % ({g}, {load}) "
-                f"on {len(self.errors)} load{'s' if len(self.errors) > 1 else ''}")
+                f"on {n} load{'s' if n > 1 else ''}{rest}")
+
+
+def uncertainty(reference, kind: str, quantity: str) -> float | None:
+    """The reference's own uncertainty for ``quantity`` (a fraction of its scale): the extrapolation's
+    for the tip, twist and lateral deflection, the budget of the falling beam, and for a stress the
+    middle level's own error against the finest."""
+    if kind == "dynamic":
+        return reference.uncertainty()
+    if kind == "stress":
+        return error(reference.levels[-2], reference, "stress", quantity)
+    return reference.value(kind)[1]
+
+
+def _entries(pick: robust.Pick, quantity: str, refs, runs, label: bool = False) -> list[tuple]:
+    """(geometry, load, error or None, the reference's uncertainty or None) of one pick on every
+    held-out load that measures ``quantity`` (the load named with the quantity if ``label``)."""
+    kind, loads = checks(quantity)
+    wanted, out = tuple(settings(pick.point.case.scene, False)), []
+    for key in loads:
+        case = runs.get(key, {}).get(wanted)
+        known = key in refs and case is not None
+        out.append((key[0], f"{key[1]}: {quantity}" if label else key[1],
+                    error(case, refs[key], kind, quantity) if known else None,
+                    uncertainty(refs[key], kind, quantity) if key in refs else None))
+    return out
 
 
 def verdicts(results, found=None) -> dict[tuple[str, float], Verdict]:
     """Every ANCF pick of the recommendation table (its quantities ``found``, read from the
-    records if not given) on the held-out scenes, by (quantity, tolerance)."""
+    records if not given) on the held-out scenes, by (quantity, tolerance), and every all-round
+    row that holds its tolerance (studies/reports/all_round.py), by ("all-round: CLASS", tolerance):
+    its runs on every held-out load of the quantities they were picked for."""
     refs, out = references(results), {}
     runs = {key: ancf_runs(results, *key) for key in refs}
-    for q in (every_quantity(results) if found is None else found):
-        kind, loads = checks(q.name)
+    found = every_quantity(results) if found is None else found
+    for q in found:
         for tolerance in robust.TOLERANCES:
             pick = robust.cheapest_robust(q.points, tolerance)
-            if pick is None or pick.point.case is None:
-                continue
-            wanted = tuple(settings(pick.point.case.scene, False))
-            errors = []
-            for key in loads:
-                case = runs.get(key, {}).get(wanted)
-                errors.append((*key, None if case is None or key not in refs else
-                               error(case, refs[key], kind, q.name)))
-            out[(q.name, tolerance)] = Verdict(q.name, tolerance, pick, tuple(errors))
+            if pick is not None and pick.point.case is not None:
+                out[(q.name, tolerance)] = Verdict(q.name, tolerance, pick,
+                                                   tuple(_entries(pick, q.name, refs, runs)))
+    for row in all_round.every_class(found):
+        if row.holds:
+            entries = [e for name, pick in row.picks for e in _entries(pick, name, refs, runs, label=True)]
+            out[(f"all-round: {row.name}", row.tolerance)] = Verdict(f"all-round: {row.name}", row.tolerance,
+                                                                     row.demanding, tuple(entries))
     return out
 
 
 def reference_table(refs) -> Table:
     t = Table(["scene", "load", "quantity", "levels (coarse to fine)", "converged", "uncertainty (%)",
-               "observed order"], title="Held-out scenes: their converged solids (q2-q1, three graded levels)")
+               "observed order"], title="Held-out scenes: their converged solids (q2-q1, three graded levels); "
+                                        "for a stress, the uncertainty column is the middle level's own error "
+                                        "against the finest, the reference")
     for (geometry, load), ref in refs.items():
         if isinstance(ref, FallingReference):
             t.add([GEOMETRY_NAMES[geometry], load, f"tip over 0-{SPAN:g} s: its largest excursion (m)",
                    "; ".join(number(motion_scale(from_case(c, ""), TIP, SPAN), 6) for c in ref.levels),
                    number(ref.scale(), 6), 100 * ref.uncertainty(), None])
             continue
+        if (geometry, load) in IN_PLANE:        # the stresses: the middle level's own error against the finest
+            middle = Reference(geometry, load, ref.levels[:-1] + (ref.finest,))
+            for name, _, _ in STRESS_ROWS:
+                e = error(ref.levels[-2], middle, "stress", name)
+                t.add([GEOMETRY_NAMES[geometry], load, name, "", "the finest level",
+                       None if e is None else 100 * e, None])
         kinds = ["tip"] if (geometry, load) in IN_PLANE else ["twist" if "twist" in load else "lateral"]
         for kind in kinds:
             value, uncertainty, order = ref.value(kind)
@@ -249,14 +295,15 @@ def reference_table(refs) -> Table:
 
 def picks_table(found: dict) -> Table:
     t = Table(["quantity", "tolerance", "pick (its own scene)", "its model's error there (%)",
-               "held-out load", "error there (%)", "held"],
+               "held-out load", "error there (%)", "the solid's own uncertainty there (%)", "held"],
               title="The recommendations' picks on the held-out scenes")
     for (name, tolerance), v in found.items():
-        for geometry, load, e in (v.errors or [("-", "-", None)]):
-            held = "-" if e is None else ("yes" if e <= tolerance else "no")
+        for geometry, load, e, u in (v.errors or [("-", "-", None, None)]):
+            held = ("-" if e is None else "undecided" if u is None or u > tolerance else
+                    "yes" if e <= tolerance else "no")
             t.add([name, f"{100 * tolerance:g} %", v.pick.point.label, 100 * v.pick.error,
                    f"{geometry}, {load}" if v.errors else "not measured here", None if e is None else 100 * e,
-                   held])
+                   None if u is None else 100 * u, held])
     return t
 
 
