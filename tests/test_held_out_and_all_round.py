@@ -113,3 +113,15 @@ def test_each_held_out_ancf_load_is_the_scene_of_its_solid():
                                         ("tall", "lateral, small"), ("tall", "lateral, large")}
     for key, scene in ancf.items():
         assert beam(scene) == beam(solids[key]) and all(scene[t] == solids[key][t] for t in physics), key
+
+
+def test_the_falling_beam_of_the_picks_is_the_falling_beam_of_the_solid():
+    from studies.runner.definition import load_study
+    from studies.runner.plan import expand
+    cases = expand(load_study("held_out"))
+    solid = next(c.scene for c in cases if c.name.startswith("solid-falling/"))
+    for case in (c for c in cases if c.name.startswith("ancf-falling/")):
+        for table in ("beam", "material", "gravity"):
+            keys = ("length", "height", "width") if table == "beam" else solid[table]
+            assert {k: case.scene[table][k] for k in keys} == {k: solid[table][k] for k in keys}
+        assert case.scene["analysis"]["end_time"] == solid["analysis"]["end_time"] == held_out.SPAN

@@ -173,7 +173,7 @@ def values_table(found: list[Quantity], verdicts: dict | None = None, classes=()
         for tolerance in TOLERANCES:
             c = mine[tolerance]
             top = c.demanding if c.holds else None
-            row += ([c.model, 100 * c.worst, 100 * c.worst, top.confirmed_to, c.time, top.point.dofs] if top
+            row += ([top.point.label, 100 * c.worst, 100 * c.worst, top.confirmed_to, c.time, top.point.dofs] if top
                     else ["none", None, None, None, None, None]) + ["", None, None]
         smallest = next((c for c in mine.values() if c.model), None)
         row += [smallest.model if smallest else "none", 100 * smallest.worst if smallest else None,
