@@ -131,9 +131,9 @@ def _all_round_text(row: all_round.AllRound) -> str:
     return f"{said}; {_seconds(row.time)} s for all {len(row.picks)})"
 
 
-def _held(verdicts: dict, q: Quantity) -> str:
-    """The held-out cell of a quantity: its picks' verdicts (held_out.md)."""
-    said = [f"{100 * t:g} %: {verdicts[(q.name, t)].text()}" for t in TOLERANCES if (q.name, t) in verdicts]
+def _held(verdicts: dict, name: str) -> str:
+    """The held-out cell of a quantity or an all-round row: its picks' verdicts (held_out.md)."""
+    said = [f"{100 * t:g} %: {verdicts[(name, t)].text()}" for t in TOLERANCES if (name, t) in verdicts]
     return "; ".join(said)
 
 
@@ -182,7 +182,8 @@ def values_table(found: list[Quantity], verdicts: dict | None = None, classes=()
             c = mine[tolerance]
             top = c.demanding if c.holds else None
             row += [" ".join(settings(top.point.case.scene, False)) if top and top.point.case else None, None]
-        row += [None for _ in TOLERANCES]
+        row += [verdicts[(f"all-round: {name}", tl)].text() if (f"all-round: {name}", tl) in verdicts else None
+                for tl in TOLERANCES]
         t.add(row)
     return t
 
@@ -252,13 +253,13 @@ def answer_table(found: list[Quantity], verdicts: dict | None = None, classes=()
         for tolerance in TOLERANCES:
             row += [_pick_text(robust.cheapest_robust(q.points, tolerance)),
                     _text(cheapest(q.points, tolerance, solid=True), alone)]
-        t.add(row + [_text(closest(q.points)), _uncertainty(q), _held(verdicts, q)])
+        t.add(row + [_text(closest(q.points)), _uncertainty(q), _held(verdicts, q.name)])
     for name in dict.fromkeys(c.name for c in classes):
         mine = {c.tolerance: c for c in classes if c.name == name}
         row = [f"**all-round: {name}** (`{key('all-round: ' + name)}`)", "each quantity's own"]
         for tolerance in TOLERANCES:
             row += [_all_round_text(mine[tolerance]), ""]
-        t.add(row + ["", "", ""])
+        t.add(row + ["", "", _held(verdicts, f"all-round: {name}")])
     return t
 
 
