@@ -118,7 +118,7 @@ def stress_quantities(root) -> list[Quantity]:
     reference = study.one("solid", mesh=stresses.REFERENCE_MESH) if study is not None else None
     if reference is None:
         return []
-    ancf = stresses.ancf_cases(study) + _refined(study)
+    ancf = _ancf(study)
     solids = [c for c in study.converged("solid") if c.case_id != reference.case_id]
     stations = {st for _, names, _ in STRESS_ROWS for st in names}
 
@@ -143,17 +143,17 @@ def stress_quantities(root) -> list[Quantity]:
     return found + [_balance(study)]
 
 
-def _refined(study) -> list:
-    """The stresses study's runs of its models at more elements: the refinement sweep and the
-    ``*-refined`` twins of every ANCF sweep (the robust rule, studies/reports/robust.py)."""
-    return [c for sweep in (stress_refinement.SWEEP, *(f"{s}-refined" for s in stresses.ANCF_SWEEPS))
-            for c in study.converged(sweep)]
+def _ancf(study) -> list:
+    """Every ANCF run of the stresses study, each case once: its 48-element sweeps, the refinement
+    and the ``*-refined`` twins of every sweep (the robust rule, studies/reports/robust.py)."""
+    sweeps = (*stresses.ANCF_SWEEPS, stress_refinement.SWEEP, *(f"{s}-refined" for s in stresses.ANCF_SWEEPS))
+    return list({c.case_id: c for sweep in sweeps for c in study.converged(sweep)}.values())
 
 
 def _balance(study) -> Quantity:
     """The section resultants against statics of the run's own deformed beam (no solid needed)."""
     points = []
-    for sweep, cases in (("solid", study.converged("solid")), ("ancf", stresses.ancf_cases(study) + _refined(study))):
+    for sweep, cases in (("solid", study.converged("solid")), ("ancf", _ancf(study))):
         for case in cases:
             gravity = case.scene["gravity"]["acceleration"]
             residuals = [max(stresses.equilibrium(s, gravity)) for name, s in case.result.get("sections", {}).items()
