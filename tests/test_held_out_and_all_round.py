@@ -85,8 +85,7 @@ def test_the_all_round_model_holds_every_quantity_or_has_the_smallest_worst_case
 @pytest.fixture(scope="module")
 def committed():
     study = stored_study("held_out", RESULTS)
-    if study is None or not study.converged():
-        pytest.skip("no held-out records")
+    assert study is not None and study.converged(), "the held-out study's records are committed"
     return study
 
 
