@@ -197,3 +197,13 @@ def test_every_pick_carries_settings_that_run_its_model_on_another_scene():
             assert s["locking"]["treatment"] in label and f"{s['beam']['elements']} el." in label
             assert (s["beam"]["element"] == "quadratic-section") == label.startswith("42:")
     assert picked >= 10
+
+
+def test_no_candidate_pick_is_left_unconfirmed_in_the_committed_records(committed):
+    """Every run that the robust rule removes was checked at a finer resolution: the studies
+    declare the refinement of each model a pick could come from (docs/studies.md "Robust picks")."""
+    unconfirmed = [(q.name, 100 * t, p.label) for q in committed for t in robust.TOLERANCES
+                   for p, why in robust.removed(q.points, t) if why.startswith("no finer run")]
+    assert not unconfirmed, f"refine these models in their studies: {unconfirmed}"
+    picks = [robust.cheapest_robust(q.points, t) for q in committed for t in robust.TOLERANCES]
+    assert all(p.confirmed_to > p.point.elements for p in picks if p is not None)
