@@ -207,3 +207,11 @@ def test_no_candidate_pick_is_left_unconfirmed_in_the_committed_records(committe
     assert not unconfirmed, f"refine these models in their studies: {unconfirmed}"
     picks = [robust.cheapest_robust(q.points, t) for q in committed for t in robust.TOLERANCES]
     assert all(p.confirmed_to > p.point.elements for p in picks if p is not None)
+
+
+def test_the_solid_beside_a_pick_carries_its_wall_time_over_the_picks():
+    points = (ancf(0.004, 2.0, "m", 8), ancf(0.004, 4.0, "m", 16), solid(0.002, 7.0), solid(0.03, 1.0))
+    assert recommendations.time_ratio(points, 0.01) == 3.5
+    assert recommendations.time_ratio(points, 0.05) == 0.5          # the coarse solid is cheaper there
+    assert recommendations.time_ratio(points[:2], 0.01) is None     # no solid within it
+    assert "3.5x the ANCF pick's time" in recommendations._text(points[2], ratio=3.5)

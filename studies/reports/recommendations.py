@@ -102,12 +102,23 @@ def _seconds(time: float) -> str:
     return f"{time:.2g}" if time < 10 else f"{time:.0f}"
 
 
-def _text(point: Point | None, alone: bool = False) -> str:
-    """One Markdown cell: the configuration with its error, wall time (and DOFs)."""
+def time_ratio(points, tolerance: float) -> float | None:
+    """The cheapest solid run's wall time within ``tolerance`` over the ANCF pick's (None: no pair),
+    rounded to two digits: what accuracy costs with the solid instead (a ratio of shared-machine times)."""
+    solid, pick = cheapest(points, tolerance, solid=True), robust.cheapest_robust(points, tolerance)
+    if solid is None or pick is None or not pick.point.time:
+        return None
+    return float(f"{solid.time / pick.point.time:.2g}")
+
+
+def _text(point: Point | None, alone: bool = False, ratio: float | None = None) -> str:
+    """One Markdown cell: the configuration with its error, wall time (and DOFs; for a solid run
+    beside an ANCF pick, its wall time over the pick's)."""
     if point is None:
         return ONLY_REFERENCE if alone else "none"
     dofs = f", {point.dofs} DOFs" if point.dofs and not point.solid else ""
-    return f"{point.label} ({_percent(point.error)} %, {_seconds(point.time)} s{dofs})"
+    times = f"; {ratio:g}x the ANCF pick's time" if ratio is not None else ""
+    return f"{point.label} ({_percent(point.error)} %, {_seconds(point.time)} s{dofs}{times})"
 
 
 def _pick_text(pick: robust.Pick | None) -> str:
@@ -147,7 +158,7 @@ def values_table(found: list[Quantity], verdicts: dict | None = None, classes=()
                    f"ANCF within {t}: its model's largest error when refined (%)",
                    f"ANCF within {t}: refined up to (el.)", f"ANCF within {t}: wall (s)",
                    f"ANCF within {t}: DOFs", f"solid within {t}", f"solid within {t}: error (%)",
-                   f"solid within {t}: wall (s)"]
+                   f"solid within {t}: wall (s)", f"solid within {t}: wall time over the ANCF pick's"]
     header += ["closest ANCF run", "closest ANCF run: error (%)", "ANCF runs", "solid runs", "reference",
                "reference's own uncertainty (%)", "caveat", "key"]
     header += [f"{who} within {100 * tolerance:g} %: settings" for tolerance in TOLERANCES for who in ("ANCF", "solid")]
@@ -158,6 +169,7 @@ def values_table(found: list[Quantity], verdicts: dict | None = None, classes=()
         for tolerance in TOLERANCES:
             row += _pick_cells(robust.cheapest_robust(q.points, tolerance))
             row += _cells(cheapest(q.points, tolerance, solid=True), False, alone)
+            row.append(time_ratio(q.points, tolerance))
         best = closest(q.points)
         row += [best.label if best else "none", 100.0 * best.error if best else None,
                 sum(not p.solid for p in q.points), sum(p.solid for p in q.points), q.reference,
@@ -174,7 +186,7 @@ def values_table(found: list[Quantity], verdicts: dict | None = None, classes=()
             c = mine[tolerance]
             top = c.demanding if c.holds else None
             row += ([top.point.label, 100 * c.worst, 100 * c.worst, top.confirmed_to, c.time, top.point.dofs] if top
-                    else ["none", None, None, None, None, None]) + ["", None, None]
+                    else ["none", None, None, None, None, None]) + ["", None, None, None]
         smallest = next((c for c in mine.values() if c.model), None)
         row += [smallest.model if smallest else "none", 100 * smallest.worst if smallest else None,
                 None, None, "", None, "", key(f"all-round: {name}")]
@@ -252,7 +264,7 @@ def answer_table(found: list[Quantity], verdicts: dict | None = None, classes=()
         row, alone = [f"{q.name} ({q.owner})", q.scale], not any(p.solid for p in q.points)
         for tolerance in TOLERANCES:
             row += [_pick_text(robust.cheapest_robust(q.points, tolerance)),
-                    _text(cheapest(q.points, tolerance, solid=True), alone)]
+                    _text(cheapest(q.points, tolerance, solid=True), alone, time_ratio(q.points, tolerance))]
         t.add(row + [_text(closest(q.points)), _uncertainty(q), _held(verdicts, q.name)])
     for name in dict.fromkeys(c.name for c in classes):
         mine = {c.tolerance: c for c in classes if c.name == name}
