@@ -156,9 +156,12 @@ def _fake_result(result: dict, reference: dict, g: float) -> dict:
 
 
 #: model -> {elements: g(n)} of the fake refinement records; the other models' have none (not run yet)
-FAKES = {"fbar-constant NoL 5": {n: (48 / n) ** 2 for n in (96, 192, 384)},   # converging to the solid
+#: the stored sequence: the 48-element sweeps and the refinement sweep's levels, as declared
+STORED = (48, *(int(label) for label in next(a for s in load_study("stresses").sweeps if s.name == sr.SWEEP
+                                             for a in s.axes if a.name == "elements").labels))
+FAKES = {"fbar-constant NoL 5": {n: (48 / n) ** 2 for n in STORED[1:]},      # converging to the solid
          "42: fbar-constant NoL 1": {96: 0.25},                                 # one refinement only
-         "42: fbar-linear NoL 1": {96: 0.5, 192: 1.5, 384: 0.5}}               # oscillating
+         "42: fbar-linear NoL 1": {n: (0.5, 1.5)[i % 2] for i, n in enumerate(STORED[1:])}}   # oscillating
 
 
 def _perturbed(value, rng):
@@ -211,7 +214,7 @@ def test_each_model_is_joined_with_its_48_element_case_by_scene(stored):
     found = sr.model_runs(stored)
     assert [label for label, _ in found] == stored.labels(sr.SWEEP, "model")
     for label, runs in found:
-        assert list(runs) == list(LEVELS)
+        assert list(runs) == list(STORED)
         base = runs[48]
         assert base is not None and base.sweep in stresses.ANCF_SWEEPS and models.describe(base) == label
 
@@ -228,15 +231,16 @@ def test_the_report_renders_with_records_missing(stored, tmp_path):
     by_model = {}
     for row in rows:
         by_model.setdefault(row[0], []).append(row)
-    e = slice(4, 4 + len(LEVELS))
-    reading = 4 + len(LEVELS) + 1
+    e = slice(4, 4 + len(STORED))
+    reading = 4 + len(STORED) + 1
     for row in by_model["fbar-constant NoL 5"]:                 # every level: a reading with a fit or within T
         assert None not in row[e] and row[reading].startswith(("within", "converging to"))
     for row in by_model["42: fbar-constant NoL 1"]:             # 48 and 96 only
-        assert row[e][2:] == [None, None] and row[reading] not in ("-", "not enough points", "not converging")
+        assert row[e][2:] == [None] * (len(STORED) - 2) and row[reading] not in ("-", "not enough points", "not converging")
     assert all(row[reading] == "not converging" for row in by_model["42: fbar-linear NoL 1"])
     for label in ("54: fbar-constant NoL 1", "78: fbar-linear NoL 1"):   # not run yet
-        assert all(row[e][1:] == [None] * 3 and row[reading] == "not enough points" for row in by_model[label])
+        assert all(row[e][1:] == [None] * (len(STORED) - 1) and row[reading] == "not enough points"
+                   for row in by_model[label])
     written = sr.write(results, results.one("solid", mesh=stresses.REFERENCE_MESH))
     text = (tmp_path / "stresses" / "refinement.md").read_text()
     assert [p.name for p in written] == ["refinement.md", "refinement.csv"]
