@@ -47,6 +47,11 @@ class AllRound:
     time: float | None          # summed wall time of the picks
 
     @property
+    def title(self) -> str:
+        """The row's name in the tables (its ``key`` for ``--recommended``, its held-out verdict's)."""
+        return f"all-round: {self.name}"
+
+    @property
     def demanding(self):
         """The pick with the most elements: its settings are the row's."""
         return max((p for _, p in self.picks), key=lambda p: (p.point.elements, p.point.time), default=None)
@@ -62,8 +67,7 @@ def _best(points, tolerance: float | None) -> robust.Pick | None:
         return robust.cheapest_robust(points, tolerance)
     timed = [p for p in points if not p.solid and p.time is not None and robust.finer_runs(p, points)]
     best = min(timed, key=lambda p: (robust.model_error(p, points), p.time), default=None)
-    return None if best is None else robust.Pick(best, robust.model_error(best, points),
-                                                 robust.finer_runs(best, points)[-1].elements)
+    return None if best is None else robust.pick_of(best, points)
 
 
 def _rows(quantities, model: str, tolerance: float | None):
@@ -94,6 +98,14 @@ def all_round(name: str, quantities, tolerance: float) -> AllRound:
     model, picks = min(holding, key=(lambda e: (total(e), worst(e))) if holds else (lambda e: (worst(e), total(e))))
     quantity, pick = max(picks, key=lambda qp: qp[1].error)
     return AllRound(name, tolerance, model, holds, pick.error, quantity, tuple(picks), sum(p.point.time for _, p in picks))
+
+
+def by_class(rows) -> dict[str, dict[float, AllRound]]:
+    """:func:`every_class`'s rows as {class: {tolerance: row}}, in their order."""
+    out = {}
+    for row in rows:
+        out.setdefault(row.name, {})[row.tolerance] = row
+    return out
 
 
 def every_class(found, tolerances=robust.TOLERANCES) -> list[AllRound]:

@@ -262,8 +262,7 @@ def verdicts(results, found=None) -> dict[tuple[str, float], Verdict]:
     for row in all_round.every_class(found):
         if row.holds:
             entries = [e for name, pick in row.picks for e in _entries(pick, name, refs, runs, label=True)]
-            out[(f"all-round: {row.name}", row.tolerance)] = Verdict(f"all-round: {row.name}", row.tolerance,
-                                                                     row.demanding, tuple(entries))
+            out[(row.title, row.tolerance)] = Verdict(row.title, row.tolerance, row.demanding, tuple(entries))
     return out
 
 
@@ -279,9 +278,8 @@ def reference_table(refs) -> Table:
                    number(ref.scale(), 6), 100 * ref.uncertainty(), None])
             continue
         if (geometry, load) in IN_PLANE:        # the stresses: the middle level's own error against the finest
-            middle = Reference(geometry, load, ref.levels[:-1] + (ref.finest,))
             for name, _, _ in STRESS_ROWS:
-                e = error(ref.levels[-2], middle, "stress", name)
+                e = uncertainty(ref, "stress", name)
                 t.add([GEOMETRY_NAMES[geometry], load, name, "", "the finest level",
                        None if e is None else 100 * e, None])
         kinds = ["tip"] if (geometry, load) in IN_PLANE else ["twist" if "twist" in load else "lateral"]

@@ -142,10 +142,15 @@ def _all_round_text(row: all_round.AllRound) -> str:
     return f"{said}; {_seconds(row.time)} s for all {len(row.picks)})"
 
 
+def _verdict(verdicts: dict, name: str, tolerance: float) -> str | None:
+    """The held-out verdict of a quantity's or an all-round row's pick at ``tolerance`` (held_out.md)."""
+    return verdicts[(name, tolerance)].text() if (name, tolerance) in verdicts else None
+
+
 def _held(verdicts: dict, name: str) -> str:
-    """The held-out cell of a quantity or an all-round row: its picks' verdicts (held_out.md)."""
-    said = [f"{100 * t:g} %: {verdicts[(name, t)].text()}" for t in TOLERANCES if (name, t) in verdicts]
-    return "; ".join(said)
+    """The held-out cell of a quantity or an all-round row: its picks' verdicts, both tolerances."""
+    return "; ".join(f"{100 * t:g} %: {_verdict(verdicts, name, t)}" for t in TOLERANCES
+                     if _verdict(verdicts, name, t) is not None)
 
 
 def values_table(found: list[Quantity], verdicts: dict | None = None, classes=()) -> Table:
@@ -176,26 +181,23 @@ def values_table(found: list[Quantity], verdicts: dict | None = None, classes=()
                 None if q.uncertainty is None else 100.0 * q.uncertainty, q.caveat, key(q.name)]
         row += [_settings(cheapest(q.points, tolerance, solid=solid)) for tolerance in TOLERANCES
                 for solid in (False, True)]
-        row += [verdicts[(q.name, tl)].text() if (q.name, tl) in verdicts else None for tl in TOLERANCES]
+        row += [_verdict(verdicts, q.name, tl) for tl in TOLERANCES]
         t.add(row)
-    for name in dict.fromkeys(c.name for c in classes):
-        mine = {c.tolerance: c for c in classes if c.name == name}
-        row = [f"all-round: {name}", "recommendations", "every quantity of the class (studies/reports/all_round.py)",
+    for mine in all_round.by_class(classes).values():
+        title = next(iter(mine.values())).title
+        row = [title, "recommendations", "every quantity of the class (studies/reports/all_round.py)",
                "each quantity's own"]
-        for tolerance in TOLERANCES:
+        tops = {tl: mine[tl].demanding if mine[tl].holds else None for tl in TOLERANCES}
+        for tolerance, top in tops.items():
             c = mine[tolerance]
-            top = c.demanding if c.holds else None
             row += ([top.point.label, 100 * c.worst, 100 * c.worst, top.confirmed_to, c.time, top.point.dofs] if top
                     else ["none", None, None, None, None, None]) + ["", None, None, None]
         smallest = next((c for c in mine.values() if c.model), None)
         row += [smallest.model if smallest else "none", 100 * smallest.worst if smallest else None,
-                None, None, "", None, "", key(f"all-round: {name}")]
-        for tolerance in TOLERANCES:
-            c = mine[tolerance]
-            top = c.demanding if c.holds else None
+                None, None, "", None, "", key(title)]
+        for top in tops.values():
             row += [" ".join(settings(top.point.case.scene, False)) if top and top.point.case else None, None]
-        row += [verdicts[(f"all-round: {name}", tl)].text() if (f"all-round: {name}", tl) in verdicts else None
-                for tl in TOLERANCES]
+        row += [_verdict(verdicts, title, tl) for tl in TOLERANCES]
         t.add(row)
     return t
 
@@ -266,12 +268,12 @@ def answer_table(found: list[Quantity], verdicts: dict | None = None, classes=()
             row += [_pick_text(robust.cheapest_robust(q.points, tolerance)),
                     _text(cheapest(q.points, tolerance, solid=True), alone, time_ratio(q.points, tolerance))]
         t.add(row + [_text(closest(q.points)), _uncertainty(q), _held(verdicts, q.name)])
-    for name in dict.fromkeys(c.name for c in classes):
-        mine = {c.tolerance: c for c in classes if c.name == name}
-        row = [f"**all-round: {name}** (`{key('all-round: ' + name)}`)", "each quantity's own"]
+    for mine in all_round.by_class(classes).values():
+        title = next(iter(mine.values())).title
+        row = [f"**{title}** (`{key(title)}`)", "each quantity's own"]
         for tolerance in TOLERANCES:
             row += [_all_round_text(mine[tolerance]), ""]
-        t.add(row + ["", "", _held(verdicts, f"all-round: {name}")])
+        t.add(row + ["", "", _held(verdicts, title)])
     return t
 
 

@@ -66,14 +66,18 @@ class Pick:
     confirmed_to: int          # the finest stored resolution of its model (elements)
 
 
+def pick_of(point: Point, points) -> Pick:
+    """``point`` as a pick: with its model's error from its resolution on and the finest stored one
+    (it needs a finer run)."""
+    return Pick(point, model_error(point, points), finer_runs(point, points)[-1].elements)
+
+
 def cheapest_robust(points, tolerance: float) -> Pick | None:
     """The ANCF run of the shortest wall time that holds ``tolerance`` (None if none does)."""
     timed = [p for p in points if not p.solid and p.time is not None]
     holding = [p for p in timed if p.error <= tolerance and holds(p, timed, tolerance)]
     best = min(holding, key=lambda p: (p.time, p.error), default=None)
-    if best is None:
-        return None
-    return Pick(best, model_error(best, timed), finer_runs(best, timed)[-1].elements)
+    return None if best is None else pick_of(best, timed)
 
 
 def removed(points, tolerance: float) -> list[tuple[Point, str]]:
