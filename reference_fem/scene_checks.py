@@ -4,7 +4,8 @@
 may call it for every case (``reference_fem.scene_checks:check_scene``):
 point forces (singular on a 3D continuum), a probe whose series would shadow
 one of the solid's own, section resultants on tetrahedra, and a mesh that
-cannot fit in memory (:mod:`.memory`).
+cannot fit in memory (:mod:`.memory`), and a quantity only the ANCF beam
+reports (its recovered stress: the solid's own stress needs no recovery).
 
 The solid's own time series are :data:`RESERVED_SERIES`; the CSV names the
 columns of a vector series ``NAME_x, _y, _z`` (the tip's ``tip_dx, _dy,
@@ -13,6 +14,7 @@ _dz``), so a probe may take neither a series' name nor one of its columns.
 from __future__ import annotations
 
 from scene import SceneError
+from scene.definition import ANCF_QUANTITIES
 
 from . import memory
 
@@ -50,8 +52,19 @@ def check_sections(scene: dict) -> None:
                                          "(the solid does not cut tetrahedra)")
 
 
+def check_quantities(scene: dict) -> None:
+    """SceneError for a probe or line of a quantity only the ANCF beam reports (ANCF_QUANTITIES)."""
+    for kind in ("probes", "lines"):
+        for n, item in enumerate(scene[kind]):
+            if item["quantity"] in ANCF_QUANTITIES:
+                raise SceneError(f"{kind}.{n}.quantity", f"{item['quantity']!r} is the ANCF beam's (docs/ancf.md "
+                                                         "\"Stresses\"); the solid reports its own \"stress\"")
+
+
 def check_scene(scene: dict) -> None:
     """SceneError (exit 2) for a scene the solid cannot run; see the module docstring."""
+    if scene["analysis"]["type"] != "modal":
+        check_quantities(scene)
     if scene["analysis"]["type"] != "modal" and scene["loads"]:   # modal: no load is read
         raise SceneError("loads", "point forces are not supported by the solid reference (a point force on "
                                   "a 3D continuum is singular); an end force is end_load.force (a uniform "

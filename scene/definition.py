@@ -51,8 +51,11 @@ REFERENCE_ELEMENTS = ("q2-q1", "q2-dpc1", "s2-dpc1", "q1-dg0", "q1", "q2")
 
 
 ANALYSIS_TYPES = ("static", "dynamic", "modal")
-PROBE_QUANTITIES = ("position", "displacement", "J", "stress", "piola", "pressure")
-LINE_QUANTITIES = ("J", "displacement", "stress", "piola", "pressure")
+PROBE_QUANTITIES = ("position", "displacement", "J", "stress", "piola", "pressure", "stress-recovered")
+LINE_QUANTITIES = ("J", "displacement", "stress", "piola", "pressure", "stress-recovered")
+#: the quantities only the ANCF beam reports: its stress recovered from equilibrium over the section
+#: (docs/ancf.md "Stresses"); the solid's own stress needs no recovery
+ANCF_QUANTITIES = ("stress-recovered",)
 SIDES = ("", "minus", "plus")
 SOLVERS = ("ancf", "reference_fem")
 
@@ -197,7 +200,9 @@ SCHEMA = Table({
         "at": Leaf("point", unit="m", doc="material point probed"),
         "quantity": Leaf("str", "displacement", choices=PROBE_QUANTITIES,
                          doc="what is reported there (stress: Cauchy sigma, piola: first Piola-Kirchhoff P, "
-                             "both 3 x 3 in the global frame; pressure: the run's own p, SPEC section 10)"),
+                             "both 3 x 3 in the global frame; pressure: the run's own p, SPEC section 10; "
+                             "stress-recovered: ANCF only, the Cauchy stress recovered from equilibrium over "
+                             "the section, docs/ancf.md \"Stresses\")"),
         "side": Leaf("str", "", choices=SIDES, omit_default=True,
                      doc="where the point is on an element boundary along X: the element below (minus) "
                          "or above (plus) it; empty: the solver's choice"),
@@ -472,4 +477,4 @@ __all__ = ["SceneError", "load_scene", "resolve_scene", "read_toml", "parse_over
            "parse_value", "schema_keys", "tip_point", "identity_view", "describe_keys", "TREATMENTS",
            "ELEMENTS", "ELEMENT_CROSS_POINTS",
            "CONTINUITY", "MATERIAL_MODELS", "INTEGRATORS", "REFERENCE_ELEMENTS", "ANALYSIS_TYPES",
-           "SOLVERS", "RESERVED_NAMES", "PROBE_QUANTITIES", "LINE_QUANTITIES", "SIDES"]
+           "SOLVERS", "RESERVED_NAMES", "PROBE_QUANTITIES", "LINE_QUANTITIES", "ANCF_QUANTITIES", "SIDES"]

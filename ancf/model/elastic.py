@@ -52,7 +52,7 @@ class ElasticEnergy:
                  quadrature: Quadrature):
         if isinstance(deviatoric, SaintVenantKirchhoff) and penalty is not None:
             raise ValueError("St. Venant-Kirchhoff has no separate penalty: use treatment 'full'")
-        self.beam = beam
+        self.beam, self.deviatoric, self.penalty = beam, deviatoric, penalty
         l, height, width = beam.element_length, beam.layer_height, beam.layer_width
         points, weights = box_rule(quadrature.axial, quadrature.cross, l, height, width)
         self.volume = PointSet.at(points, weights, l, beam.element)
@@ -62,6 +62,16 @@ class ElasticEnergy:
         self.volume_energies = (deviatoric,) + self.volumetric.volume_energies
         self.assembler = SparseAssembler(beam.element_first_coordinate, beam.element.coordinates,
                                          beam.n_coordinates)
+
+    @property
+    def poisson_ratio(self) -> float:
+        """The material's small-strain nu = (3 K - 2 G) / (2 (3 K + G)) (SPEC 2: G = 2 (mu10 + mu01),
+        K = k; St. Venant-Kirchhoff: its mu and lambda + 2 mu / 3)."""
+        if isinstance(self.deviatoric, SaintVenantKirchhoff):
+            G, K = self.deviatoric.mu, self.deviatoric.lam + 2.0 * self.deviatoric.mu / 3.0
+        else:
+            G, K = self.deviatoric.shear_modulus, self.penalty.k
+        return (3.0 * K - 2.0 * G) / (2.0 * (3.0 * K + G))
 
     def element_terms(self, u, order=2, pressure=None, force_pressure=None):
         """U, element forces (n_el, c), element tangents (n_el, c, c) (c = 24 or 42) and the

@@ -36,6 +36,12 @@ def check_scene(scene: dict) -> None:
     beam = scene["beam"]
     check_treatment(scene["locking"]["treatment"], beam["element"], scene["quadrature"]["axial"], beam["elements"])
     check_rule(scene["quadrature"]["axial"], scene["quadrature"]["cross"], ELEMENTS[beam["element"]].smallest_cross)
+    asked = [] if scene["analysis"]["type"] == "modal" else [   # a modal run reads no probes or lines
+        f"{kind}.{n}.quantity" for kind in ("probes", "lines") for n, item in enumerate(scene[kind])
+        if item["quantity"] == "stress-recovered"]
+    if asked and beam["elements"] < 2:
+        raise SceneError(asked[0], "the recovered stress needs beam.elements >= 2 (it differentiates along the "
+                                   "beam across neighbouring elements, docs/ancf.md \"Stresses\")")
     if scene["analysis"]["type"] == "static":
         if not scene["supports"]["clamp"] and not scene["joints"]:
             raise SceneError("supports.clamp", "a free body has no static equilibrium: set supports.clamp = "

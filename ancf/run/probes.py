@@ -9,6 +9,7 @@ from functools import cached_property
 
 import numpy as np
 
+from ancf.element.recovery import CentreSection, patch, recovered_stress
 from ancf.element.stress import beyond, section_resultants, stresses
 from ancf.model.points import displacement, jacobian_at, material_point, position, station
 
@@ -17,6 +18,9 @@ from ancf.model.points import displacement, jacobian_at, material_point, positio
 SECTION_POINTS = 8
 
 STRESS_QUANTITIES = ("stress", "piola", "pressure")
+#: the stress recovered from equilibrium over the section (:mod:`ancf.element.recovery`), an output of
+#: its own beside the element's "stress"
+RECOVERED = "stress-recovered"
 
 
 class State:
@@ -26,6 +30,15 @@ class State:
 
     def __init__(self, model, q, t=0.0):
         self.model, self.beam, self.q, self.t = model, model.beam, q, t
+        self.columns = {}
+
+    def centre_section(self, j: int) -> CentreSection:
+        """The section at the centre of station j (element j of every layer) for the recovery, once."""
+        if j not in self.columns:
+            elements = np.arange(self.beam.n_beams) * self.beam.elements + j
+            U = self.beam.element_coordinates(self.u)[elements]
+            self.columns[j] = CentreSection(self.model.elastic, U)
+        return self.columns[j]
 
     @cached_property
     def e(self):
@@ -57,6 +70,13 @@ def probe(state: State, point, quantity: str, side: str = ""):
         return jacobian_at(state.beam, state.e, point, side)
     if quantity in STRESS_QUANTITIES:
         return stress_at(state, point, quantity, side)
+    if quantity == RECOVERED:
+        element, local = material_point(state.beam, point, side)
+        layer, j = divmod(element, state.beam.elements)
+        stations = patch(j, state.beam.elements)
+        U = [state.u.reshape(-1, 3)[state.beam.element_slots(layer * state.beam.elements + k)] for k in stations]
+        return recovered_stress(state.model.elastic, [state.centre_section(k) for k in stations], stations, j,
+                                layer, U, local).tolist()
     raise ValueError(f"unknown probe quantity {quantity!r}")
 
 
