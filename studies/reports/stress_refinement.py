@@ -66,6 +66,9 @@ from studies.reports.reporting import Table, not_shown, number, provenance
 from studies.runner.plan import expand
 
 SWEEP = "refinement"
+#: the sweep of the recovered stress (ancf/element/recovery.py) beside the element's, and its table's title
+RECOVERED_SWEEP = "recovered"
+RECOVERED_TITLE = "The recovered stress beside the element's own under refinement along the beam"
 INSIDE, NODE = "0p1L", "0p5L"
 #: (station, quantity, target T as a fraction of the scale): the rows of each model, the project's targets
 TARGETS = (*((INSIDE, q, 0.05) for q in stresses.QUANTITIES), (NODE, "sigma_nn", 0.02), (NODE, "p", 0.02))
@@ -93,6 +96,15 @@ NOTES = [
     "last column is the largest change of the profile between the two finest runs, in % of the same scale: small "
     "where the model has settled, so a \"not converging\" row with a small change converges to a profile "
     "farther from the solid (module docstring of studies/reports/stress_refinement.py).",
+]
+
+
+RECOVERED_NOTES = [
+    "The models of the recovered sweep, each run reporting both its own stress and the stress recovered from "
+    "equilibrium over the section (docs/ancf.md \"Stresses\"): own rows as in refinement.md, recovered rows the "
+    "recovered stress's sigma_nn, sigma_nt and p = tr / 3 against the same solid. e as in refinement.md; x = 0.1 L "
+    "inside an element, 0.5 L a node at every resolution (minus, plus: the elements below and above; mean: the "
+    "mean of the two sides' profiles). The readings as in refinement.md (its notes).",
 ]
 
 
@@ -169,15 +181,16 @@ def same_model(a: dict, b: dict) -> bool:
     return model(a) == model(b)
 
 
-def model_runs(results) -> list[tuple[str, dict]]:
-    """``(label, {elements: converged case or None})`` of each model of the ``refinement`` sweep,
-    over every resolution the study plans for it (its refinements and its case in the ANCF
-    sweeps), coarse to fine; None for a run without a value (failed or not run yet)."""
-    planned = [c for c in expand(results.study) if c.sweep in (*stresses.ANCF_SWEEPS, SWEEP)]
+def model_runs(results, sweep: str = SWEEP) -> list[tuple[str, dict]]:
+    """``(label, {elements: converged case or None})`` of each model of ``sweep`` (the
+    ``refinement`` sweep, or the ``recovered`` one), over every resolution the study plans for it
+    (the sweep's and, for the refinement, its case in the ANCF sweeps: the same scene), coarse to
+    fine; None for a run without a value (failed or not run yet)."""
+    planned = [c for c in expand(results.study) if c.sweep in (*stresses.ANCF_SWEEPS, sweep)]
     converged = {c.case_id: c for c in results.converged()}
     found = []
-    for label in results.labels(SWEEP, "model"):
-        scene = next(c.scene for c in planned if c.sweep == SWEEP and c.labels["model"] == label)
+    for label in results.labels(sweep, "model"):
+        scene = next(c.scene for c in planned if c.sweep == sweep and c.labels["model"] == label)
         runs = {}
         for case in planned:
             if same_model(case.scene, scene):
@@ -194,34 +207,38 @@ def line_key(station: str, side: str | None) -> str:
 
 def with_node_mean(result: dict, station: str) -> dict:
     """``result`` with the lines of the node's mean side, ``{kind}_{station}_mean``: the mean of
-    the minus and plus lines' values (stress tensor, pressure, displacement) at their common
+    the minus and plus lines' values (stress tensor, pressure, displacement, the recovered stress
+    if the run has it) at their common
     points.  The displacement is continuous at a node, so both sides have one section frame
     and the mean side's sigma_nn and p are the means of the sides' (stresses.profile is linear
     in the stress for a given frame)."""
     lines = dict(result["lines"])
-    for kind in ("stress", "pressure", "displacement"):
+    for kind in ("stress", "pressure", "displacement", "recovered"):
+        if f"{kind}_{station}_minus" not in lines:          # a run without recovered lines
+            continue
         minus, plus = lines[f"{kind}_{station}_minus"], lines[f"{kind}_{station}_plus"]
         mean = (np.asarray(minus["values"], float) + np.asarray(plus["values"], float)) / 2.0
         lines[f"{kind}_{station}_mean"] = {"s": minus["s"], "values": mean}
     return {**result, "lines": lines}
 
 
-def run_errors(result: dict, reference: dict) -> dict[str, dict]:
-    """``{line key: {quantity: e_f}}`` of one run at the table's stations and sides
-    (:func:`studies.reports.stresses.errors`, the node mean included)."""
+def run_errors(result: dict, reference: dict, recovered: bool = False) -> dict[str, dict]:
+    """``{line key: {quantity: e_f}}`` of one run's own (or ``recovered``) stress at the table's
+    stations and sides (:func:`studies.reports.stresses.errors`, the node mean included)."""
     mine, ref = with_node_mean(result, NODE), with_node_mean(reference, NODE)
-    return {line_key(st, side): stresses.errors(mine, ref, line_key(st, side))
+    return {line_key(st, side): stresses.errors(mine, ref, line_key(st, side), recovered)
             for st, sides in SIDES.items() for side in sides}
 
 
-def finest_change(runs: dict, reference: dict, key: str, quantity: str) -> float | None:
+def finest_change(runs: dict, reference: dict, key: str, quantity: str, recovered: bool = False) -> float | None:
     """max_points |f_finest - f_previous| / max_points |f_solid| at a line: how much the profile
     still moves between the model's two finest runs with a value, on the scale of its error
     (None if it has fewer)."""
     present = [case for case in runs.values() if case is not None]
     if len(present) < 2:
         return None
-    previous, finest = (stresses.profile(with_node_mean(c.result, NODE), key)[quantity] for c in present[-2:])
+    previous, finest = (stresses.profile(with_node_mean(c.result, NODE), key, recovered)[quantity]
+                        for c in present[-2:])
     scale = np.max(np.abs(stresses.profile(with_node_mean(reference, NODE), key)[quantity]))
     return float(np.max(np.abs(finest - previous)) / scale)
 
@@ -230,40 +247,49 @@ def percent_or_none(value: float | None) -> float | None:
     return None if value is None else 100.0 * value
 
 
-def refinement_table(found, reference: dict) -> Table:
+def refinement_table(found, reference: dict, recovered: bool = False) -> Table:
     """The table of every model's errors under refinement and their readings (``found``:
-    :func:`model_runs`; ``reference``: the solid's result)."""
+    :func:`model_runs`; ``reference``: the solid's result); with ``recovered``, two rows for each,
+    the element's own stress and the recovered one (column "stress")."""
     levels = sorted({n for _, runs in found for n in runs})
-    table = Table(["model", "station", "side", "quantity", *(f"e at {n} el. (%)" for n in levels),
-                   "target T (%)", "reading", "limit E (%)", "order q",
+    kinds = (False, True) if recovered else (False,)
+    table = Table(["model", "station", "side", "quantity", *(["stress"] if recovered else []),
+                   *(f"e at {n} el. (%)" for n in levels), "target T (%)", "reading", "limit E (%)", "order q",
                    "profile change between the two finest runs (%)"],
-                  title="Cantilever stresses under refinement along the beam: the closest ANCF models against the "
-                        f"solid ({stresses.REFERENCE_MESH})")
+                  title=(RECOVERED_TITLE if recovered else "Cantilever stresses under refinement along the beam: the "
+                         "closest ANCF models") + f" against the solid ({stresses.REFERENCE_MESH})")
     for label, runs in found:
-        errors = {n: run_errors(case.result, reference) if case is not None else None for n, case in runs.items()}
+        errors = {(n, kind): run_errors(case.result, reference, kind) if case is not None else None
+                  for n, case in runs.items() for kind in kinds}
         for station, quantity, tolerance in TARGETS:
             for side in SIDES[station]:
                 key = line_key(station, side)
-                sequence = [(n, errors[n][key][quantity] if errors.get(n) else None) for n in levels]
-                reading = classify(sequence, tolerance)
-                table.add([label, STATION_NAMES[station], side or "inside", quantity,
-                           *(percent_or_none(e) for _, e in sequence), 100.0 * tolerance, reading.text,
-                           percent_or_none(reading.limit), reading.order,
-                           percent_or_none(finest_change(runs, reference, key, quantity))])
+                for kind in kinds:
+                    sequence = [(n, errors[n, kind][key][quantity] if errors.get((n, kind)) else None) for n in levels]
+                    reading = classify(sequence, tolerance)
+                    table.add([label, STATION_NAMES[station], side or "inside", quantity,
+                               *([("recovered" if kind else "own")] if recovered else []),
+                               *(percent_or_none(e) for _, e in sequence), 100.0 * tolerance, reading.text,
+                               percent_or_none(reading.limit), reading.order,
+                               percent_or_none(finest_change(runs, reference, key, quantity, kind))])
     return table
 
 
 def write(results, reference) -> list[Path]:
-    """``refinement.md``/``.csv`` in the study's output folder (nothing if the study has no
-    ``refinement`` sweep); ``reference``: the solid's converged case."""
-    if SWEEP not in results.sweeps:
-        return []
-    found = model_runs(results)
-    shown = [reference, *(case for _, runs in found for case in runs.values() if case is not None)]
-    notes = [*NOTES, *(["", *stresses.key(shown)] if stresses.key(shown) else []),
-             *(["", *not_shown(results, SWEEP)] if not_shown(results, SWEEP) else [])]
-    return refinement_table(found, reference.result).write(results.output_dir / "refinement", notes=notes,
-                                                           footer=provenance(results, shown))
+    """``refinement.md``/``.csv`` and ``recovered.md``/``.csv`` in the study's output folder (each only
+    if the study has its sweep); ``reference``: the solid's converged case."""
+    written = []
+    for sweep, name, notes, recovered in ((SWEEP, "refinement", NOTES, False),
+                                          (RECOVERED_SWEEP, "recovered", RECOVERED_NOTES, True)):
+        if sweep not in results.sweeps:
+            continue
+        found = model_runs(results, sweep)
+        shown = [reference, *(case for _, runs in found for case in runs.values() if case is not None)]
+        notes = [*notes, *(["", *stresses.key(shown)] if stresses.key(shown) else []),
+                 *(["", *not_shown(results, sweep)] if not_shown(results, sweep) else [])]
+        written += refinement_table(found, reference.result, recovered).write(
+            results.output_dir / name, notes=notes, footer=provenance(results, shown))
+    return written
 
 
 def report(results) -> list[Path]:

@@ -91,18 +91,27 @@ def section_frame(result, station) -> tuple[np.ndarray, np.ndarray]:
     return np.array([t[1], -t[0], 0.0]), t
 
 
-def profile(result, station) -> dict[str, np.ndarray]:
-    """sigma_nn, sigma_nt (section frame) and p at the line's points, and the height y of each point."""
-    stress = np.asarray(result["lines"][f"stress_{station}"]["values"], float)      # (points, 3, 3)
-    s = np.asarray(result["lines"][f"stress_{station}"]["s"], float)
+def profile(result, station, recovered: bool = False) -> dict[str, np.ndarray]:
+    """sigma_nn, sigma_nt (section frame) and p at the line's points, and the height y of each point:
+    of the run's own stress, or of its recovered stress (``recovered_{station}``, ANCF only; its
+    pressure is tr sigma_R / 3, docs/ancf.md "Stresses")."""
+    line = result["lines"][f"{'recovered' if recovered else 'stress'}_{station}"]
+    stress = np.asarray(line["values"], float)                                      # (points, 3, 3)
+    s = np.asarray(line["s"], float)
     n, t = section_frame(result, station)
-    return {"y": s - s[-1] / 2, "sigma_nn": stress @ n @ n, "sigma_nt": stress @ n @ t,
-            "p": np.asarray(result["lines"][f"pressure_{station}"]["values"], float)}
+    p = (np.trace(stress, axis1=-2, axis2=-1) / 3.0 if recovered
+         else np.asarray(result["lines"][f"pressure_{station}"]["values"], float))
+    return {"y": s - s[-1] / 2, "sigma_nn": stress @ n @ n, "sigma_nt": stress @ n @ t, "p": p}
 
 
-def errors(result, reference, station) -> dict[str, float | None]:
-    """e_f of each quantity at a station; None for a shear stress too small to compare (SHEAR_FLOOR)."""
-    mine, ref = profile(result, station), profile(reference, station)
+def has_recovered(result, station) -> bool:
+    return f"recovered_{station}" in result["lines"]
+
+
+def errors(result, reference, station, recovered: bool = False) -> dict[str, float | None]:
+    """e_f of each quantity at a station (of the run's recovered stress if ``recovered``) against the
+    reference's own; None for a shear stress too small to compare (SHEAR_FLOOR)."""
+    mine, ref = profile(result, station, recovered), profile(reference, station)
     scale = {q: float(np.max(np.abs(ref[q]))) for q in QUANTITIES}
     return {q: (None if q == "sigma_nt" and scale[q] < SHEAR_FLOOR * scale["sigma_nn"]
                 else float(np.max(np.abs(mine[q] - ref[q])) / scale[q])) for q in QUANTITIES}
