@@ -14,7 +14,7 @@ from scipy.spatial.transform import Rotation
 
 from ancf.element.quadrature import gauss_legendre
 from ancf.element.recovery import (CentreSection, antiderivative_weights, derivative_weights, flexure, patch,
-                                   recovered_stress, value_weights)
+                                   recovered_stresses, value_weights)
 from ancf.model import build_model
 from ancf.run import check_scene, run_scene
 from reference_fem.scene_checks import check_scene as check_solid_scene
@@ -156,8 +156,8 @@ def test_the_recovery_is_frame_indifferent():
     def recovered(u):
         E = beam.element_coordinates(u)
         sections = [CentreSection(model.elastic, E[np.arange(beam.n_beams) * beam.elements + k]) for k in stations]
-        return recovered_stress(model.elastic, sections, stations, 2, layer,
-                                E[[layer * beam.elements + k for k in stations]], local)
+        return recovered_stresses(model.elastic, sections, stations, 2, layer,
+                                  E[[layer * beam.elements + k for k in stations]], local)[0]
     sigma = recovered(u)
     assert np.abs(sigma).max() > 1e3                                   # a stressed state
     np.testing.assert_allclose(recovered(turned), Q @ sigma @ Q.T, atol=1e-9 * np.abs(sigma).max())

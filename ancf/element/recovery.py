@@ -162,14 +162,14 @@ class CentreSection:
         self.f = traction.reshape(beam.n_beams, SECTION_POINTS, SECTION_POINTS, 3)
         self.centres = beam.centres                                                 # (layers, 2): y_b, z_b
 
-    def below(self, axis: int, c: float) -> np.ndarray:
-        """int over {coordinate ``axis`` (1: Y, 2: Z) < c} of P e_X dA."""
+    def below(self, axis: int, c) -> np.ndarray:
+        """int over {coordinate ``axis`` (1: Y, 2: Z) < c} of P e_X dA, for heights (widths) c (q,): (q, 3)."""
         nodes, size = (self.eta, self.hl) if axis == 1 else (self.zeta, self.wl)
-        upper = np.clip(c - self.centres[:, axis - 1], -size / 2, size / 2)         # per layer, local
-        partial = antiderivative_weights(nodes, -size / 2, size / 2, upper)         # (layers, n)
+        upper = np.clip(np.asarray(c, float)[:, None] - self.centres[None, :, axis - 1], -size / 2, size / 2)
+        partial = antiderivative_weights(nodes, -size / 2, size / 2, upper)         # (q, layers, n), local
         if axis == 1:
-            return np.einsum("bi,k,bikc->c", partial, self.w_zeta, self.f)
-        return np.einsum("i,bk,bikc->c", self.w_eta, partial, self.f)
+            return np.einsum("qbi,k,bikc->qc", partial, self.w_zeta, self.f)
+        return np.einsum("i,qbk,bikc->qc", self.w_eta, partial, self.f)
 
     def moment(self, axis: int) -> np.ndarray:
         """int Y P e_X dA (axis 1) or int Z P e_X dA (axis 2)."""
@@ -191,69 +191,74 @@ def patch(station: int, elements: int) -> range:
     return range(first, first + size)
 
 
-def tractions(beam, sections, stations, X: float, y: float, z: float):
+def tractions(beam, sections, stations, X, y, z):
     """The mean reference tractions t_Y(X, y), t_Z(X, z) on the planes Y = y and Z = z and the
-    shear forces V_Y, V_Z at X (module docstring): d/dx of the interpolant through the centres of
-    the elements ``stations`` of their sections ``sections`` (:class:`CentreSection`)."""
+    shear forces V_Y, V_Z at X, for points (arrays (q,); results (q, 3)) (module docstring):
+    d/dx of the interpolant through the centres of the elements ``stations`` of their sections
+    ``sections`` (:class:`CentreSection`)."""
     centres = (np.asarray(stations, float) + 0.5) * beam.element_length
-    d = derivative_weights(centres, centres[0], centres[-1], X)
+    d = _per_point(derivative_weights, centres, X)                                         # (q, patch)
 
-    def slope(integral):
-        return d @ np.array([integral(section) for section in sections])
+    def slope(integral):                                       # integral(section) -> (q, 3) or (3,)
+        values = np.array([np.broadcast_to(integral(section), (len(X), 3)) for section in sections])
+        return np.einsum("qp,pqc->qc", d, values)
     N = slope(CentreSection.force)
-    T_Y = -slope(lambda s: s.below(1, y)) + (y + beam.height / 2) / beam.height * N
-    T_Z = -slope(lambda s: s.below(2, z)) + (z + beam.width / 2) / beam.width * N
+    T_Y = -slope(lambda s: s.below(1, y)) + ((y + beam.height / 2) / beam.height)[:, None] * N
+    T_Z = -slope(lambda s: s.below(2, z)) + ((z + beam.width / 2) / beam.width)[:, None] * N
     return (T_Y / beam.width, T_Z / beam.height, slope(lambda s: s.moment(1)), slope(lambda s: s.moment(2)))
 
 
-def middle_points(beam, local) -> np.ndarray:
-    """(1, 3): the point of the same (y, z) at the middle of an element."""
-    return np.array([[beam.element_length / 2, local[1], local[2]]])
+def _per_point(weights, centres, X) -> np.ndarray:
+    """(q, patch): the interpolation ``weights`` through the patch's centres at each X, once per
+    distinct X (a line through a section has one)."""
+    distinct = {x: weights(centres, centres[0], centres[-1], x) for x in dict.fromkeys(X.tolist())}
+    return np.stack([distinct[x] for x in X.tolist()])
 
 
 def _unit(v):
-    return v / np.linalg.norm(v)
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
-def _symmetric(s):
-    """The symmetric 3 x 3 tensor of its six components (xx, yy, zz, yz, xz, xy)."""
-    xx, yy, zz, yz, xz, xy = s
-    return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+#: the symmetric 3 x 3 tensors of the six components (xx, yy, zz, yz, xz, xy)
+_SYMMETRIC_BASIS = np.array([[[1, 0, 0], [0, 0, 0], [0, 0, 0]], [[0, 0, 0], [0, 1, 0], [0, 0, 0]],
+                             [[0, 0, 0], [0, 0, 0], [0, 0, 1]], [[0, 0, 0], [0, 0, 1], [0, 1, 0]],
+                             [[0, 0, 1], [0, 0, 0], [1, 0, 0]], [[0, 1, 0], [1, 0, 0], [0, 0, 0]]], float)
 
 
-def recovered_stress(elastic, sections, stations, station: int, layer: int, U_patch, local) -> np.ndarray:
-    """sigma_R (3 x 3, global frame) at the local point ``local`` of element ``station`` of
-    sub-beam ``layer``, from the sections ``sections`` (:class:`CentreSection`) of the elements ``stations``
-    (:func:`patch`) and the displacements ``U_patch`` (len(stations), slots, 3) of that layer's
-    elements there (module docstring)."""
-    beam = elastic.beam
-    local = np.asarray(local, float)
-    centre = beam.centres[layer]
-    X, y, z = station * beam.element_length + local[0], local[1] + centre[0], local[2] + centre[1]
+def recovered_stresses(elastic, sections, stations, station: int, layer: int, U_patch, local) -> np.ndarray:
+    """sigma_R (q, 3, 3; global frame) at the local points ``local`` (q, 3) of element ``station`` of
+    sub-beam ``layer``, from the sections ``sections`` (:class:`CentreSection`) of the elements
+    ``stations`` (:func:`patch`) and the displacements ``U_patch`` (len(stations), slots, 3) of that
+    layer's elements there (module docstring)."""
+    beam, l = elastic.beam, elastic.beam.element_length
+    local = np.atleast_2d(np.asarray(local, float))
+    X = station * l + local[:, 0]
+    y, z = local[:, 1] + beam.centres[layer, 0], local[:, 2] + beam.centres[layer, 1]
     t_Y, t_Z, V_Y, V_Z = tractions(beam, sections, stations, X, y, z)
-    # F and the element's own stress at the same (y, z) of the patch's element centres, interpolated to X
-    centres = (np.asarray(stations, float) + 0.5) * beam.element_length
-    weights = value_weights(centres, centres[0], centres[-1], X)
-    middle = PointSet.at(middle_points(beam, local), np.ones(1), beam.element_length, beam.element)
+    # F and the element's own stress at the same (y, z) at the patch's element centres, interpolated to X
+    centres = (np.asarray(stations, float) + 0.5) * l
+    weights = _per_point(value_weights, centres, X)                                        # (q, patch)
+    middle = np.column_stack([np.full(len(local), l / 2), local[:, 1:]])
     U_patch = np.asarray(U_patch)
-    F = np.einsum("p,pij->ij", weights, Kinematics(U_patch, middle, False).F[:, 0])
-    own = np.einsum("p,pij->ij", weights, stresses(elastic, U_patch, middle_points(beam, local)).cauchy[:, 0])
-    r_x, r_y, r_z = F.T
+    F = np.einsum("qp,pqij->qij", weights, Kinematics(U_patch, PointSet.at(middle, np.ones(len(middle)), l,
+                                                                           beam.element), False).F)
+    own = np.einsum("qp,pqij->qij", weights, stresses(elastic, U_patch, middle).cauchy)
+    r_x, r_y, r_z = F[..., 0], F[..., 1], F[..., 2]
     n_X, n_Y, n_Z = np.cross(r_y, r_z), np.cross(r_z, r_x), np.cross(r_x, r_y)
     normal, a, b = _unit(n_X), _unit(n_Y), _unit(n_Z)
-    s_Y, s_Z = t_Y / np.linalg.norm(n_Y), t_Z / np.linalg.norm(n_Z)     # Cauchy tractions (Nanson)
+    area_Y, area_Z = np.linalg.norm(n_Y, axis=-1), np.linalg.norm(n_Z, axis=-1)
     # Saint-Venant's distribution of the shear along the fibre across the width (and the height)
     nu, h, w = elastic.poisson_ratio, beam.height, beam.width
     along_y, across_y = flexure(y, z, h / 2, w / 2, nu)            # by the shear force along Y
     along_z, across_z = flexure(z, y, w / 2, h / 2, nu)            # along Z: the roles swapped
-    per_I_y = normal @ V_Y / np.linalg.norm(n_Y) / (w * h**3 / 12.0)
-    per_I_z = normal @ V_Z / np.linalg.norm(n_Z) / (h * w**3 / 12.0)
-    s_Y = s_Y + normal * (per_I_y * along_y + per_I_z * across_z)
-    s_Z = s_Z + normal * (per_I_y * across_y + per_I_z * along_z)
-    sigma_nn = normal @ own @ normal
+    per_I_y = np.einsum("qc,qc->q", normal, V_Y) / area_Y / (w * h**3 / 12.0)
+    per_I_z = np.einsum("qc,qc->q", normal, V_Z) / area_Z / (h * w**3 / 12.0)
+    s_Y = t_Y / area_Y[:, None] + normal * (per_I_y * along_y + per_I_z * across_z)[:, None]   # Nanson
+    s_Z = t_Z / area_Z[:, None] + normal * (per_I_y * across_y + per_I_z * along_z)[:, None]
+    sigma_nn = np.einsum("qi,qij,qj->q", normal, own, normal)
     # the six components of a symmetric sigma with sigma a = s_Y, sigma b = s_Z, n . sigma n = sigma_nn
-    basis = [_symmetric(e) for e in np.eye(6)]
-    rows = np.concatenate([np.stack([S @ a for S in basis], axis=1), np.stack([S @ b for S in basis], axis=1),
-                           [[normal @ S @ normal for S in basis]]])
-    components = np.linalg.lstsq(rows, np.concatenate([s_Y, s_Z, [sigma_nn]]), rcond=None)[0]
-    return _symmetric(components)
+    rows = np.concatenate([np.einsum("kij,qj->qik", _SYMMETRIC_BASIS, a), np.einsum("kij,qj->qik", _SYMMETRIC_BASIS, b),
+                           np.einsum("qi,kij,qj->qk", normal, _SYMMETRIC_BASIS, normal)[:, None, :]], axis=1)
+    values = np.concatenate([s_Y, s_Z, sigma_nn[:, None]], axis=1)
+    components = np.linalg.solve(np.einsum("qik,qil->qkl", rows, rows), np.einsum("qik,qi->qk", rows, values))
+    return np.einsum("qk,kij->qij", components, _SYMMETRIC_BASIS)

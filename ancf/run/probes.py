@@ -9,7 +9,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ancf.element.recovery import CentreSection, patch, recovered_stress
+from ancf.element.recovery import CentreSection, patch, recovered_stresses
 from ancf.element.stress import beyond, section_resultants, stresses
 from ancf.model.points import displacement, jacobian_at, material_point, position, station
 
@@ -71,13 +71,43 @@ def probe(state: State, point, quantity: str, side: str = ""):
     if quantity in STRESS_QUANTITIES:
         return stress_at(state, point, quantity, side)
     if quantity == RECOVERED:
-        element, local = material_point(state.beam, point, side)
-        layer, j = divmod(element, state.beam.elements)
-        stations = patch(j, state.beam.elements)
-        U = [state.u.reshape(-1, 3)[state.beam.element_slots(layer * state.beam.elements + k)] for k in stations]
-        return recovered_stress(state.model.elastic, [state.centre_section(k) for k in stations], stations, j,
-                                layer, U, local).tolist()
+        return recovered_at(state, [point], side)[0]
     raise ValueError(f"unknown probe quantity {quantity!r}")
+
+
+def _by_element(state: State, points, side: str, evaluate) -> list:
+    """``evaluate(element, locals)`` -> one value per local point, for the points of each element
+    together (a line through a section lies in one), as JSON values in the points' order."""
+    located = [material_point(state.beam, point, side) for point in points]
+    out = [None] * len(points)
+    for element in dict.fromkeys(e for e, _ in located):
+        which = [n for n, (e, _) in enumerate(located) if e == element]
+        for n, value in zip(which, evaluate(element, np.array([located[n][1] for n in which]))):
+            out[n] = value.tolist() if isinstance(value, np.ndarray) else float(value)
+    return out
+
+
+def stresses_along(state: State, points, quantity: str, side: str = "") -> list:
+    """:func:`stress_at` at many material points: one evaluation per element."""
+    def evaluate(element, local):
+        U = state.u.reshape(-1, 3)[state.beam.element_slots(element)]
+        s = stresses(state.model.elastic, U[None], local)
+        return s.pressure[0] if quantity == "pressure" else (s.cauchy if quantity == "stress" else s.piola)[0]
+    return _by_element(state, points, side, evaluate)
+
+
+def recovered_at(state: State, points, side: str = "") -> list:
+    """The recovered stress (:func:`ancf.element.recovery.recovered_stresses`) at material points, as
+    nested lists; the points of one element (a line through the section) are evaluated together."""
+    beam = state.beam
+
+    def evaluate(element, local):
+        layer, j = divmod(element, beam.elements)
+        stations = patch(j, beam.elements)
+        U = [state.u.reshape(-1, 3)[beam.element_slots(layer * beam.elements + k)] for k in stations]
+        return recovered_stresses(state.model.elastic, [state.centre_section(k) for k in stations], stations, j,
+                                  layer, U, local)
+    return _by_element(state, points, side, evaluate)
 
 
 def section(state: State, x: float, side: str, density: float) -> dict:

@@ -19,7 +19,7 @@ from scene.provenance import git_state, library_versions, machine, now
 from ancf import __version__
 from ancf.element.kernels import BACKEND
 
-from .probes import State, line_points, probe, section
+from .probes import RECOVERED, STRESS_QUANTITIES, State, line_points, probe, recovered_at, section, stresses_along
 
 
 def jacobian_statistics(model, u) -> dict:
@@ -54,6 +54,10 @@ def line_values(state: State, line: dict) -> list:
     """The values of one of the scene's ``[[lines]]`` at its points in a state."""
     _, points = line_points(line["start"], line["end"], line["points"])
     side = line["side"]
+    if line["quantity"] == RECOVERED:               # the points of one element at once
+        return recovered_at(state, points, side)
+    if line["quantity"] in STRESS_QUANTITIES:
+        return stresses_along(state, points, line["quantity"], side)
     return [probe(state, p, line["quantity"], side) for p in points]
 
 
