@@ -45,7 +45,7 @@ import numpy as np
 from studies.reports import models, plots
 from studies.reports.reporting import Table, not_shown, provenance, stamp
 
-REFERENCE_MESH = "q2-q1 48x4x4"
+REFERENCE_MESH = "q2-q1 48x8x8"
 CLAMP = "clamp_0p02L"
 MIDDLE = "0p5L"          # a node of the 48-element mesh: the worse of its two sides
 QUANTITIES = ("sigma_nn", "sigma_nt", "p")
