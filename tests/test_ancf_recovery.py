@@ -1,4 +1,4 @@
-"""The recovered stress of the ANCF beam (``stress-recovered``, ancf/element/recovery.py).
+"""The recovered stress of the ANCF beam (``stress-recovered``, ancf/model/recovery.py).
 
 Against closed forms in the linear range: Jourawski's width-averaged shear
 stress 3 V / (2 A) (1 - 4 y^2 / h^2) of an end-loaded cantilever, Saint-
@@ -13,7 +13,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from ancf.element.quadrature import gauss_legendre
-from ancf.element.recovery import (CentreSection, antiderivative_weights, derivative_weights, flexure, patch,
+from ancf.model.recovery import (CentreSection, antiderivative_weights, derivative_weights, flexure, patch,
                                    recovered_stresses, value_weights)
 from ancf.model import build_model
 from ancf.run import check_scene, run_scene

@@ -9,16 +9,16 @@ from functools import cached_property
 
 import numpy as np
 
-from ancf.element.recovery import CentreSection, patch, recovered_stresses
+from ancf.model.recovery import CentreSection, patch, recovered_stresses
 from ancf.element.stress import beyond, section_resultants, stresses
 from ancf.model.points import displacement, jacobian_at, material_point, position, station
 
 #: Gauss points per direction over each layer's cross-section for the section
-#: resultants (P is rational in y and z): docs/ancf.md, "Stresses and section resultants"
+#: resultants (P is rational in y and z): docs/ancf.md, "Stresses"
 SECTION_POINTS = 8
 
 STRESS_QUANTITIES = ("stress", "piola", "pressure")
-#: the stress recovered from equilibrium over the section (:mod:`ancf.element.recovery`), an output of
+#: the stress recovered from equilibrium over the section (:mod:`ancf.model.recovery`), an output of
 #: its own beside the element's "stress"
 RECOVERED = "stress-recovered"
 
@@ -97,7 +97,7 @@ def stresses_along(state: State, points, quantity: str, side: str = "") -> list:
 
 
 def recovered_at(state: State, points, side: str = "") -> list:
-    """The recovered stress (:func:`ancf.element.recovery.recovered_stresses`) at material points, as
+    """The recovered stress (:func:`ancf.model.recovery.recovered_stresses`) at material points, as
     nested lists; the points of one element (a line through the section) are evaluated together."""
     beam = state.beam
 

@@ -86,9 +86,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.polynomial import legendre
 
-from .invariants import Kinematics, PointSet
-from .quadrature import gauss_legendre
-from .stress import stresses
+from ancf.element.invariants import Kinematics, PointSet
+from ancf.element.quadrature import gauss_legendre
+from ancf.element.stress import stresses
 
 #: Gauss points per direction over each layer's section (P is rational in y and z, as for the
 #: section resultants, ancf.run.probes.SECTION_POINTS)
