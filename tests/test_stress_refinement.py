@@ -243,7 +243,7 @@ def test_the_report_renders_with_records_missing(stored, tmp_path):
                    for row in by_model[label])
     written = sr.write(results, results.one("solid", mesh=stresses.REFERENCE_MESH))
     text = (tmp_path / "stresses" / "refinement.md").read_text()
-    assert [p.name for p in written] == ["refinement.md", "refinement.csv"]
+    assert [p.name for p in written] == ["refinement.md", "refinement.csv", "recovered.md", "recovered.csv"]
     assert "`refinement/model=78: fbar-linear NoL 1/elements=384`: not run yet" in text
     assert "the node mean" in text and "`54: ...` the warping section" in text
 
@@ -261,3 +261,22 @@ def test_the_stresses_report_writes_the_refinement_table(tmp_path):
     results = _results(tmp_path)
     written = sr.report(results)
     assert tmp_path / "stresses" / "refinement.md" in written
+
+
+def test_the_recovered_table_sets_each_runs_own_and_recovered_stress_side_by_side(stored):
+    found = sr.model_runs(stored, sr.RECOVERED_SWEEP)
+    if not any(case is not None for _, runs in found for case in runs.values()):
+        pytest.skip("no recovered records in results/stresses/")
+    reference = stored.one("solid", mesh=stresses.REFERENCE_MESH)
+    table = sr.refinement_table(found, reference.result, recovered=True)
+    rows, levels = table.rows, sorted({n for _, runs in found for n in runs})
+    assert len(rows) == 2 * len(found) * sum(len(sr.SIDES[st]) for st, _, _ in sr.TARGETS)
+    for own, recovered in zip(rows[::2], rows[1::2]):       # the same model, station, side and quantity
+        assert own[:4] == recovered[:4] and (own[4], recovered[4]) == ("own", "recovered")
+    label, runs = next((label, runs) for label, runs in found if any(runs.values()))
+    n, case = next((n, c) for n, c in runs.items() if c is not None)
+    column = 5 + levels.index(n)
+    for kind, row in zip(("own", "recovered"), (r for r in rows if r[0] == label and r[1] == "0.1 L"
+                                                and r[3] == "sigma_nt")):
+        error = sr.run_errors(case.result, reference.result, kind == "recovered")["0p1L"]["sigma_nt"]
+        assert row[4] == kind and row[column] == pytest.approx(100 * error)

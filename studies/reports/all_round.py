@@ -1,7 +1,8 @@
 """All-round picks: one configuration for every quantity of a class, with its worst error.
 
 A user rarely wants one quantity.  For each class of the recommendation table
-(in-plane statics, out of the plane, stresses, frequencies, dynamics) this
+(in-plane statics, out of the plane, stresses -- the element's own, and the
+recovered ones --, frequencies, dynamics) this
 module names the ANCF model -- element, treatment, layers and ties,
 :func:`studies.reports.models.describe` -- that is within a tolerance on
 *every* quantity of the class by the robust rule (:mod:`studies.reports.robust`),
@@ -27,7 +28,10 @@ from studies.reports import models, robust
 CLASSES = (
     ("in-plane statics", lambda name: name.startswith("static tip")),
     ("out of the plane", lambda name: name.startswith(("tip twist", "lateral tip deflection"))),
-    ("stresses", lambda name: name.startswith(("bending stress", "pressure", "shear stress", "section resultants"))),
+    ("stresses", lambda name: name.startswith(("bending stress", "pressure", "shear stress", "section resultants"))
+     and ", recovered" not in name),
+    # the same with the recovered stress (docs/ancf.md "Stresses") in place of the element's own
+    ("stresses, recovered", lambda name: (", recovered" in name) or name.startswith("section resultants")),
     ("frequencies", lambda name: name.startswith("first ")),
     ("dynamics", lambda name: " over 0-" in name or name.startswith("J at A")),
 )

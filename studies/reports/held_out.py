@@ -68,7 +68,7 @@ def checks(quantity: str) -> tuple[str, list[tuple[str, str]]]:
         return "twist", [("flat", f"twist, {size}")]
     if quantity.startswith("lateral tip deflection"):
         return "lateral", [("tall", f"lateral, {size}")]
-    if any(quantity == name for name, _, _ in STRESS_ROWS):
+    if any(quantity == name for name, _, _, _ in STRESS_ROWS):
         return "stress", list(IN_PLANE)
     if quantity.endswith(f"tip over 0-{SPAN:g} s (NH)"):
         return "dynamic", [FALLING]
@@ -156,11 +156,11 @@ def error(case, reference: Reference, kind: str, quantity: str) -> float | None:
     if kind == "dynamic":
         d = planar_distance(from_case(case, ""), from_case(reference.finest, ""), TIP, SPAN)
         return None if d is None else d / reference.scale()
-    if kind == "stress":
-        names, field = next((n, f) for name, n, f in STRESS_ROWS if name == quantity)
+    if kind == "stress":                  # a recovered row reads the ANCF run's recovered stress
+        names, field, recovered = next((n, f, r) for name, n, f, r in STRESS_ROWS if name == quantity)
         mine, ref = (stress_refinement.with_node_mean(r, stress_refinement.NODE)
                      for r in (case.result, reference.finest.result))
-        found = [stresses.errors(mine, ref, st)[field] for st in names]
+        found = [stresses.errors(mine, ref, st, recovered and case.solver == "ancf")[field] for st in names]
         return None if None in found else max(found)
     value, _, _ = reference.value(kind)
     return float(np.linalg.norm(_scalar(case, kind) - value) / np.linalg.norm(value))
@@ -278,7 +278,9 @@ def reference_table(refs) -> Table:
                    number(ref.scale(), 6), 100 * ref.uncertainty(), None])
             continue
         if (geometry, load) in IN_PLANE:        # the stresses: the middle level's own error against the finest
-            for name, _, _ in STRESS_ROWS:
+            for name, _, _, recovered in STRESS_ROWS:
+                if recovered:                   # the same solid quantity as its own row's
+                    continue
                 e = uncertainty(ref, "stress", name)
                 t.add([GEOMETRY_NAMES[geometry], load, name, "", "the finest level",
                        None if e is None else 100 * e, None])

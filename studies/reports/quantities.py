@@ -104,13 +104,26 @@ def static_tip(root) -> list[Quantity]:
                      f"{reference.relative_uncertainty:.2g} %)")]
 
 
-STRESS_ROWS = (("bending stress sigma_nn at 0.5 L (NH)", ("0p5L_minus", "0p5L_plus"), "sigma_nn"),
-               ("bending stress sigma_nn at 0.5 L, mean of the node's two sides (NH)", ("0p5L_mean",), "sigma_nn"),
-               ("pressure p at 0.5 L, mean of the node's two sides (NH)", ("0p5L_mean",), "p"),
-               ("bending stress sigma_nn at 0.1 L (NH)", ("0p1L",), "sigma_nn"),
-               ("pressure p at 0.5 L (NH)", ("0p5L_minus", "0p5L_plus"), "p"),
-               ("pressure p at 0.1 L (NH)", ("0p1L",), "p"),
-               ("shear stress sigma_nt at 0.1 L (NH)", ("0p1L",), "sigma_nt"))
+#: (name, stations, quantity, recovered): the stress rows; a station list's worse side counts.  The
+#: recovered rows read the recovered stress of the ``recovered`` sweep's runs (docs/ancf.md "Stresses"),
+#: nearly one-valued at a node, so their worse side is the only one given
+STRESS_ROWS = (("bending stress sigma_nn at 0.5 L (NH)", ("0p5L_minus", "0p5L_plus"), "sigma_nn", False),
+               ("bending stress sigma_nn at 0.5 L, mean of the node's two sides (NH)", ("0p5L_mean",), "sigma_nn",
+                False),
+               ("pressure p at 0.5 L, mean of the node's two sides (NH)", ("0p5L_mean",), "p", False),
+               ("bending stress sigma_nn at 0.1 L (NH)", ("0p1L",), "sigma_nn", False),
+               ("pressure p at 0.5 L (NH)", ("0p5L_minus", "0p5L_plus"), "p", False),
+               ("pressure p at 0.1 L (NH)", ("0p1L",), "p", False),
+               ("shear stress sigma_nt at 0.1 L (NH)", ("0p1L",), "sigma_nt", False),
+               ("bending stress sigma_nn at 0.5 L, recovered (NH)", ("0p5L_minus", "0p5L_plus"), "sigma_nn", True),
+               ("pressure p at 0.5 L, recovered (NH)", ("0p5L_minus", "0p5L_plus"), "p", True),
+               ("bending stress sigma_nn at 0.1 L, recovered (NH)", ("0p1L",), "sigma_nn", True),
+               ("pressure p at 0.1 L, recovered (NH)", ("0p1L",), "p", True),
+               ("shear stress sigma_nt at 0.1 L, recovered (NH)", ("0p1L",), "sigma_nt", True))
+
+
+RECOVERED_CAVEAT = ("The ANCF runs report it as lines of quantity \"stress-recovered\" (docs/ancf.md \"Stresses\"), "
+                    "which a scene asks for beside its settings")
 
 
 def stress_quantities(root) -> list[Quantity]:
@@ -118,28 +131,29 @@ def stress_quantities(root) -> list[Quantity]:
     reference = study.one("solid", mesh=stresses.REFERENCE_MESH) if study is not None else None
     if reference is None:
         return []
-    ancf = _ancf(study)
+    ancf, recovered = _ancf(study), study.converged(stress_refinement.RECOVERED_SWEEP)
     solids = [c for c in study.converged("solid") if c.case_id != reference.case_id]
-    stations = {st for _, names, _ in STRESS_ROWS for st in names}
+    stations = {st for _, names, _, _ in STRESS_ROWS for st in names}
 
     def with_mean(result):                  # the node's mean side, 0p5L_mean (stress_refinement)
         return stress_refinement.with_node_mean(result, stress_refinement.NODE)
     solid = with_mean(reference.result)
-    per_case = {c.case_id: {st: stresses.errors(with_mean(c.result), solid, st) for st in stations}
-                for c in ancf + solids}                 # every profile compared once
+    per_case = {(c.case_id, kind): {st: stresses.errors(with_mean(c.result), solid, st, kind) for st in stations}
+                for cases, kind in ((ancf + solids, False), (recovered, True)) for c in cases}
     found = []
-    for name, names, quantity in STRESS_ROWS:
+    for name, names, quantity, kind in STRESS_ROWS:
         points = []
-        for case in ancf + solids:
-            e = [per_case[case.case_id][st][quantity] for st in names]
+        for case in (recovered if kind else ancf) + solids:
+            e = [per_case[case.case_id, kind and case.solver == "ancf"][st][quantity] for st in names]
             if None in e:
                 continue
             points.append(ancf_point(case, max(e)) if case.solver == "ancf" else
                           solid_point(f"solid {case.label('mesh')}", max(e), case.cost_time_s,
                                       case.result.get("dofs"), case))
-        found.append(Quantity(name, "stresses", f"max over the 21 points of |{quantity} - {quantity}_solid| "
+        of = f"recovered {quantity}" if kind else quantity
+        found.append(Quantity(name, "stresses", f"max over the 21 points of |{of} - {quantity}_solid| "
                               "(the worse side at a node)", f"max |{quantity}_solid| through the height",
-                              tuple(points), f"solid {stresses.REFERENCE_MESH}"))
+                              tuple(points), f"solid {stresses.REFERENCE_MESH}", RECOVERED_CAVEAT if kind else ""))
     return found + [_balance(study)]
 
 

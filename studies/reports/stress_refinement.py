@@ -5,7 +5,7 @@ their stress errors, or do they converge to an error of their own?
 (studies/definitions/stresses.toml).  A model's runs are every ANCF case of the study whose
 resolved scene is the model's but for ``beam.elements`` (:func:`same_model`): its 48-element
 case in ``ancf``, ``ancf-42``, ``ancf-54`` or ``ancf-78`` and the sweep's 96, 192 and 384.  Each
-run's profile error against the solid's finest q2-q1 (stresses.REFERENCE_MESH) is the one of
+run's profile error against the solid's reference mesh (stresses.REFERENCE_MESH) is the one of
 ``profiles.md`` (:func:`studies.reports.stresses.errors`),
 
     e_f = max_points |f - f_solid| / max_points |f_solid|,
@@ -23,8 +23,8 @@ A sequence e(n_1), ..., e(n_k) of the runs that have a value, coarse to fine, re
 (:func:`classify`):
 
 * a refinement step *rises* if it raises the error by more than FLAT = 1e-3 of the scale
-  (0.1 %: less than the solid reference resolves, whose q2-q1 and q2-dpc1 on the finest mesh
-  differ by 0.19 % in sigma_nn and 0.62 % in p, ``solid.md``); a smaller change is none;
+  (0.1 %: less than the solid reference resolves: its own finest levels differ by more in every
+  quantity, ``solid.md``); a smaller change is none;
 * one value: "not enough points"; none: "-";
 * a step rises: "not converging" (the error grows or oscillates).  This reads the error
   against the solid, not the model's own convergence: a model whose profile converges to one
@@ -66,7 +66,7 @@ from studies.reports.reporting import Table, not_shown, number, provenance
 from studies.runner.plan import expand
 
 SWEEP = "refinement"
-#: the sweep of the recovered stress (ancf/element/recovery.py) beside the element's, and its table's title
+#: the sweep of the recovered stress (ancf/model/recovery.py) beside the element's, and its table's title
 RECOVERED_SWEEP = "recovered"
 RECOVERED_TITLE = "The recovered stress beside the element's own under refinement along the beam"
 INSIDE, NODE = "0p1L", "0p5L"
@@ -92,7 +92,7 @@ NOTES = [
     "(order q), rounded to 2 digits, and \"(below T)\" says more elements would reach the target; \"not enough "
     "points\" with fewer than three values at one ratio, \"no limit\" where the fall does not slow. \"not "
     "converging\": the error rises (grows or oscillates) by more than 0.1 % of the scale at some refinement. A "
-    "rise of 0.1 % or less counts as no change (the solid's q2-q1 and q2-dpc1 differ by more, solid.md). The "
+    "rise of 0.1 % or less counts as no change (the solid's own finest levels differ by more, solid.md). The "
     "last column is the largest change of the profile between the two finest runs, in % of the same scale: small "
     "where the model has settled, so a \"not converging\" row with a small change converges to a profile "
     "farther from the solid (module docstring of studies/reports/stress_refinement.py).",

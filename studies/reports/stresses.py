@@ -5,7 +5,7 @@ stations of the study both solvers report the Cauchy stress sigma (global
 frame), the displacement (which gives the deformed section's frame,
 :func:`section_frame`) and their own pressure p (SPEC 10; for ANCF the treatment's p = k (J* - 1), for the solid
 the pressure field of its mixed form).  Against the solid's finest q2-q1
-mesh, at the same 21 material points, each profile's error is
+mesh (REFERENCE_MESH), at the same 21 material points, each profile's error is
 
     e_f = max_points |f - f_solid| / max_points |f_solid|,
 
@@ -45,7 +45,7 @@ import numpy as np
 from studies.reports import models, plots
 from studies.reports.reporting import Table, not_shown, provenance, stamp
 
-REFERENCE_MESH = "q2-q1 48x8x8"
+REFERENCE_MESH = "q2-q1 64x10x10"
 CLAMP = "clamp_0p02L"
 MIDDLE = "0p5L"          # a node of the 48-element mesh: the worse of its two sides
 QUANTITIES = ("sigma_nn", "sigma_nt", "p")
@@ -212,6 +212,33 @@ def profile_figure(results, reference, station, title):
     return fig
 
 
+#: the recovered stress figure's runs: the models of the ``recovered`` sweep at this resolution
+RECOVERED_FIGURE_ELEMENTS = 96
+RECOVERED_FIGURE_MODELS = ("42: fbar-constant NoL 1", "78: fbar-constant NoL 1", "fbar-constant NoL 5")
+
+
+def recovered_figure(results, reference, station, title):
+    """sigma_nn, sigma_nt and p against the height at ``station``: the solid's reference, and of the
+    :data:`RECOVERED_FIGURE_MODELS` at :data:`RECOVERED_FIGURE_ELEMENTS` elements the element's own
+    stress (thin) and the recovered one (the model's look)."""
+    fig, axes = plots.figure(1, 3, width=4.2, height=4.6)
+    shown = [c for c in results.converged("recovered") if c.label("model") in RECOVERED_FIGURE_MODELS
+             and c.scene["beam"]["elements"] == RECOVERED_FIGURE_ELEMENTS]
+    for ax, q in zip(axes, QUANTITIES):
+        ref = profile(reference.result, station)
+        ax.plot(ref[q], ref["y"], label=f"solid {reference.label('mesh')}", **plots.solid_style(0))
+        for case in shown:
+            style = models.style_of(case)
+            own, recovered = profile(case.result, station), profile(case.result, station, recovered=True)
+            ax.plot(own[q], own["y"], color=style["color"], linewidth=0.8, linestyle=":",
+                    label=f"ANCF {ancf_label(case)}, {RECOVERED_FIGURE_ELEMENTS} el., own")
+            ax.plot(recovered[q], recovered["y"], label=f"ANCF {ancf_label(case)}, recovered", **style)
+        ax.ticklabel_format(axis="x", style="sci", scilimits=(-3, 3))
+        plots.decorate(ax, f"{q} (Pa)", "y (m)", f"{q} at {title}", legend=False)
+    plots.figure_legend(fig, axes, ncol=3)
+    return fig
+
+
 def rubber_series(case, probe):
     """t and the fibre stress sigma_xx + sigma_yy at a surface probe.
 
@@ -283,6 +310,10 @@ def report(results):
                                (CLAMP, "x = 0.02 L (clamp region)")):
             written.append(plots.save(profile_figure(results, reference, station, title),
                                       out / f"profiles_{station}.png", stamp(results)))
+        if results.converged("recovered"):
+            for station, title in (("0p1L", "x = 0.1 L"), ("0p5L_minus", "x = 0.5 L (minus side)")):
+                written.append(plots.save(recovered_figure(results, reference, station, title),
+                                          out / f"recovered_{station}.png", stamp(results)))
     written += equilibrium_table(results).write(out / "equilibrium", notes=key(shown), footer=footer)
     rubber = [*results.converged("rubber-ancf"), *results.converged("rubber-solid")]
     if rubber:
