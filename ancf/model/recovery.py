@@ -83,6 +83,8 @@ tractions is the element's F, whose shear is the element's own.
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from numpy.polynomial import legendre
 
@@ -117,12 +119,22 @@ def value_weights(nodes, a, b, x) -> np.ndarray:
     return np.linalg.solve(V.T, legendre.legvander(t(x), len(nodes) - 1).reshape(-1))
 
 
+@lru_cache(maxsize=None)
+def _antiderivative_map(nodes: tuple, a: float, b: float) -> tuple[np.ndarray, np.ndarray]:
+    """(the antiderivatives from t = -1 of the Legendre basis, as Legendre coefficients (n + 1, n);
+    V^-T (b - a) / 2): what :func:`antiderivative_weights` applies, once per rule."""
+    V, _ = _legendre_rows(np.asarray(nodes), a, b)
+    n = len(nodes)
+    integrals = np.stack([legendre.legint(np.eye(n)[j], lbnd=-1.0) for j in range(n)], axis=1)
+    return integrals, np.linalg.inv(V.T) * (b - a) / 2.0
+
+
 def antiderivative_weights(nodes, a, b, upper) -> np.ndarray:
     """w (..., n) with int_a^upper p = w . p(nodes) for every polynomial p of degree < n = len(nodes)."""
-    V, t = _legendre_rows(nodes, a, b)
-    n = len(nodes)
-    rows = np.stack([legendre.legval(t(upper), legendre.legint(np.eye(n)[j], lbnd=-1.0)) for j in range(n)], -1)
-    return np.linalg.solve(V.T, (rows * (b - a) / 2.0).reshape(-1, n).T).T.reshape(np.shape(upper) + (n,))
+    integrals, to_weights = _antiderivative_map(tuple(np.asarray(nodes, float).tolist()), float(a), float(b))
+    t = (2.0 * np.asarray(upper, float) - (a + b)) / (b - a)
+    rows = legendre.legval(t, integrals)                         # (n, ...): each basis antiderivative at t
+    return np.moveaxis(np.tensordot(to_weights, rows, axes=(1, 0)), 0, -1)
 
 
 def flexure(y, z, c, b, nu) -> tuple[np.ndarray, np.ndarray]:
