@@ -124,3 +124,12 @@ def test_the_falling_beam_of_the_picks_is_the_falling_beam_of_the_solid():
             keys = ("length", "height", "width") if table == "beam" else solid[table]
             assert {k: case.scene[table][k] for k in keys} == {k: solid[table][k] for k in keys}
         assert case.scene["analysis"]["end_time"] == solid["analysis"]["end_time"] == held_out.SPAN
+
+
+def test_the_reference_table_gives_each_in_plane_load_its_stresses_and_its_tip(committed):
+    from studies.reports.quantities import STRESS_ROWS
+    rows = held_out.reference_table(held_out.references(committed)).rows
+    own_stresses = [name for name, _, _, recovered in STRESS_ROWS if not recovered]
+    for geometry, load in held_out.IN_PLANE:
+        quantities = [r[2] for r in rows if (r[0], r[1]) == (held_out.GEOMETRY_NAMES[geometry], load)]
+        assert quantities == own_stresses + ["tip"], (geometry, load)

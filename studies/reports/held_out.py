@@ -286,10 +286,10 @@ def reference_table(refs) -> Table:
                        None if e is None else 100 * e, None])
         kinds = ["tip"] if (geometry, load) in IN_PLANE else ["twist" if "twist" in load else "lateral"]
         for kind in kinds:
-            value, uncertainty, order = ref.value(kind)
+            value, spread, order = ref.value(kind)
             levels = "; ".join(", ".join(number(float(v), 6) for v in _scalar(c, kind)) for c in ref.levels)
             t.add([GEOMETRY_NAMES[geometry], load, kind, levels, ", ".join(number(float(v), 6) for v in value),
-                   100 * uncertainty, order])
+                   100 * spread, order])
     return t
 
 
