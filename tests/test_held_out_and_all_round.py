@@ -133,3 +133,12 @@ def test_the_reference_table_gives_each_in_plane_load_its_stresses_and_its_tip(c
     for geometry, load in held_out.IN_PLANE:
         quantities = [r[2] for r in rows if (r[0], r[1]) == (held_out.GEOMETRY_NAMES[geometry], load)]
         assert quantities == own_stresses + ["tip"], (geometry, load)
+
+
+def test_a_load_too_slender_to_compare_its_shear_stress_does_not_measure_it(committed):
+    refs = held_out.references(committed)
+    shear = "shear stress sigma_nt at 0.1 L (NH)"
+    # the flat strip under an end force: shear over bending stress at 0.1 L ~ h / (3.6 L) = 0.6 %
+    assert not held_out.measures(refs[("flat", "force")], "stress", shear)
+    assert held_out.measures(refs[("square", "self-weight and force")], "stress", shear)
+    assert held_out.measures(refs[("flat", "force")], "stress", "bending stress sigma_nn at 0.1 L (NH)")

@@ -231,12 +231,21 @@ def uncertainty(reference, kind: str, quantity: str) -> float | None:
     return reference.value(kind)[1]
 
 
+def measures(reference, kind: str, quantity: str) -> bool:
+    """Whether a load's solid measures ``quantity`` at all: a shear stress below the stresses
+    study's floor (``stresses.SHEAR_FLOOR`` of the bending stress: a slender beam's at 0.1 L)
+    is not compared there, so that load neither holds a pick nor leaves it unrun."""
+    return kind != "stress" or error(reference.finest, reference, kind, quantity) is not None
+
+
 def _entries(pick: robust.Pick, quantity: str, refs, runs, label: bool = False) -> list[tuple]:
     """(geometry, load, error or None, the reference's uncertainty or None) of one pick on every
     held-out load that measures ``quantity`` (the load named with the quantity if ``label``)."""
     kind, loads = checks(quantity)
     wanted, out = tuple(settings(pick.point.case.scene, False)), []
     for key in loads:
+        if key in refs and not measures(refs[key], kind, quantity):
+            continue
         case = runs.get(key, {}).get(wanted)
         known = key in refs and case is not None
         out.append((key[0], f"{key[1]}: {quantity}" if label else key[1],
