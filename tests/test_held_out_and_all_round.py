@@ -106,12 +106,20 @@ def test_each_held_out_ancf_load_is_the_scene_of_its_solid():
     def beam(scene):
         return {k: scene["beam"][k] for k in ("length", "height", "width")}
     solids = {(c.name.split("/")[0].removeprefix("solid-"), c.labels["load"]): c.scene for c in cases
-              if c.solver == "reference_fem" and "load" in c.labels}
+              if c.solver == "reference_fem" and "load" in c.labels and c.sweep != "solid-stress"}
     ancf = {tuple(c.labels["load"].split(", ", 1)): c.scene for c in cases if c.name.startswith("ancf/")}
     assert set(ancf) == set(solids) == {*held_out.IN_PLANE, ("flat", "twist, small"), ("flat", "twist, large"),
                                         ("tall", "lateral, small"), ("tall", "lateral, large")}
     for key, scene in ancf.items():
         assert beam(scene) == beam(solids[key]) and all(scene[t] == solids[key][t] for t in physics), key
+    # the stresses' finer references: the same scenes as the graded levels', one level finer everywhere
+    stress = {tuple(c.labels["load"].split(", ", 1)): c.scene for c in cases if c.sweep == "solid-stress"}
+    assert set(stress) == {("square", "self-weight and force"), ("tall", "self-weight")}
+    for key, scene in stress.items():
+        assert beam(scene) == beam(solids[key]) and all(scene[t] == solids[key][t] for t in physics), key
+        assert scene["lines"] == solids[key]["lines"]
+        assert all(fine > graded for fine, graded in zip(scene["reference"]["divisions"],
+                                                         solids[key]["reference"]["divisions"]))
 
 
 def test_the_falling_beam_of_the_picks_is_the_falling_beam_of_the_solid():

@@ -79,7 +79,14 @@ load at the tip face for the last elements) is a jump in the shear force that
 the patch's quadratic smooths over three elements.  At the clamp the solid's
 stress is singular and the patch is one-sided.  The width distribution is
 linear elasticity's for a homogeneous rectangle; the frame of the recovered
-tractions is the element's F, whose shear is the element's own.
+tractions is the element's F, whose shear is the element's own.  Across the
+width, equilibrium gives the transverse normal stress sigma_zz only as its
+mean over the height on each plane Z = z; its distribution over the height is
+statically indeterminate (the anticlastic constraint: in a wide section
+sigma_zz at the centre line is close to linear in y with zero mean, in the
+plate limit nu sigma_xx), and the recovery takes it as that mean.  The
+recovered pressure therefore assumes a narrow section; docs/ancf.md "Stresses"
+gives what that costs on a wide one.
 """
 from __future__ import annotations
 

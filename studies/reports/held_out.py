@@ -25,8 +25,14 @@ three graded q2-q1 levels, per component
 (:func:`studies.reports.solid_convergence.richardson`), with 1.25 times the
 distance of the finest level as their uncertainty (the solid reference's
 GCI); where the changes do not shrink, the finest level with the last change.
-The stresses are compared with the finest level, as in the stresses study,
-and the middle level's own error against it is listed.  The falling beam's
+The stresses are compared with the finest solid, as in the stresses study:
+where the study has a level finer than the graded three in every direction
+(the ``solid-stress`` sweep, [64,8,8] for the square and the tall beam, whose
+shear stress at 0.1 L the graded levels do not decide) that one, with the
+finest graded level's own error against it as its uncertainty; elsewhere the
+finest graded level, with the middle one's error.  A load measures a shear
+stress only where its solid's is above the stresses study's floor
+(:func:`measures`).  The falling beam's
 reference is its finest level; its uncertainty is the sum of the last mesh
 change and of the step change (the middle level at half the step), as the
 dynamic references' budgets (results/reference/budget.md).  A pick *held* on the
@@ -85,11 +91,13 @@ def _scalar(case, kind: str) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Reference:
-    """The converged solid of one held-out load: its three levels, coarse to fine."""
+    """The converged solid of one held-out load: its three graded levels, coarse to fine, and
+    where declared a level finer in every direction for its stresses."""
 
     geometry: str
     load: str
     levels: tuple          # CaseResult, coarse to fine
+    stress_level: object = None     # CaseResult of the solid-stress sweep, or None
 
     def value(self, kind: str) -> tuple[np.ndarray, float, float | None]:
         """(extrapolated value, its uncertainty relative to |value|, observed order or None)."""
@@ -111,6 +119,16 @@ class Reference:
     @property
     def finest(self):
         return self.levels[-1]
+
+    @property
+    def stress_reference(self):
+        """The solid the stresses are compared with: the finest there is."""
+        return self.finest if self.stress_level is None else self.stress_level
+
+    @property
+    def stress_check(self):
+        """The solid whose own error against :attr:`stress_reference` is its uncertainty."""
+        return self.levels[-2] if self.stress_level is None else self.finest
 
 
 @dataclass(frozen=True)
@@ -147,7 +165,8 @@ def references(results) -> dict[tuple[str, str], Reference]:
         for load in results.labels(sweep, "load"):
             levels = [results.one(sweep, load=load, mesh=m) for m in meshes]
             if all(levels):
-                out[(geometry, load)] = Reference(geometry, load, tuple(levels))
+                stress_level = results.one("solid-stress", load=f"{geometry}, {load}")
+                out[(geometry, load)] = Reference(geometry, load, tuple(levels), stress_level)
     return out
 
 
@@ -159,7 +178,7 @@ def error(case, reference: Reference, kind: str, quantity: str) -> float | None:
     if kind == "stress":                  # a recovered row reads the ANCF run's recovered stress
         names, field, recovered = next((n, f, r) for name, n, f, r in STRESS_ROWS if name == quantity)
         mine, ref = (stress_refinement.with_node_mean(r, stress_refinement.NODE)
-                     for r in (case.result, reference.finest.result))
+                     for r in (case.result, reference.stress_reference.result))
         found = [stresses.errors(mine, ref, st, recovered and case.solver == "ancf")[field] for st in names]
         return None if None in found else max(found)
     value, _, _ = reference.value(kind)
@@ -223,11 +242,11 @@ class Verdict:
 def uncertainty(reference, kind: str, quantity: str) -> float | None:
     """The reference's own uncertainty for ``quantity`` (a fraction of its scale): the extrapolation's
     for the tip, twist and lateral deflection, the budget of the falling beam, and for a stress the
-    middle level's own error against the finest."""
+    next solid's own error against the reference (:attr:`Reference.stress_check`)."""
     if kind == "dynamic":
         return reference.uncertainty()
     if kind == "stress":
-        return error(reference.levels[-2], reference, "stress", quantity)
+        return error(reference.stress_check, reference, "stress", quantity)
     return reference.value(kind)[1]
 
 
@@ -235,7 +254,7 @@ def measures(reference, kind: str, quantity: str) -> bool:
     """Whether a load's solid measures ``quantity`` at all: a shear stress below the stresses
     study's floor (``stresses.SHEAR_FLOOR`` of the bending stress: a slender beam's at 0.1 L)
     is not compared there, so that load neither holds a pick nor leaves it unrun."""
-    return kind != "stress" or error(reference.finest, reference, kind, quantity) is not None
+    return kind != "stress" or error(reference.stress_reference, reference, kind, quantity) is not None
 
 
 def _entries(pick: robust.Pick, quantity: str, refs, runs, label: bool = False) -> list[tuple]:
@@ -278,21 +297,24 @@ def verdicts(results, found=None) -> dict[tuple[str, float], Verdict]:
 def reference_table(refs) -> Table:
     t = Table(["scene", "load", "quantity", "levels (coarse to fine)", "converged", "uncertainty (%)",
                "observed order"], title="Held-out scenes: their converged solids (q2-q1, three graded levels); "
-                                        "for a stress, the uncertainty column is the middle level's own error "
-                                        "against the finest, the reference")
+                                        "for a stress, the reference is the finest solid (the solid-stress "
+                                        "sweep's [64,8,8] where declared) and the uncertainty column the next "
+                                        "one's own error against it (the finest graded level's, else the "
+                                        "middle level's); none: the load does not measure it")
     for (geometry, load), ref in refs.items():
         if isinstance(ref, FallingReference):
             t.add([GEOMETRY_NAMES[geometry], load, f"tip over 0-{SPAN:g} s: its largest excursion (m)",
                    "; ".join(number(motion_scale(from_case(c, ""), TIP, SPAN), 6) for c in ref.levels),
                    number(ref.scale(), 6), 100 * ref.uncertainty(), None])
             continue
-        if (geometry, load) in IN_PLANE:        # the stresses: the middle level's own error against the finest
+        if (geometry, load) in IN_PLANE:        # the stresses: the next solid's own error against the reference
+            solid = ("the finest level" if ref.stress_level is None
+                     else f"q2-q1 {'x'.join(map(str, ref.stress_level.scene['reference']['divisions']))}")
             for name, _, _, recovered in STRESS_ROWS:
                 if recovered:                   # the same solid quantity as its own row's
                     continue
                 e = uncertainty(ref, "stress", name)
-                t.add([GEOMETRY_NAMES[geometry], load, name, "", "the finest level",
-                       None if e is None else 100 * e, None])
+                t.add([GEOMETRY_NAMES[geometry], load, name, "", solid, None if e is None else 100 * e, None])
         kinds = ["tip"] if (geometry, load) in IN_PLANE else ["twist" if "twist" in load else "lateral"]
         for kind in kinds:
             value, spread, order = ref.value(kind)

@@ -233,14 +233,15 @@ def run_errors(result: dict, reference: dict, recovered: bool = False) -> dict[s
 def finest_change(runs: dict, reference: dict, key: str, quantity: str, recovered: bool = False) -> float | None:
     """max_points |f_finest - f_previous| / max_points |f_solid| at a line: how much the profile
     still moves between the model's two finest runs with a value, on the scale of its error
-    (None if it has fewer)."""
+    (None if it has fewer).  Rounded to 1e-9 of the scale: a change that small is a difference of
+    two nearly equal profiles, whose last digits are round-off."""
     present = [case for case in runs.values() if case is not None]
     if len(present) < 2:
         return None
     previous, finest = (stresses.profile(with_node_mean(c.result, NODE), key, recovered)[quantity]
                         for c in present[-2:])
     scale = np.max(np.abs(stresses.profile(with_node_mean(reference, NODE), key)[quantity]))
-    return float(np.max(np.abs(finest - previous)) / scale)
+    return round(float(np.max(np.abs(finest - previous)) / scale), 9)
 
 
 def percent_or_none(value: float | None) -> float | None:
