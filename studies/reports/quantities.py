@@ -159,8 +159,10 @@ def stress_quantities(root) -> list[Quantity]:
 
 def _ancf(study) -> list:
     """Every ANCF run of the stresses study, each case once: its 48-element sweeps, the refinement
-    and the ``*-refined`` twins of every sweep (the robust rule, studies/reports/robust.py)."""
-    sweeps = (*stresses.ANCF_SWEEPS, stress_refinement.SWEEP, *(f"{s}-refined" for s in stresses.ANCF_SWEEPS))
+    and the ``*-refined`` twins of every sweep, and the runs that confirm a model further (the robust
+    rule, studies/reports/robust.py)."""
+    sweeps = (*stresses.ANCF_SWEEPS, stress_refinement.SWEEP, *(f"{s}-refined" for s in stresses.ANCF_SWEEPS),
+              *stresses.CONFIRMING_SWEEPS)
     return list({c.case_id: c for sweep in sweeps for c in study.converged(sweep)}.values())
 
 

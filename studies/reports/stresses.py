@@ -66,6 +66,8 @@ RICHER_SWEEPS = tuple(f"ancf-{element}" for element in models.RICHER)
 #: the cantilever's ANCF sweeps: the 24-coordinate element with position ties, the richer elements,
 #: surface-shear ties and a 3 x 3 grid (studies/definitions/stresses.toml)
 ANCF_SWEEPS = ("ancf", *RICHER_SWEEPS, "ancf-ties", "ancf-grid")
+#: runs that only confirm a model under refinement for the robust rule (the recommendations read them)
+CONFIRMING_SWEEPS = ("full-refined",)
 #: the profile figures' curves, a readable few of the sweeps: (sweeps, layers, treatments)
 PROFILE_CURVES = ((("ancf",), ("1", "3", "5"), ("sri", "fbar-constant")),
                   (RICHER_SWEEPS, ("1",), ("sri", "fbar-linear")))
