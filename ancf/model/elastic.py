@@ -71,7 +71,7 @@ class ElasticEnergy:
             G, K = self.deviatoric.mu, self.deviatoric.lam + 2.0 * self.deviatoric.mu / 3.0
         else:
             G, K = self.deviatoric.shear_modulus, self.penalty.k
-        return (3.0 * K - 2.0 * G) / (2.0 * (3.0 * K + G))
+        return poisson_ratio(G, K)
 
     def element_terms(self, u, order=2, pressure=None, force_pressure=None):
         """U, element forces (n_el, c), element tangents (n_el, c, c) (c = 24 or 42) and the
@@ -157,3 +157,8 @@ def material_energies(model: str, mu10: float, mu01: float, k: float, terms=()):
 def youngs_modulus(shear_modulus: float, bulk_modulus: float) -> float:
     """E = 9 K G / (3 K + G), the small-strain Young's modulus."""
     return 9.0 * bulk_modulus * shear_modulus / (3.0 * bulk_modulus + shear_modulus)
+
+
+def poisson_ratio(shear_modulus: float, bulk_modulus: float) -> float:
+    """nu = (3 K - 2 G) / (2 (3 K + G)), the small-strain Poisson ratio."""
+    return (3.0 * bulk_modulus - 2.0 * shear_modulus) / (2.0 * (3.0 * bulk_modulus + shear_modulus))

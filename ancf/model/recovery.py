@@ -106,10 +106,15 @@ SECTION_POINTS = 8
 FLEXURE_TERMS = 200
 
 
+def _unit_interval(x, a, b):
+    """x in [a, b] as t in [-1, 1]."""
+    return (2.0 * np.asarray(x, float) - (a + b)) / (b - a)
+
+
 def _legendre_rows(nodes, a, b):
     """Legendre-Vandermonde matrix of ``nodes`` on [a, b] and the map to t in [-1, 1]."""
     def t(x):
-        return (2.0 * np.asarray(x, float) - (a + b)) / (b - a)
+        return _unit_interval(x, a, b)
     return legendre.legvander(t(nodes), len(nodes) - 1), t
 
 
@@ -139,8 +144,7 @@ def _antiderivative_map(nodes: tuple, a: float, b: float) -> tuple[np.ndarray, n
 def antiderivative_weights(nodes, a, b, upper) -> np.ndarray:
     """w (..., n) with int_a^upper p = w . p(nodes) for every polynomial p of degree < n = len(nodes)."""
     integrals, to_weights = _antiderivative_map(tuple(np.asarray(nodes, float).tolist()), float(a), float(b))
-    t = (2.0 * np.asarray(upper, float) - (a + b)) / (b - a)
-    rows = legendre.legval(t, integrals)                         # (n, ...): each basis antiderivative at t
+    rows = legendre.legval(_unit_interval(upper, a, b), integrals)                         # (n, ...): each basis antiderivative at t
     return np.moveaxis(np.tensordot(to_weights, rows, axes=(1, 0)), 0, -1)
 
 

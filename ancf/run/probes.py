@@ -52,12 +52,7 @@ class State:
 def stress_at(state: State, point, quantity: str, side: str = ""):
     """Cauchy sigma ("stress") or P ("piola") as nested lists (row i = component i), or
     the pressure p (a float) at a material point (:func:`ancf.element.stress.stresses`)."""
-    element, local = material_point(state.beam, point, side)
-    U = state.u.reshape(-1, 3)[state.beam.element_slots(element)]
-    s = stresses(state.model.elastic, U[None], local[None])
-    if quantity == "pressure":
-        return float(s.pressure[0, 0])
-    return (s.cauchy if quantity == "stress" else s.piola)[0, 0].tolist()
+    return stresses_along(state, [point], quantity, side)[0]
 
 
 def probe(state: State, point, quantity: str, side: str = ""):

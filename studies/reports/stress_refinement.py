@@ -67,7 +67,7 @@ from studies.runner.plan import expand
 
 SWEEP = "refinement"
 #: the sweep of the recovered stress (ancf/model/recovery.py) beside the element's, and its table's title
-RECOVERED_SWEEP = "recovered"
+RECOVERED_SWEEP = stresses.RECOVERED_SWEEP
 RECOVERED_TITLE = "The recovered stress beside the element's own under refinement along the beam"
 INSIDE, NODE = "0p1L", "0p5L"
 #: (station, quantity, target T as a fraction of the scale): the rows of each model, the project's targets

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from studies.reports import robust, stress_refinement
 from studies.reports.quantities import STRESS_ROWS, stress_quantities
+from studies.reports.recommendations import cheapest
 from studies.reports.reporting import Table, provenance
 
 #: (station, quantity) of the targets -> the name of their own and recovered rows in STRESS_ROWS
@@ -45,8 +46,7 @@ def targets_table(found) -> Table:
             if q is None:
                 continue
             pick = robust.cheapest_robust(q.points, tolerance)
-            solid = min((p for p in q.points if p.solid and p.time is not None and p.error <= tolerance),
-                        key=lambda p: p.time, default=None)
+            solid = cheapest(q.points, tolerance, solid=True)
             ratio = solid.time / pick.point.time if pick is not None and solid is not None else None
             table.add([stress_refinement.STATION_NAMES[station], quantity, 100 * tolerance,
                        "recovered" if recovered else "own",

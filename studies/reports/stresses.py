@@ -68,6 +68,8 @@ RICHER_SWEEPS = tuple(f"ancf-{element}" for element in models.RICHER)
 ANCF_SWEEPS = ("ancf", *RICHER_SWEEPS, "ancf-ties", "ancf-grid")
 #: runs that only confirm a model under refinement for the robust rule (the recommendations read them)
 CONFIRMING_SWEEPS = ("full-refined",)
+#: the sweep whose runs report the recovered stress beside their own (studies/definitions/stresses.toml)
+RECOVERED_SWEEP = "recovered"
 #: the profile figures' curves, a readable few of the sweeps: (sweeps, layers, treatments)
 PROFILE_CURVES = ((("ancf",), ("1", "3", "5"), ("sri", "fbar-constant")),
                   (RICHER_SWEEPS, ("1",), ("sri", "fbar-linear")))
@@ -104,10 +106,6 @@ def profile(result, station, recovered: bool = False) -> dict[str, np.ndarray]:
     p = (np.trace(stress, axis1=-2, axis2=-1) / 3.0 if recovered
          else np.asarray(result["lines"][f"pressure_{station}"]["values"], float))
     return {"y": s - s[-1] / 2, "sigma_nn": stress @ n @ n, "sigma_nt": stress @ n @ t, "p": p}
-
-
-def has_recovered(result, station) -> bool:
-    return f"recovered_{station}" in result["lines"]
 
 
 def errors(result, reference, station, recovered: bool = False) -> dict[str, float | None]:
@@ -224,10 +222,10 @@ def recovered_figure(results, reference, station, title):
     :data:`RECOVERED_FIGURE_MODELS` at :data:`RECOVERED_FIGURE_ELEMENTS` elements the element's own
     stress (thin) and the recovered one (the model's look)."""
     fig, axes = plots.figure(1, 3, width=4.2, height=4.6)
-    shown = [c for c in results.converged("recovered") if c.label("model") in RECOVERED_FIGURE_MODELS
+    shown = [c for c in results.converged(RECOVERED_SWEEP) if c.label("model") in RECOVERED_FIGURE_MODELS
              and c.scene["beam"]["elements"] == RECOVERED_FIGURE_ELEMENTS]
+    ref = profile(reference.result, station)
     for ax, q in zip(axes, QUANTITIES):
-        ref = profile(reference.result, station)
         ax.plot(ref[q], ref["y"], label=f"solid {reference.label('mesh')}", **plots.solid_style(0))
         for case in shown:
             style = models.style_of(case)
@@ -312,7 +310,7 @@ def report(results):
                                (CLAMP, "x = 0.02 L (clamp region)")):
             written.append(plots.save(profile_figure(results, reference, station, title),
                                       out / f"profiles_{station}.png", stamp(results)))
-        if results.converged("recovered"):
+        if results.converged(RECOVERED_SWEEP):
             for station, title in (("0p1L", "x = 0.1 L"), ("0p5L_minus", "x = 0.5 L (minus side)")):
                 written.append(plots.save(recovered_figure(results, reference, station, title),
                                           out / f"recovered_{station}.png", stamp(results)))
